@@ -1,0 +1,73 @@
+# fluidray — in-situ direct ray tracing of particle-based fluid surfaces.
+cmake_minimum_required(VERSION 3.20)
+project(fluidray VERSION 0.1.0 LANGUAGES C CXX)
+
+# API version: the C++/C interface as seen in the headers; ABI version: the shared
+# library's binary interface (its SONAME). Bump them separately.
+set(FLUIDRAY_API_VERSION_MAJOR 0)
+set(FLUIDRAY_API_VERSION_MINOR 1)
+set(FLUIDRAY_API_VERSION_PATCH 0)
+set(FLUIDRAY_ABI_VERSION 1)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FLUIDRAY_BUILD_TESTS "Build the tests" ON)
+option(FLUIDRAY_BUILD_BENCH "Build the benchmarks" ON)
+option(FLUIDRAY_BUILD_APPS "Build the command-line programs" ON)
+option(FLUIDRAY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FLUIDRAY_NATIVE "Optimise for the build machine (-march=native)" OFF)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+add_compile_options(-Wall -Wextra)
+if(FLUIDRAY_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(FLUIDRAY_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# --- dependencies (Debian packages; see SPEC.md) ---
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(embree 3 REQUIRED)
+find_package(libcuckoo REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(MPI REQUIRED COMPONENTS C CXX)
+find_package(cppzmq REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+# OpenImageIO's Debian CMake config is broken; pkg-config works.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+
+add_subdirectory(lib)
+add_subdirectory(adaptor)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt)
+  add_subdirectory(server)
+endif()
+if(FLUIDRAY_BUILD_APPS)
+  add_subdirectory(apps)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/client/CMakeLists.txt)
+    add_subdirectory(client)
+  endif()
+endif()
+if(FLUIDRAY_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(FLUIDRAY_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+include(cmake/install.cmake)

@@ -1,0 +1,115 @@
+// fluidray/frame.hpp — ParticleFrame: zero-copy, strided views of a solver's particle arrays.
+#pragma once
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace fluidray {
+
+// Element type of an ArrayView; values match the C ABI's fluidray_type.
+enum class ScalarType : int32_t { Float32 = 0, Float64 = 1, Int32 = 2, Int64 = 3 };
+
+// Particle kinds, the paper's four classes; values match files and the C ABI.
+enum class Kind : int32_t { Inner = 0, Isolated = 1, Wall = 2, FreeSurface = 3 };
+
+// Size in bytes of one scalar of the given type.
+inline std::size_t scalar_size(ScalarType t) {
+    return (t == ScalarType::Float64 || t == ScalarType::Int64) ? 8 : 4;
+}
+
+// A strided view of `components` scalars per element, owned by someone else (the solver,
+// a reader's buffer). stride is in bytes between consecutive elements; 0 means packed.
+struct ArrayView {
+    const void* data = nullptr;
+    ScalarType type = ScalarType::Float32;
+    std::ptrdiff_t stride = 0;
+    int components = 1;
+
+    bool empty() const { return data == nullptr; }
+    std::ptrdiff_t element_stride() const {
+        return stride != 0 ? stride
+                           : static_cast<std::ptrdiff_t>(scalar_size(type)) * components;
+    }
+    // Component c of element i, converted to double.
+    double get(std::size_t i, int c = 0) const {
+        const char* p = static_cast<const char*>(data) +
+                        static_cast<std::ptrdiff_t>(i) * element_stride() +
+                        static_cast<std::ptrdiff_t>(c) * static_cast<std::ptrdiff_t>(scalar_size(type));
+        switch (type) {
+        case ScalarType::Float32: return *reinterpret_cast<const float*>(p);
+        case ScalarType::Float64: return *reinterpret_cast<const double*>(p);
+        case ScalarType::Int32: return *reinterpret_cast<const int32_t*>(p);
+        case ScalarType::Int64: return static_cast<double>(*reinterpret_cast<const int64_t*>(p));
+        }
+        return 0.0;
+    }
+    // Integer read (for kinds and neighbour lists).
+    int64_t get_int(std::size_t i, int c = 0) const {
+        const char* p = static_cast<const char*>(data) +
+                        static_cast<std::ptrdiff_t>(i) * element_stride() +
+                        static_cast<std::ptrdiff_t>(c) * static_cast<std::ptrdiff_t>(scalar_size(type));
+        switch (type) {
+        case ScalarType::Int32: return *reinterpret_cast<const int32_t*>(p);
+        case ScalarType::Int64: return *reinterpret_cast<const int64_t*>(p);
+        case ScalarType::Float32: return static_cast<int64_t>(*reinterpret_cast<const float*>(p));
+        case ScalarType::Float64: return static_cast<int64_t>(*reinterpret_cast<const double*>(p));
+        }
+        return 0;
+    }
+    Eigen::Vector3d vec3(std::size_t i) const { return {get(i, 0), get(i, 1), get(i, 2)}; }
+
+    // Views of plain contiguous arrays.
+    static ArrayView of(const float* p, int components = 1) {
+        return {p, ScalarType::Float32, 0, components};
+    }
+    static ArrayView of(const double* p, int components = 1) {
+        return {p, ScalarType::Float64, 0, components};
+    }
+    static ArrayView of(const int32_t* p, int components = 1) {
+        return {p, ScalarType::Int32, 0, components};
+    }
+    static ArrayView of(const int64_t* p, int components = 1) {
+        return {p, ScalarType::Int64, 0, components};
+    }
+};
+
+// A named per-particle scalar for colour mapping (1 component; a vector attribute is
+// mapped by magnitude).
+struct NamedArray {
+    std::string name;
+    ArrayView view;
+};
+
+// One frame of particles as the solver holds them. Owned particles come first, then
+// ghost_count ghosts (copies of neighbours owned by other ranks) in every array.
+struct ParticleFrame {
+    std::size_t count = 0;       // owned particles
+    std::size_t ghost_count = 0; // ghosts, stored after the owned ones
+    ArrayView position;          // 3 components, required
+    ArrayView velocity;          // 3 components, optional (isolated particles are spheres)
+    ArrayView smoothing_length;  // 1 component; optional when constant_h > 0
+    double constant_h = 0.0;     // used when smoothing_length is empty, in length units
+    ArrayView kind;              // 1 component, codes of Kind; optional (then classified)
+    std::vector<NamedArray> attributes;
+    // Optional neighbour lists in CSR form: rows for the owned particles (count + 1 offsets,
+    // or count + ghost_count + 1), indices into owned + ghosts. Each row must hold every
+    // particle within r_s = 1.25 h_i of particle i; more is fine (filtered by distance).
+    ArrayView neighbour_offsets; // Int32 or Int64
+    ArrayView neighbour_indices; // Int32 or Int64
+
+    std::size_t total() const { return count + ghost_count; }
+    double h(std::size_t i) const {
+        return smoothing_length.empty() ? constant_h : smoothing_length.get(i);
+    }
+    // The attribute with this name (case-insensitive), or nullptr.
+    const NamedArray* find_attribute(const std::string& name) const;
+};
+
+// Throws fluidray::Error(Stage::Input) naming the array and index of the first problem:
+// null data with a non-zero count, wrong component counts, NaN/Inf positions or
+// velocities, h <= 0 or not finite, kind codes outside 0..3, neighbour lists out of range.
+void validate(const ParticleFrame& frame);
+
+} // namespace fluidray

@@ -1,0 +1,1 @@
+// Placeholder so the preprocess stage library has a source until its code lands.

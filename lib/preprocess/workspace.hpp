@@ -1,0 +1,84 @@
+// The working state that the preprocessing stages (paper §4.2) pass along, one array per
+// quantity; each stage reads what earlier stages wrote and fills its own part.
+#pragma once
+#include "fluidray/model.hpp"
+#include "fluidray/preprocess.hpp"
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace fluidray::detail {
+
+// Particles after regrouping: thick boundary first [0, n_thick), inner particles after.
+// Ghosts (from other ranks) are regrouped too and flagged; only owned particles end up in
+// the SurfaceModel. Positions are relative to `origin` (the frame's bounds centre) and in
+// double precision so that huge coordinates keep their accuracy.
+struct Workspace {
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+    double h_avg = 0.0;
+
+    std::vector<Eigen::Vector3d> x;  // original positions
+    std::vector<Eigen::Vector3d> xs; // smoothed positions (== x for inner particles)
+    std::vector<Eigen::Vector3d> v;  // velocities (zero when the frame has none)
+    std::vector<double> h;           // smoothing lengths
+    std::vector<int32_t> kind;       // Kind codes after classification (isolated included)
+    std::vector<uint32_t> neighbours_h; // N_i: other particles within h_i
+    std::vector<uint8_t> ghost;      // 1 for ghosts
+    std::vector<uint32_t> source;    // regrouped index -> index in the input frame
+    std::size_t n_thick = 0;         // thick boundary particles are [0, n_thick)
+
+    std::vector<int32_t> component;  // thick: component id; inner: -1 (matches every id)
+
+    // Neighbours cached during smoothing: for each thick particle i, the particles j != i
+    // within r_s = 1.25 h_i of x_i (original positions), CSR into regrouped indices.
+    std::vector<uint32_t> nb_offset; // n_thick + 1
+    std::vector<uint32_t> nb_index;
+
+    // Kernels of the thick particles.
+    std::vector<Eigen::Matrix3d> G;
+    std::vector<uint8_t> degenerate; // 1 where the covariance was degenerate (isolated kernel)
+    std::vector<double> rho;         // eq. 2
+
+    std::size_t size() const { return x.size(); }
+    bool isolated(std::size_t i) const { return kind[i] == static_cast<int32_t>(Kind::Isolated); }
+};
+
+// ks(h) = sum_k coeffs[k] * (h / h_avg)^k, fitted in §4.2 "Determine kernel scaling factors".
+struct ScalingCurve {
+    ScalingFit fit = ScalingFit::Lattice;
+    std::vector<double> coeffs; // in powers of h / h_avg
+    double h_avg = 1.0;
+    double operator()(double h) const {
+        const double t = h / h_avg;
+        double r = 0.0;
+        for (std::size_t k = coeffs.size(); k-- > 0;) r = r * t + coeffs[k];
+        return r;
+    }
+};
+
+// --- Stages written in kernels.cpp / scaling.cpp / density.cpp ---
+
+// Samples up to config.scaling_samples inner particles (seeded), computes k_s = det(C)^(-1/3)
+// of each from `inner_neighbours` (callback-free: CSR over the sampled particles, built by the
+// caller from the all-particle grid within h_i), buckets over h and fits the polynomial.
+// sample[i] is the regrouped index of the i-th sampled particle.
+ScalingCurve fit_scaling(const Workspace& ws, const std::vector<uint32_t>& sample,
+                         const std::vector<uint32_t>& sample_nb_offset,
+                         const std::vector<uint32_t>& sample_nb_index,
+                         const PreprocessConfig& config);
+
+// Anisotropic kernels (eq. 6–9) of all thick particles, isolated ones by eq. 10; fills
+// ws.G and ws.degenerate.
+void compute_kernels(Workspace& ws, const ScalingCurve& ks, const PreprocessConfig& config);
+
+// The isolated kernel of eq. 10 for velocity v and smoothing length h.
+Eigen::Matrix3d isolated_kernel(const Eigen::Vector3d& v, double h, const PreprocessConfig& config);
+
+// Densities rho_i (eq. 2) over thick neighbours, then fills the thick part of `model`:
+// centre, G, bounds (eq. 11), coeff = det(G)/rho, source_index.
+void compute_density_and_model(Workspace& ws, const PreprocessConfig& config, SurfaceModel& model);
+
+// Tight AABB of the ellipsoid {x : ||G (x - c)|| <= 1} (eq. 11).
+AABB ellipsoid_bounds(const Eigen::Vector3d& c, const Eigen::Matrix3d& G);
+
+} // namespace fluidray::detail

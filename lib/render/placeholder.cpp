@@ -1,0 +1,1 @@
+// Placeholder so the render stage library has a source until its code lands.

@@ -1,0 +1,11 @@
+# Tests: unit/ (Catch2), abi/, integration/ (mock solver under mpirun), install/.
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+set(FLUIDRAY_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set(FLUIDRAY_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
+set(MPIEXEC_FLAGS --oversubscribe --allow-run-as-root)
+foreach(sub unit abi integration install)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

@@ -1,0 +1,25 @@
+# Unit tests: one Catch2 executable per stage, from tests/unit/test_<stage>_*.cpp.
+add_library(fluidray_catch_main OBJECT catch_main.cpp)
+target_link_libraries(fluidray_catch_main PRIVATE Catch2::Catch2)
+
+function(fluidray_unit name pattern)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${pattern})
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(${name} ${srcs} $<TARGET_OBJECTS:fluidray_catch_main>)
+  target_link_libraries(${name} PRIVATE Catch2::Catch2 ${ARGN})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/lib ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    FLUIDRAY_TEST_DATA="${FLUIDRAY_TEST_DATA}" FLUIDRAY_SHARED_DATA="${FLUIDRAY_SHARED_DATA}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES LABELS unit TIMEOUT 300)
+endfunction()
+
+fluidray_unit(unit_core "test_core_*.cpp" fluidray_core)
+fluidray_unit(unit_preprocess "test_preprocess_*.cpp" fluidray_preprocess libcuckoo::libcuckoo)
+fluidray_unit(unit_io "test_io_*.cpp" fluidray_io)
+fluidray_unit(unit_render "test_render_*.cpp" fluidray_render fluidray_preprocess fluidray_io embree)
+if(TARGET fluidray_parallel)
+  fluidray_unit(unit_parallel "test_parallel_*.cpp" fluidray_parallel)
+endif()
