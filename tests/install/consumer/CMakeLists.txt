@@ -1,0 +1,10 @@
+# A downstream project that finds an installed fluidray and links both of its APIs.
+cmake_minimum_required(VERSION 3.20)
+project(fluidray_consumer LANGUAGES C CXX)
+find_package(fluidray REQUIRED)
+add_executable(consumer_cxx main.cpp)
+target_link_libraries(consumer_cxx PRIVATE fluidray::fluidray_cxx)
+if(TARGET fluidray::fluidray)
+  add_executable(consumer_c main.c)
+  target_link_libraries(consumer_c PRIVATE fluidray::fluidray)
+endif()
