@@ -1,0 +1,226 @@
+/* fluidray.h — the C99 ABI of fluidray: an MPI solver hands its particle arrays to the
+ * in-situ renderer every N steps. Stable: only additions (see docs/ABI.md, "Changes"). */
+#ifndef FLUIDRAY_H
+#define FLUIDRAY_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "fluidray/fluidray_version.h"
+
+#if defined(_WIN32)
+#define FLUIDRAY_API __declspec(dllimport)
+#elif defined(__GNUC__)
+#define FLUIDRAY_API __attribute__((visibility("default")))
+#else
+#define FLUIDRAY_API
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Opaque handle of one fluidray instance; every call on it is collective over its communicator. */
+typedef struct fluidray_context_impl* fluidray_context;
+
+/* Communicator value meaning "no MPI": one process, MPI is never called (like MPI_COMM_SELF). */
+#define FLUIDRAY_COMM_NONE (-1)
+
+/* Result of every call; explicit values, never renumbered. */
+typedef enum fluidray_status {
+    FLUIDRAY_SUCCESS = 0,                   /* the call did what it says */
+    FLUIDRAY_ERROR_INVALID_ARGUMENT = 1,    /* a null, out-of-range or inconsistent argument */
+    FLUIDRAY_ERROR_INVALID_OPERATION = 2,   /* not possible now (render_again before any frame) */
+    FLUIDRAY_ERROR_OUT_OF_MEMORY = 3,       /* an allocation failed */
+    FLUIDRAY_ERROR_PREPROCESS = 4,          /* building the surface model failed */
+    FLUIDRAY_ERROR_RENDER = 5,              /* ray tracing failed */
+    FLUIDRAY_ERROR_IO = 6,                  /* writing an image or the stats failed */
+    FLUIDRAY_ERROR_MPI = 7,                 /* an MPI call failed or MPI is not initialised */
+    FLUIDRAY_ERROR_UNSUPPORTED = 8,         /* not available in this backend (e.g. the stub) */
+    FLUIDRAY_ERROR_UNKNOWN = 9              /* anything else; the message says what */
+} fluidray_status;
+
+/* Element type of a strided array; values match fluidray::ScalarType. */
+typedef enum fluidray_type {
+    FLUIDRAY_TYPE_FLOAT32 = 0, /* float */
+    FLUIDRAY_TYPE_FLOAT64 = 1, /* double */
+    FLUIDRAY_TYPE_INT32 = 2,   /* int32_t */
+    FLUIDRAY_TYPE_INT64 = 3    /* int64_t */
+} fluidray_type;
+
+/* Particle kind codes (the paper's four classes), as stored in the kind array. */
+typedef enum fluidray_kind {
+    FLUIDRAY_KIND_INNER = 0,       /* fluid interior */
+    FLUIDRAY_KIND_ISOLATED = 1,    /* splash / few neighbours */
+    FLUIDRAY_KIND_WALL = 2,        /* next to a wall */
+    FLUIDRAY_KIND_FREE_SURFACE = 3 /* at the free surface */
+} fluidray_kind;
+
+/* Render mode; values match fluidray::RenderMode. */
+typedef enum fluidray_mode {
+    FLUIDRAY_MODE_OPAQUE = 0,     /* first hit, headlight shading */
+    FLUIDRAY_MODE_SHADOWS = 1,    /* opaque + hard shadows */
+    FLUIDRAY_MODE_AO = 2,         /* opaque + hard shadows + ambient occlusion */
+    FLUIDRAY_MODE_TRANSPARENT = 3 /* see-through with absorption and reflection */
+} fluidray_mode;
+
+/* Transfer function for colour mapping; values match fluidray::Colormap. */
+typedef enum fluidray_colormap {
+    FLUIDRAY_COLORMAP_VIRIDIS = 0,  /* perceptually uniform, dark blue to yellow */
+    FLUIDRAY_COLORMAP_COOLWARM = 1, /* diverging blue to red */
+    FLUIDRAY_COLORMAP_GREYSCALE = 2 /* black to white */
+} fluidray_colormap;
+
+/* A strided view of solver memory, not copied unless a stage needs it; data NULL = absent. */
+typedef struct fluidray_array {
+    const void* data;   /* first element; owned by the caller, read during the call only */
+    int32_t type;       /* a fluidray_type value */
+    int32_t components; /* scalars per element (3 vectors, 1 scalars); 0 = the slot's default */
+    int64_t stride;     /* bytes from one element to the next; 0 = packed */
+} fluidray_array;
+
+/* A named per-particle attribute for colour mapping (vectors are mapped by magnitude). */
+typedef struct fluidray_attribute {
+    const char* name;     /* NUL-terminated; matched case-insensitively against color_by */
+    fluidray_array array; /* 1 to 4 components, owned + ghost elements */
+} fluidray_attribute;
+
+/* Creation settings; fill with fluidray_config_init, then change fields. Strings are copied. */
+typedef struct fluidray_config {
+    int32_t comm;         /* MPI_Comm_c2f(communicator); default FLUIDRAY_COMM_NONE (no MPI) */
+    int32_t width;        /* image width in pixels; default 1920 */
+    int32_t height;       /* image height in pixels; default 1080 */
+    int32_t mode;         /* a fluidray_mode value; default FLUIDRAY_MODE_OPAQUE */
+    int32_t threads;      /* OpenMP threads per rank; default 0 = the OpenMP default */
+    int32_t every;        /* work only on steps with step % every == 0; default 1 = every call */
+    int32_t write_images; /* 1: rank 0 writes <out_dir>/frame_%06d.png (step); default 1 */
+    int32_t write_stats;  /* 1: rank 0 appends a JSON line to <out_dir>/stats.jsonl; default 1 */
+    int32_t keep_image;   /* 1: render for fluidray_get_image even with no output; default 0 */
+    int32_t colormap;     /* a fluidray_colormap value; default FLUIDRAY_COLORMAP_VIRIDIS */
+    const char* out_dir;  /* output folder (created if missing); default NULL = write nothing */
+    const char* color_by; /* attribute name to colour map; default NULL = uniform surface colour */
+    double range_min;     /* lower end of the colour range, attribute units; default 0 */
+    double range_max;     /* upper end of the colour range, attribute units; default 1 */
+    int32_t auto_range;   /* 1: colour range from the attribute's min/max per frame; default 1 */
+    int32_t camera_auto;  /* 1: frame the fluid's bounds; 0: eye/target/up/fov; default 1 */
+    double eye[3];        /* camera position, world units; default (0, 0, 5) */
+    double target[3];     /* point looked at, world units; default (0, 0, 0) */
+    double up[3];         /* up direction; default (0, 1, 0) */
+    double fov_deg;       /* vertical field of view in degrees; default 45 */
+} fluidray_config;
+
+/* One timestep of particles as the solver holds them: owned particles first, then ghosts. */
+typedef struct fluidray_frame {
+    int64_t step;                          /* solver step number; names frame_%06d.png */
+    double time;                           /* simulation time, solver units */
+    double solver_step_s;                  /* solver wall-clock seconds per step; < 0 unknown */
+    int64_t owned_count;                   /* particles owned by this rank, >= 0 */
+    int64_t ghost_count;                   /* ghost copies stored after the owned ones, >= 0 */
+    double constant_h;                     /* h of all particles if smoothing_length is absent */
+    fluidray_array position;               /* 3 x float32/float64, required */
+    fluidray_array velocity;               /* 3 x float32/float64, optional */
+    fluidray_array smoothing_length;       /* 1 x float32/float64, optional when constant_h > 0 */
+    fluidray_array kind;                   /* 1 x int32/int64 fluidray_kind codes, optional */
+    const fluidray_attribute* attributes;  /* attribute_count named attributes, optional */
+    int64_t attribute_count;               /* number of entries in attributes, >= 0 */
+    fluidray_array neighbour_offsets;      /* CSR offsets, owned_count + 1 int32/int64, optional */
+    fluidray_array neighbour_indices;      /* CSR column indices into owned + ghosts, optional */
+} fluidray_frame;
+
+/* What a context has done so far; for tests, the stub backend and the solver's own logs. */
+typedef struct fluidray_info {
+    int64_t execute_calls;    /* successful fluidray_execute calls, skipped steps included */
+    int64_t frames_processed; /* frames that were not skipped by `every` */
+    int64_t frames_rendered;  /* frames (and render_again calls) that produced an image */
+    int64_t last_step;        /* step of the last successful execute; -1 before any */
+    double last_time;         /* time of the last successful execute */
+    int64_t last_owned;       /* owned particles of this rank in the last frame */
+    int64_t last_ghosts;      /* ghosts of this rank in the last frame */
+    int64_t last_particles;   /* particles of the last frame over all ranks */
+    int64_t thick_particles;  /* thick-boundary particles of the last model */
+    double preprocess_s;      /* seconds of the last preprocessing */
+    double render_s;          /* seconds of the last render */
+    double gather_s;          /* seconds of the last MPI gathers */
+    int32_t rank;             /* this process's rank in the context's communicator */
+    int32_t size;             /* ranks in the communicator */
+    int32_t is_stub;          /* 1 in libfluidray_stub (validates and records only) */
+    int32_t reserved;         /* 0 */
+} fluidray_info;
+
+/* Called on every error with the user pointer, status and message (valid during the call). */
+typedef void (*fluidray_error_function)(void* user_ptr, fluidray_status status,
+                                        const char* message);
+
+/* Library version "major.minor.patch" (with " (stub)" in the stub backend). */
+FLUIDRAY_API const char* fluidray_version_string(void);
+/* API version numbers of the library at run time; any pointer may be NULL. */
+FLUIDRAY_API void fluidray_api_version(int32_t* major, int32_t* minor, int32_t* patch);
+/* ABI version of the library at run time (its SONAME number); compare FLUIDRAY_ABI_VERSION. */
+FLUIDRAY_API int32_t fluidray_abi_version(void);
+/* Name of a status value ("FLUIDRAY_ERROR_INVALID_ARGUMENT"); never NULL. */
+FLUIDRAY_API const char* fluidray_status_string(fluidray_status status);
+
+/* Fills *config with the defaults documented on fluidray_config. */
+FLUIDRAY_API fluidray_status fluidray_config_init(fluidray_config* config);
+/* Fills *frame with zeros, absent arrays, packed strides and solver_step_s = -1. */
+FLUIDRAY_API fluidray_status fluidray_frame_init(fluidray_frame* frame);
+
+/* Creates a context from *config, collective over config->comm; *out is NULL on failure. */
+FLUIDRAY_API fluidray_status fluidray_context_create(const fluidray_config* config,
+                                                     fluidray_context* out);
+/* Destroys a context and all it holds (collective); the handle is invalid afterwards. */
+FLUIDRAY_API fluidray_status fluidray_context_destroy(fluidray_context ctx);
+
+/* Last error of ctx (ctx NULL: of this thread's context-less calls); "" if none; read clears. */
+FLUIDRAY_API const char* fluidray_get_last_error(fluidray_context ctx);
+/* Sets the function called with user_ptr on each error of ctx (fn NULL removes it). */
+FLUIDRAY_API fluidray_status fluidray_set_error_callback(fluidray_context ctx,
+                                                         fluidray_error_function fn,
+                                                         void* user_ptr);
+
+/* Hands one timestep over: validate, preprocess, render, write (collective). */
+FLUIDRAY_API fluidray_status fluidray_execute(fluidray_context ctx, const fluidray_frame* frame);
+/* Renders the last model again with the current camera, mode and colours (collective). */
+FLUIDRAY_API fluidray_status fluidray_render_again(fluidray_context ctx);
+/* Last image on rank 0: RGBA8, row 0 at the top, valid until the next frame; NULL elsewhere. */
+FLUIDRAY_API fluidray_status fluidray_get_image(fluidray_context ctx, const uint8_t** rgba,
+                                                int32_t* width, int32_t* height);
+/* Writes the last image to path on rank 0 (PNG, or any format its extension names). */
+FLUIDRAY_API fluidray_status fluidray_write_image(fluidray_context ctx, const char* path);
+/* Copies the context's counters and last timings into *info. */
+FLUIDRAY_API fluidray_status fluidray_get_info(fluidray_context ctx, fluidray_info* info);
+
+/* Sets an explicit pinhole camera: world units, vertical field of view in degrees. */
+FLUIDRAY_API fluidray_status fluidray_set_camera(fluidray_context ctx, const double eye[3],
+                                                 const double target[3], const double up[3],
+                                                 double fov_deg);
+/* Goes back to the automatic camera that frames the fluid's bounds. */
+FLUIDRAY_API fluidray_status fluidray_set_camera_auto(fluidray_context ctx);
+/* Sets the render mode. */
+FLUIDRAY_API fluidray_status fluidray_set_mode(fluidray_context ctx, fluidray_mode mode);
+/* Sets the image size in pixels. */
+FLUIDRAY_API fluidray_status fluidray_set_image_size(fluidray_context ctx, int32_t width,
+                                                     int32_t height);
+/* Colour maps attribute name (NULL or "" = off) over [min, max], or the data range if auto. */
+FLUIDRAY_API fluidray_status fluidray_set_color_map(fluidray_context ctx, const char* name,
+                                                    fluidray_colormap colormap, double range_min,
+                                                    double range_max, int32_t auto_range);
+/* 1: render and keep the image for fluidray_get_image even when nothing is written. */
+FLUIDRAY_API fluidray_status fluidray_set_keep_image(fluidray_context ctx, int32_t keep);
+/* Sets the output folder (NULL or "" = none) and what rank 0 writes there. */
+FLUIDRAY_API fluidray_status fluidray_set_output(fluidray_context ctx, const char* out_dir,
+                                                 int32_t write_images, int32_t write_stats);
+/* Adds static triangles (world units; vertices 3 x float, indices 3 x int per triangle); copied. */
+FLUIDRAY_API fluidray_status fluidray_add_triangles(fluidray_context ctx,
+                                                    const fluidray_array* vertices,
+                                                    int64_t vertex_count,
+                                                    const fluidray_array* indices,
+                                                    int64_t triangle_count, const float rgb[3]);
+/* Removes all static triangles. */
+FLUIDRAY_API fluidray_status fluidray_clear_triangles(fluidray_context ctx);
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* FLUIDRAY_H */
