@@ -4,7 +4,10 @@
 #include "fluidray/model.hpp"
 #include "fluidray/preprocess.hpp"
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstdint>
+#include <limits>
+#include <string>
 #include <vector>
 
 namespace fluidray::detail {
@@ -48,8 +51,13 @@ struct ScalingCurve {
     ScalingFit fit = ScalingFit::Lattice;
     std::vector<double> coeffs; // in powers of h / h_avg
     double h_avg = 1.0;
+    // The polynomial is only trusted over the sampled range of t = h / h_avg: outside it the
+    // value at the nearest end is used (defaults: no clamping).
+    double t_lo = -std::numeric_limits<double>::infinity();
+    double t_hi = std::numeric_limits<double>::infinity();
+    std::string note; // why a fallback was taken ("" when the fit was used as is)
     double operator()(double h) const {
-        const double t = h / h_avg;
+        const double t = std::min(std::max(h / h_avg, t_lo), t_hi);
         double r = 0.0;
         for (std::size_t k = coeffs.size(); k-- > 0;) r = r * t + coeffs[k];
         return r;
@@ -57,6 +65,15 @@ struct ScalingCurve {
 };
 
 // --- Stages written in kernels.cpp / scaling.cpp / density.cpp ---
+
+// Kernels (eq. 6) use the cached neighbours within kernel_radius * h_i, and the weight of
+// eq. 5 with r_s = kernel_radius * h_i too, so weights fall continuously to 0 at the cut-off
+// (paper: "only consider neighbors within the search radius r_s = h_i"). Units of h_i.
+constexpr double kernel_radius = 1.0;
+
+// k_s = det(C)^(-1/3) of a full simple-cubic neighbourhood at spacing 0.4 h (the paper's
+// ideal spacing) within kernel_radius * h, C in units of h: the ScalingFit::Lattice value.
+double lattice_scaling();
 
 // Samples up to config.scaling_samples inner particles (seeded), computes k_s = det(C)^(-1/3)
 // of each from `inner_neighbours` (callback-free: CSR over the sampled particles, built by the

@@ -1,0 +1,169 @@
+// Anisotropic kernels (eq. 6–10): lattice interior and faces, isolated kernels, the eigen
+// solver on degenerate covariances.
+#include "kernels_fixture.hpp"
+#include "preprocess/eigen.hpp"
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <random>
+
+using namespace fluidray;
+using namespace fluidray::test;
+
+namespace {
+
+// Index of the lattice point (x, y, z) in lattice_block order.
+std::size_t at(int x, int y, int z, int n) { return (static_cast<std::size_t>(z) * n + y) * n + x; }
+
+Eigen::Matrix3d random_rotation(std::mt19937_64& rng) {
+    std::normal_distribution<double> N;
+    Eigen::Matrix3d A;
+    for (int k = 0; k < 9; ++k) A(k) = N(rng);
+    Eigen::HouseholderQR<Eigen::Matrix3d> qr(A);
+    Eigen::Matrix3d Q = qr.householderQ();
+    if (Q.determinant() < 0) Q.col(0) = -Q.col(0);
+    return Q;
+}
+
+} // namespace
+
+TEST_CASE("lattice k_s is a fixed number", "[preprocess][kernels]") {
+    // Simple cubic at 0.4 h within h, weight 1 - (d/h)^3, C in units of h (documented in
+    // docs/ALGORITHM.md).
+    const double ks = detail::lattice_scaling();
+    INFO("lattice ks = " << ks);
+    REQUIRE(ks == Approx(6.45909).epsilon(1e-5));
+}
+
+TEST_CASE("lattice block: interior kernels are I/h, top-face kernels flatten", "[preprocess][kernels]") {
+    const PreprocessConfig cfg;
+    for (double h : {1e-6, 0.01, 1.0, 1e3}) {
+        INFO("h = " << h);
+        const int n = 12;
+        auto ws = make_workspace(lattice_block(n, n, n, 0.4 * h), std::vector<double>(n * n * n, h), cfg);
+        detail::compute_kernels(ws, constant_scaling(detail::lattice_scaling(), h), cfg);
+        // Interior: a full neighbourhood within h (depth >= 3 spacings = 1.2 h).
+        for (int z = 3; z < n - 3; ++z)
+            for (int y = 3; y < n - 3; ++y)
+                for (int x = 3; x < n - 3; ++x) {
+                    const auto i = at(x, y, z, n);
+                    REQUIRE(ws.degenerate[i] == 0);
+                    const Eigen::Vector3d a = semi_axes(ws.G[i]) / h;
+                    REQUIRE(a.maxCoeff() == Approx(1.0).epsilon(0.05));
+                    REQUIRE(a.minCoeff() == Approx(1.0).epsilon(0.05));
+                    REQUIRE(a.minCoeff() == Approx(1.0).epsilon(1e-9)); // exact in fact
+                }
+        // Middle of the top face: shortest axis along the normal e_z, ratio <= k_r.
+        const auto i = at(n / 2, n / 2, n - 1, n);
+        REQUIRE(ws.degenerate[i] == 0);
+        Eigen::Matrix3d dirs;
+        const Eigen::Vector3d a = semi_axes(ws.G[i], &dirs);
+        INFO("top-face semi-axes / h: " << (a / h).transpose());
+        REQUIRE(std::abs(dirs.col(2).dot(Eigen::Vector3d::UnitZ())) > 0.999);
+        REQUIRE(a(0) / a(2) <= cfg.k_r * (1 + 1e-9));
+        REQUIRE(a(0) / a(2) > 1.2);
+        // Edge and corner particles too: bounded anisotropy, positive definite.
+        for (std::size_t j = 0; j < ws.n_thick; ++j) {
+            REQUIRE(positive_definite(ws.G[j]));
+            const Eigen::Vector3d b = semi_axes(ws.G[j]);
+            REQUIRE(b(0) / b(2) <= cfg.k_r * (1 + 1e-9));
+        }
+    }
+}
+
+TEST_CASE("isolated kernel: semi-axes k_n h m_a along v and k_n h m_b across", "[preprocess][kernels]") {
+    const PreprocessConfig cfg;
+    const uint64_t seed = 7;
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> U(-1, 1);
+    for (int trial = 0; trial < 200; ++trial) {
+        INFO("seed " << seed << " trial " << trial);
+        const double h = std::pow(10.0, 3.0 * U(rng));
+        Eigen::Vector3d v(U(rng), U(rng), U(rng));
+        v *= h * 80.0 * std::abs(U(rng)) / v.norm(); // |v|/h in [0, 80): some beyond v_max
+        const double vn = std::min(v.norm() / h, cfg.v_max);
+        const double ma = 1 + cfg.stretch * vn / cfg.v_max, mb = 1 / std::sqrt(ma);
+        const Eigen::Matrix3d G = detail::isolated_kernel(v, h, cfg);
+        REQUIRE(positive_definite(G));
+        const Eigen::Matrix3d Gi = G.inverse();
+        const Eigen::Vector3d d = v.normalized();
+        // G^-1 maps the unit sphere onto the ellipsoid: along v it stretches by k_n h m_a.
+        REQUIRE((Gi * d - cfg.k_n * h * ma * d).norm() <= 1e-6 * cfg.k_n * h * ma);
+        Eigen::Vector3d t = d.cross(Eigen::Vector3d(U(rng), U(rng), U(rng))).normalized();
+        REQUIRE((Gi * t - cfg.k_n * h * mb * t).norm() <= 1e-6 * cfg.k_n * h * mb);
+    }
+    SECTION("v = 0 gives a sphere of radius k_n h") {
+        const Eigen::Matrix3d G = detail::isolated_kernel(Eigen::Vector3d::Zero(), 2.0, cfg);
+        REQUIRE((G - Eigen::Matrix3d::Identity() / (cfg.k_n * 2.0)).norm() < 1e-12);
+    }
+    SECTION("non-finite or huge v stays finite") {
+        const double inf = std::numeric_limits<double>::infinity();
+        REQUIRE(positive_definite(detail::isolated_kernel(Eigen::Vector3d(inf, 0, 0), 1.0, cfg)));
+        REQUIRE(positive_definite(detail::isolated_kernel(Eigen::Vector3d(NAN, 1, 0), 1.0, cfg)));
+        const Eigen::Matrix3d G = detail::isolated_kernel(Eigen::Vector3d(1e300, 1e300, 0), 1.0, cfg);
+        REQUIRE(positive_definite(G));
+        // Clamped at v_max: m_a = 1 + d.
+        REQUIRE(semi_axes(G)(0) == Approx(cfg.k_n * (1 + cfg.stretch)).epsilon(1e-9));
+    }
+    SECTION("compute_kernels uses it for N_i < 20") {
+        auto ws = make_workspace({Eigen::Vector3d(1, 2, 3)}, {0.5}, cfg, {Eigen::Vector3d(0, 10, 0)});
+        REQUIRE(ws.isolated(0));
+        detail::compute_kernels(ws, constant_scaling(1.0), cfg);
+        REQUIRE(ws.degenerate[0] == 0);
+        REQUIRE((ws.G[0] - detail::isolated_kernel(ws.v[0], 0.5, cfg)).norm() == 0.0);
+    }
+}
+
+TEST_CASE("symmetric_eigen: sorted, orthonormal, accurate on degenerate input", "[preprocess][kernels]") {
+    const uint64_t seed = 11;
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> U(0, 1);
+    const std::vector<Eigen::Vector3d> spectra = {
+        {1, 0.5, 0.25}, {1, 0, 0}, {1, 1, 0}, {1, 1, 1}, {1, 1 - 1e-9, 1 - 2e-9},
+        {1, 1e-10, 0}, {0, 0, 0}, {1e-20, 1e-21, 0}, {1e12, 1, 1e-3}};
+    for (auto solver : {EigenSolver::Iterative, EigenSolver::Direct})
+        for (const auto& sp : spectra)
+            for (int trial = 0; trial < 20; ++trial) {
+                INFO("seed " << seed << " solver " << int(solver) << " spectrum " << sp.transpose()
+                             << " trial " << trial);
+                const Eigen::Matrix3d Q = random_rotation(rng);
+                const Eigen::Matrix3d C = Q * sp.asDiagonal() * Q.transpose();
+                Eigen::Vector3d s;
+                Eigen::Matrix3d R;
+                REQUIRE(detail::symmetric_eigen(C, solver, s, R));
+                REQUIRE(s(0) >= s(1));
+                REQUIRE(s(1) >= s(2));
+                REQUIRE(s(2) >= 0.0);
+                REQUIRE((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-9);
+                REQUIRE(R.determinant() == Approx(1.0));
+                const double scale = std::max(C.norm(), 1e-300);
+                REQUIRE((C * R - R * s.asDiagonal()).norm() / scale < 1e-6);
+            }
+    Eigen::Vector3d s;
+    Eigen::Matrix3d R;
+    Eigen::Matrix3d bad = Eigen::Matrix3d::Identity();
+    bad(1, 2) = bad(2, 1) = NAN;
+    REQUIRE_FALSE(detail::symmetric_eigen(bad, EigenSolver::Direct, s, R));
+    REQUIRE(s.isZero());
+    REQUIRE(R.isIdentity());
+}
+
+TEST_CASE("compute_kernels rejects bad workspaces with a clear error", "[preprocess][kernels]") {
+    const PreprocessConfig cfg;
+    auto ws = make_workspace(lattice_block(3, 3, 3, 0.4), std::vector<double>(27, 1.0), cfg);
+    SECTION("h <= 0") {
+        ws.h[4] = 0.0;
+        REQUIRE_THROWS_WITH(detail::compute_kernels(ws, constant_scaling(1.0), cfg),
+                            Catch::Contains("h[4]"));
+    }
+    SECTION("neighbour index out of range") {
+        ws.kind.assign(27, static_cast<int32_t>(Kind::FreeSurface));
+        ws.nb_index[0] = 1000;
+        REQUIRE_THROWS_WITH(detail::compute_kernels(ws, constant_scaling(1.0), cfg),
+                            Catch::Contains("nb_index"));
+    }
+    SECTION("ks not positive") {
+        ws.kind.assign(27, static_cast<int32_t>(Kind::FreeSurface));
+        REQUIRE_THROWS_WITH(detail::compute_kernels(ws, constant_scaling(-1.0), cfg),
+                            Catch::Contains("ks(h)"));
+    }
+}
