@@ -40,6 +40,11 @@ struct PreprocessConfig {
     int threads = 0;              // OpenMP threads, 0 = default
     std::string attribute;        // attribute to carry for colour mapping ("" = none)
     bool use_solver_neighbours = true; // use frame.neighbour_* when present
+    // Distributed runs: every rank must use the same h_avg and origin so that the per-rank
+    // models combine into the single-rank one. Defaults compute them from the frame.
+    double h_avg = 0.0;        // length units; 0 = mean h of the frame's owned particles
+    bool fixed_origin = false; // false = origin at the centre of the owned particles' bounds
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero(); // world coordinates, when fixed_origin
 };
 
 // Runs every stage of §4.2 on the owned particles of `frame` (ghosts are used as

@@ -2,7 +2,9 @@
 // structure"): cell size h_avg, built concurrently on libcuckoo; radii larger than a cell are
 // exact because a query visits every cell its ball overlaps.
 #pragma once
+#include "fluidray/frame.hpp"
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -15,59 +17,183 @@ class HashGrid {
     // Grid over `points` (kept by reference: they must outlive the grid) with the given
     // cell size (> 0). Built in parallel with OpenMP threads.
     HashGrid(const std::vector<Eigen::Vector3d>& points, double cell);
+    // Grid over the first `count` points only (e.g. the thick boundary after regrouping).
+    HashGrid(const std::vector<Eigen::Vector3d>& points, double cell, std::size_t count);
 
     // Calls f(j, distance_squared) for every point j with |p_j - q| <= r (inclusive),
-    // q itself included if it is one of the points. Order is deterministic.
+    // q itself included if it is one of the points. Order is deterministic: cells in
+    // (z, y, x) order, ascending point index within a cell.
     template <class F> void for_each_within(const Eigen::Vector3d& q, double r, F&& f) const;
 
     // Indices of the points within r of q (inclusive), ascending.
     std::vector<uint32_t> within(const Eigen::Vector3d& q, double r) const;
 
-    std::size_t size() const { return points_ ? points_->size() : 0; }
+    std::size_t size() const { return order_.size(); }
     double cell() const { return cell_; }
+    std::size_t cells() const { return cell_begin_.empty() ? 0 : cell_begin_.size() - 1; }
 
   private:
-    // Cell range [begin, end) into order_ for cell (cx, cy, cz); empty when absent.
+    void build(const std::vector<Eigen::Vector3d>& points, std::size_t count, double cell);
+    // Cell range [begin, end) into order_ for cell (cx, cy, cz); false when absent.
     bool cell_range(int64_t cx, int64_t cy, int64_t cz, uint32_t& begin, uint32_t& end) const;
+    static uint64_t hash(int64_t cx, int64_t cy, int64_t cz) {
+        uint64_t h = static_cast<uint64_t>(cx) * 0x9E3779B97F4A7C15ull;
+        h ^= static_cast<uint64_t>(cy) * 0xC2B2AE3D27D4EB4Full + (h >> 29);
+        h ^= static_cast<uint64_t>(cz) * 0x165667B19E3779F9ull + (h >> 32);
+        return h ^ (h >> 31);
+    }
+    template <class F> void scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2,
+                                 F& f) const;
 
-    const std::vector<Eigen::Vector3d>* points_ = nullptr;
     double cell_ = 1.0;
+    double inv_cell_ = 1.0;
+    // Rounding allowance for the cell pruning: points are binned by floor(p / cell) and the
+    // pruning compares against cell * c, which may differ by a few ulps of the coordinates.
+    double slack_ = 0.0;
     // Compact form built from the concurrent cuckoo map: an open-addressing table of cells
-    // into CSR ranges of point indices, so that queries touch no locks.
+    // into CSR ranges of point indices, so that queries touch no locks. Cells are stored in
+    // (z, y, x) order, so the cells of one row of a query are one contiguous range.
     struct Slot {
         int64_t cx, cy, cz;
-        uint32_t begin, end;
+        uint32_t begin, end; // begin == end == 0 marks an empty slot (cells are never empty)
     };
     std::vector<Slot> table_;
     uint64_t mask_ = 0;
-    std::vector<uint32_t> order_;
+    std::vector<uint32_t> cell_begin_;     // CSR over cells in (z, y, x) order
+    std::vector<uint32_t> order_;          // point indices, cell by cell, ascending in a cell
+    std::vector<Eigen::Vector3d> sorted_;  // points in order_ order: queries stream memory
+    int64_t lo_[3] = {0, 0, 0}, hi_[3] = {-1, -1, -1}; // occupied cell bounds
 
     friend struct GridTestAccess;
 };
 
 template <class F>
+inline void HashGrid::scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2,
+                           F& f) const {
+    const Eigen::Vector3d* P = sorted_.data();
+    for (uint32_t k = b; k < e; ++k) {
+        const double dx = P[k].x() - q.x(), dy = P[k].y() - q.y(), dz = P[k].z() - q.z();
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 <= r2) f(order_[k], d2);
+    }
+}
+
+template <class F>
 void HashGrid::for_each_within(const Eigen::Vector3d& q, double r, F&& f) const {
-    if (!points_ || points_->empty()) return;
-    const double inv = 1.0 / cell_;
-    const int64_t x0 = static_cast<int64_t>(std::floor((q.x() - r) * inv));
-    const int64_t x1 = static_cast<int64_t>(std::floor((q.x() + r) * inv));
-    const int64_t y0 = static_cast<int64_t>(std::floor((q.y() - r) * inv));
-    const int64_t y1 = static_cast<int64_t>(std::floor((q.y() + r) * inv));
-    const int64_t z0 = static_cast<int64_t>(std::floor((q.z() - r) * inv));
-    const int64_t z1 = static_cast<int64_t>(std::floor((q.z() + r) * inv));
+    if (order_.empty() || !(r >= 0.0)) return;
     const double r2 = r * r;
-    const auto& P = *points_;
-    for (int64_t cz = z0; cz <= z1; ++cz)
-        for (int64_t cy = y0; cy <= y1; ++cy)
-            for (int64_t cx = x0; cx <= x1; ++cx) {
+    // Cell range of the ball, clamped to the occupied cells so that huge radii stay bounded.
+    auto lo_cell = [&](int a) {
+        const double c = std::floor((q[a] - r - slack_) * inv_cell_);
+        return c <= static_cast<double>(lo_[a]) ? lo_[a] : static_cast<int64_t>(c);
+    };
+    auto hi_cell = [&](int a) {
+        const double c = std::floor((q[a] + r + slack_) * inv_cell_);
+        return c >= static_cast<double>(hi_[a]) ? hi_[a] : static_cast<int64_t>(c);
+    };
+    const int64_t x0 = lo_cell(0), x1 = hi_cell(0), y0 = lo_cell(1), y1 = hi_cell(1),
+                  z0 = lo_cell(2), z1 = hi_cell(2);
+    if (x0 > x1 || y0 > y1 || z0 > z1) return;
+    // A ball wider than the occupied cells: scanning everything in CSR order is cheaper and
+    // visits points in the same order as the cell walk.
+    const double box = static_cast<double>(x1 - x0 + 1) * static_cast<double>(y1 - y0 + 1) *
+                       static_cast<double>(z1 - z0 + 1);
+    if (box > static_cast<double>(cells())) {
+        scan(0, static_cast<uint32_t>(order_.size()), q, r2, f);
+        return;
+    }
+    for (int64_t cz = z0; cz <= z1; ++cz) {
+        // Distance from q to the slab of this z row; skips rows the ball does not reach.
+        const double zl = static_cast<double>(cz) * cell_ - slack_, zh = zl + cell_ + 2 * slack_;
+        const double dz = q.z() < zl ? zl - q.z() : (q.z() > zh ? q.z() - zh : 0.0);
+        if (dz * dz > r2) continue;
+        for (int64_t cy = y0; cy <= y1; ++cy) {
+            const double yl = static_cast<double>(cy) * cell_ - slack_,
+                         yh = yl + cell_ + 2 * slack_;
+            const double dy = q.y() < yl ? yl - q.y() : (q.y() > yh ? q.y() - yh : 0.0);
+            const double rest = r2 - dz * dz - dy * dy;
+            if (rest < 0.0) continue;
+            // Narrow the x range to the chord of the ball in this row.
+            const double rx = std::sqrt(rest) + slack_;
+            int64_t a0 = static_cast<int64_t>(std::floor((q.x() - rx) * inv_cell_));
+            int64_t a1 = static_cast<int64_t>(std::floor((q.x() + rx) * inv_cell_));
+            a0 = std::max(a0, x0);
+            a1 = std::min(a1, x1);
+            // Cells of one row are contiguous in CSR order: merge them into one scan.
+            uint32_t rb = 0, re = 0;
+            bool any = false;
+            for (int64_t cx = a0; cx <= a1; ++cx) {
                 uint32_t b, e;
                 if (!cell_range(cx, cy, cz, b, e)) continue;
-                for (uint32_t k = b; k < e; ++k) {
-                    const uint32_t j = order_[k];
-                    const double d2 = (P[j] - q).squaredNorm();
-                    if (d2 <= r2) f(j, d2);
-                }
+                if (!any) rb = b;
+                re = e;
+                any = true;
             }
+            if (any) scan(rb, re, q, r2, f);
+        }
+    }
 }
+
+inline bool HashGrid::cell_range(int64_t cx, int64_t cy, int64_t cz, uint32_t& begin,
+                                 uint32_t& end) const {
+    uint64_t s = hash(cx, cy, cz) & mask_;
+    for (;;) {
+        const Slot& slot = table_[s];
+        if (slot.end == 0) return false;
+        if (slot.cx == cx && slot.cy == cy && slot.cz == cz) {
+            begin = slot.begin;
+            end = slot.end;
+            return true;
+        }
+        s = (s + 1) & mask_;
+    }
+}
+
+// All-particle neighbourhoods of the workspace's particles: the solver's CSR rows (filtered by
+// distance) for particles that have one, hash grid queries for the others. Particle i of the
+// workspace is frame particle source[i]; to_ws maps frame indices back.
+class NeighbourSearch {
+  public:
+    NeighbourSearch(const std::vector<Eigen::Vector3d>& x, const HashGrid* grid)
+        : x_(x), grid_(grid) {}
+    // Use the frame's rows for frame particles [0, rows).
+    void use_rows(const ArrayView& offsets, const ArrayView& indices, std::size_t rows,
+                  const uint32_t* source, const uint32_t* to_ws) {
+        off_ = offsets, idx_ = indices, rows_ = rows, source_ = source, to_ws_ = to_ws;
+    }
+    void set_grid(const HashGrid* grid) { grid_ = grid; }
+    bool has_row(uint32_t i) const { return rows_ > 0 && frame_index(i) < rows_; }
+
+    // Calls f(j, d2) for every particle j with |x_j - x_i| <= r, i itself included once.
+    template <class F> void for_each_within(uint32_t i, double r, F&& f) const {
+        if (!has_row(i)) {
+            grid_->for_each_within(x_[i], r, f);
+            return;
+        }
+        const Eigen::Vector3d& q = x_[i];
+        const double r2 = r * r;
+        f(i, 0.0);
+        const std::size_t fi = frame_index(i);
+        const auto b = off_.get_int(fi), e = off_.get_int(fi + 1);
+        for (auto k = b; k < e; ++k) {
+            const auto jf = static_cast<std::size_t>(idx_.get_int(static_cast<std::size_t>(k)));
+            const uint32_t j = to_ws_ ? to_ws_[jf] : static_cast<uint32_t>(jf);
+            if (j == i) continue;
+            const Eigen::Vector3d& p = x_[j];
+            const double dx = p.x() - q.x(), dy = p.y() - q.y(), dz = p.z() - q.z();
+            const double d2 = dx * dx + dy * dy + dz * dz;
+            if (d2 <= r2) f(j, d2);
+        }
+    }
+
+  private:
+    std::size_t frame_index(uint32_t i) const { return source_ ? source_[i] : i; }
+    const std::vector<Eigen::Vector3d>& x_;
+    const HashGrid* grid_ = nullptr;
+    ArrayView off_, idx_;
+    std::size_t rows_ = 0;
+    const uint32_t* source_ = nullptr;
+    const uint32_t* to_ws_ = nullptr;
+};
 
 } // namespace fluidray::detail

@@ -1,0 +1,80 @@
+// Preprocessing benchmark: the paper's Dam Break size (586 000 particles, ~49 % thick) through
+// preprocess(), a warm-up then the best of several runs, per-stage seconds as JSON.
+#include "fluidray/generate.hpp"
+#include "fluidray/preprocess.hpp"
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <omp.h>
+
+int main(int argc, char** argv) {
+    CLI::App app{"bench_preprocess: preprocess() on a generated dam break"};
+    std::size_t particles = 586000;
+    int runs = 3, threads = 0;
+    uint64_t seed = 1;
+    bool no_kinds = false;
+    double h_variation = 0.0;
+    std::string out =
+        (std::filesystem::path(__FILE__).parent_path() / "results" / "preprocess.json").string();
+    app.add_option("--particles", particles, "approximate particle count");
+    app.add_option("--runs", runs, "timed runs after the warm-up (best is reported)");
+    app.add_option("--threads", threads, "OpenMP threads (0 = default)");
+    app.add_option("--seed", seed, "generator seed");
+    app.add_flag("--no-kinds", no_kinds, "omit kinds: classify from the neighbourhood");
+    app.add_option("--h-variation", h_variation, "relative variation of h");
+    app.add_option("--out", out, "JSON output file ('' = none)");
+    CLI11_PARSE(app, argc, argv);
+
+    fluidray::DamBreakOptions opt;
+    opt.kinds = !no_kinds;
+    opt.h_variation = h_variation;
+    const fluidray::ParticleData data = fluidray::generate_dam_break(particles, seed, opt);
+    const fluidray::ParticleFrame frame = data.frame();
+    fluidray::PreprocessConfig config;
+    config.threads = threads;
+
+    fluidray::SurfaceModel best;
+    double best_s = 1e300;
+    std::vector<double> totals;
+    for (int r = 0; r <= runs; ++r) {
+        fluidray::SurfaceModel m = fluidray::preprocess(frame, config);
+        if (r == 0) continue; // warm-up: page faults, allocator, thread pool
+        totals.push_back(m.stats.total_s);
+        if (m.stats.total_s < best_s) {
+            best_s = m.stats.total_s;
+            best = std::move(m);
+        }
+    }
+    if (runs <= 0) best = fluidray::preprocess(frame, config);
+
+    const auto& st = best.stats;
+    nlohmann::json j;
+    j["benchmark"] = "preprocess";
+    j["scene"] = opt.kinds ? "dam_break" : "dam_break_no_kinds";
+    j["particles"] = st.particles;
+    j["thick_particles"] = st.thick_particles;
+    j["inner_particles"] = st.inner_particles;
+    j["boundary_particles"] = st.boundary_particles;
+    j["isolated_particles"] = st.isolated_particles;
+    j["components"] = st.components;
+    j["degenerate_kernels"] = st.degenerate_kernels;
+    j["thick_fraction"] = st.particles ? double(st.thick_particles) / double(st.particles) : 0.0;
+    j["threads"] = threads > 0 ? threads : omp_get_max_threads();
+    j["scaling_fit"] = fluidray::scaling_fit_name(st.scaling_fit);
+    j["total_s"] = st.total_s;
+    j["runs_total_s"] = totals;
+    nlohmann::json stages = nlohmann::json::object();
+    for (const auto& s : st.stage_s) stages[s.name] = s.seconds;
+    j["preprocess_s"] = stages;
+    j["target_s"] = 2.0;
+    const std::string text = j.dump(2);
+    std::cout << text << std::endl;
+    if (!out.empty()) {
+        std::filesystem::create_directories(std::filesystem::path(out).parent_path());
+        std::ofstream f(out);
+        f << text << "\n";
+    }
+    return 0;
+}

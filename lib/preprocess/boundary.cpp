@@ -1,0 +1,68 @@
+// Boundary classification and thick-boundary marking in a single neighbourhood pass.
+#include "preprocess/boundary.hpp"
+#include <algorithm>
+#include <cmath>
+
+namespace fluidray::detail {
+
+BoundaryCounts classify_boundary(Workspace& ws, const NeighbourSearch& search,
+                                 bool kinds_from_solver, const PreprocessConfig& config,
+                                 std::vector<uint8_t>& thick) {
+    const std::size_t n = ws.size();
+    ws.neighbours_h.assign(n, 0);
+    thick.assign(n, 0);
+    const double rq = std::max(1.0, config.r_boundary);
+    const double rb = config.r_boundary;
+    const auto iso_n = static_cast<uint32_t>(std::max(0, config.isolated_neighbours));
+    const auto inner = static_cast<int32_t>(Kind::Inner);
+    const auto isolated = static_cast<int32_t>(Kind::Isolated);
+    const auto free_surface = static_cast<int32_t>(Kind::FreeSurface);
+    uint8_t* flag = thick.data();
+
+#pragma omp parallel
+    {
+        // Particles within r_b h_i, kept until we know whether i is a boundary particle.
+        std::vector<uint32_t> near;
+        near.reserve(128);
+#pragma omp for schedule(dynamic, 256)
+        for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
+            const auto i = static_cast<uint32_t>(ii);
+            const double hi = ws.h[i];
+            const double h2 = hi * hi, rb2 = (rb * hi) * (rb * hi);
+            const Eigen::Vector3d xi = ws.x[i];
+            uint32_t count = 0;
+            Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+            near.clear();
+            search.for_each_within(i, rq * hi, [&](uint32_t j, double d2) {
+                if (d2 <= rb2) near.push_back(j);
+                if (j == i || d2 > h2) return;
+                ++count;
+                sum += ws.x[j] - xi;
+            });
+            ws.neighbours_h[i] = count;
+            int32_t k = ws.kind[i];
+            if (count < iso_n) {
+                k = isolated;
+            } else if (!kinds_from_solver && count == 0) {
+                k = free_surface;
+            } else if (!kinds_from_solver) {
+                // Centre-of-mass rule: offset of the neighbours' mean from x_i, units of h_i.
+                const double offset = (sum / static_cast<double>(count)).norm();
+                k = offset > config.com_offset * hi ? free_surface : inner;
+            }
+            ws.kind[i] = k;
+            if (is_boundary_kind(k))
+                for (uint32_t j : near) __atomic_store_n(&flag[j], uint8_t(1), __ATOMIC_RELAXED);
+        }
+    }
+
+    BoundaryCounts c;
+    for (std::size_t i = 0; i < n; ++i) {
+        c.boundary += is_boundary_kind(ws.kind[i]);
+        c.isolated += ws.kind[i] == isolated;
+        c.thick += thick[i];
+    }
+    return c;
+}
+
+} // namespace fluidray::detail
