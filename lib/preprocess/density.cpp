@@ -76,9 +76,9 @@ void compute_density_and_model(Workspace& ws, const PreprocessConfig& config, Su
     // the exact ellipsoid test.
     ws.rho.assign(n, 0.0);
     if (n > 0) {
-        const std::vector<Eigen::Vector3d> pts(ws.xs.begin(), ws.xs.begin() + static_cast<std::ptrdiff_t>(n));
+        const std::vector<Eigen::Vector3d>& pts = ws.xs;
         // Cells of half the query radius: ~16 R^3 of candidates per query instead of 27 R^3.
-        const HashGrid grid(pts, 0.5 * radius);
+        const HashGrid grid(pts, 0.5 * radius, n);
 #pragma omp parallel for schedule(dynamic, 256)
         for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
             const std::size_t i = static_cast<std::size_t>(ii);
