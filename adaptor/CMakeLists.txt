@@ -5,29 +5,34 @@ endif()
 configure_file(${PROJECT_SOURCE_DIR}/include/fluidray/fluidray_version.h.in
                ${PROJECT_BINARY_DIR}/include/fluidray/fluidray_version.h @ONLY)
 
-file(GLOB _adaptor_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(FILTER _adaptor_srcs EXCLUDE REGEX "stub\\.cpp$")
-add_library(fluidray SHARED ${_adaptor_srcs})
-add_library(fluidray::fluidray ALIAS fluidray)
-target_include_directories(fluidray PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
-target_link_libraries(fluidray PRIVATE fluidray_cxx MPI::MPI_C)
-set_target_properties(fluidray PROPERTIES
-  C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
-  VERSION ${PROJECT_VERSION} SOVERSION ${FLUIDRAY_ABI_VERSION})
-target_link_options(fluidray PRIVATE
-  -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/export.map -Wl,--exclude-libs,ALL)
+# Entry points, argument checks and settings, shared by both libraries.
+set(_abi_common fluidray.cpp settings.cpp views.cpp)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/stub.cpp)
-  add_library(fluidray_stub SHARED stub.cpp)
-  target_include_directories(fluidray_stub PUBLIC
-    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
-    $<INSTALL_INTERFACE:include>)
-  set_target_properties(fluidray_stub PROPERTIES
+function(fluidray_abi_library name)
+  target_include_directories(${name}
+    PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+           $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+           $<INSTALL_INTERFACE:include>
+    PRIVATE ${PROJECT_SOURCE_DIR}/lib ${CMAKE_CURRENT_SOURCE_DIR})
+  set_target_properties(${name} PROPERTIES
     C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
-    VERSION ${PROJECT_VERSION} SOVERSION ${FLUIDRAY_ABI_VERSION})
-  target_link_options(fluidray_stub PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/export.map)
+    VERSION ${PROJECT_VERSION} SOVERSION ${FLUIDRAY_ABI_VERSION}
+    LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/export.map)
+  # Static stage libraries and their dependencies stay inside; only fluidray_* is exported.
+  target_link_options(${name} PRIVATE
+    -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/export.map -Wl,--exclude-libs,ALL
+    -Wl,--no-undefined)
+endfunction()
+
+# The in-situ pipeline needs the parallel stage (lib/parallel) for its MPI distribution.
+if(TARGET fluidray_parallel)
+  add_library(fluidray SHARED ${_abi_common} insitu.cpp stats_line.cpp)
+  add_library(fluidray::fluidray ALIAS fluidray)
+  fluidray_abi_library(fluidray)
+  target_link_libraries(fluidray PRIVATE fluidray_cxx MPI::MPI_C nlohmann_json::nlohmann_json)
 endif()
+
+# Checks and records calls only: links neither Embree nor ZeroMQ.
+add_library(fluidray_stub SHARED ${_abi_common} stub.cpp)
+fluidray_abi_library(fluidray_stub)
+target_link_libraries(fluidray_stub PRIVATE fluidray_core MPI::MPI_C)

@@ -1,0 +1,388 @@
+// The extern "C" entry points of fluidray.h, shared by libfluidray and libfluidray_stub: handle
+// checks, argument checks and exception barriers; the work is done by the Backend.
+#include "backend.hpp"
+#include "fluidray/error.hpp"
+#include "fluidray/fluidray.h"
+#include "settings.hpp"
+#include "views.hpp"
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <new>
+#include <string>
+#include <unordered_set>
+
+// The object behind a fluidray_context handle.
+struct fluidray_context_impl {
+    std::recursive_mutex mutex; // one call at a time per context; the callback may call back in
+    fluidray::detail::Settings settings;
+    std::unique_ptr<fluidray::detail::Backend> backend;
+    fluidray_error_function error_fn = nullptr;
+    void* error_user = nullptr;
+    std::string last_error; // kept until read
+    std::string read_error; // what fluidray_get_last_error returned last; owns the pointer
+};
+
+namespace fluidray::detail {
+
+fluidray_status current_exception_status(std::string& message) noexcept {
+    try {
+        try {
+            throw;
+        } catch (const ApiError& e) {
+            message = e.what();
+            const std::string prefix = std::string(stage_name(Stage::Adaptor)) + ": ";
+            if (message.compare(0, prefix.size(), prefix) == 0) message.erase(0, prefix.size());
+            return e.status();
+        } catch (const Error& e) {
+            message = e.what();
+            switch (e.stage()) {
+            case Stage::Adaptor: {
+                const std::string prefix = std::string(stage_name(Stage::Adaptor)) + ": ";
+                if (message.compare(0, prefix.size(), prefix) == 0) message.erase(0, prefix.size());
+                return FLUIDRAY_ERROR_INVALID_ARGUMENT;
+            }
+            case Stage::Input: {
+                const std::string prefix = std::string(stage_name(Stage::Input)) + ": ";
+                if (message.compare(0, prefix.size(), prefix) == 0) message.erase(0, prefix.size());
+                return FLUIDRAY_ERROR_INVALID_ARGUMENT;
+            }
+            case Stage::Render: return FLUIDRAY_ERROR_RENDER;
+            case Stage::IO: return FLUIDRAY_ERROR_IO;
+            case Stage::Parallel: return FLUIDRAY_ERROR_MPI;
+            default: return FLUIDRAY_ERROR_PREPROCESS;
+            }
+        } catch (const std::bad_alloc&) {
+            message = "out of memory";
+            return FLUIDRAY_ERROR_OUT_OF_MEMORY;
+        } catch (const std::exception& e) {
+            message = std::string("internal error: ") + e.what();
+            return FLUIDRAY_ERROR_UNKNOWN;
+        } catch (...) {
+            message = "internal error: unknown exception";
+            return FLUIDRAY_ERROR_UNKNOWN;
+        }
+    } catch (...) {
+        // Building the message itself failed (out of memory).
+        return FLUIDRAY_ERROR_OUT_OF_MEMORY;
+    }
+}
+
+} // namespace fluidray::detail
+
+namespace {
+
+using fluidray::detail::ApiError;
+
+// Live handles, so that NULL, destroyed and garbage handles are rejected with a message.
+std::mutex registry_mutex;
+std::unordered_set<const fluidray_context_impl*>& registry() {
+    static std::unordered_set<const fluidray_context_impl*> live;
+    return live;
+}
+bool is_live(const fluidray_context_impl* ctx) {
+    std::lock_guard<std::mutex> lock(registry_mutex);
+    return registry().count(ctx) != 0;
+}
+
+// Errors of calls that have no (valid) context, per thread, kept until read.
+thread_local std::string orphan_error;
+thread_local std::string orphan_read;
+
+fluidray_status record(fluidray_context ctx, fluidray_status status, const std::string& message) {
+    if (ctx == nullptr) {
+        try {
+            orphan_error = message;
+        } catch (...) {
+        }
+        return status;
+    }
+    try {
+        ctx->last_error = message;
+    } catch (...) {
+    }
+    if (ctx->error_fn != nullptr) {
+        try {
+            ctx->error_fn(ctx->error_user, status, message.c_str());
+        } catch (...) {
+            // A C++ callback that throws must not take the solver down either.
+        }
+    }
+    return status;
+}
+
+// Runs body on a live context under its lock; every exception becomes a status and a message
+// "<function>: <what went wrong>". ctx is checked first so a bad handle never gets dereferenced.
+template <class Body>
+fluidray_status guarded(const char* function, fluidray_context ctx, Body&& body) noexcept {
+    try {
+        if (ctx == nullptr)
+            return record(nullptr, FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                          std::string(function) + ": ctx is NULL");
+        if (!is_live(ctx))
+            return record(nullptr, FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                          std::string(function) +
+                              ": ctx is not a live context (destroyed, or never created)");
+    } catch (...) {
+        return FLUIDRAY_ERROR_OUT_OF_MEMORY;
+    }
+    try {
+        std::lock_guard<std::recursive_mutex> lock(ctx->mutex);
+        try {
+            body(*ctx);
+            return FLUIDRAY_SUCCESS;
+        } catch (...) {
+            std::string message;
+            const fluidray_status status = fluidray::detail::current_exception_status(message);
+            return record(ctx, status, std::string(function) + ": " + message);
+        }
+    } catch (...) {
+        return FLUIDRAY_ERROR_UNKNOWN; // locking failed
+    }
+}
+
+// For calls without a context: every exception becomes a status and a thread-local message.
+template <class Body> fluidray_status guarded_free(const char* function, Body&& body) noexcept {
+    try {
+        body();
+        return FLUIDRAY_SUCCESS;
+    } catch (...) {
+        std::string message;
+        const fluidray_status status = fluidray::detail::current_exception_status(message);
+        try {
+            return record(nullptr, status, std::string(function) + ": " + message);
+        } catch (...) {
+            return status;
+        }
+    }
+}
+
+[[noreturn]] void invalid(const std::string& message) {
+    throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT, message);
+}
+
+} // namespace
+
+extern "C" {
+
+FLUIDRAY_API const char* fluidray_version_string(void) {
+    return fluidray::detail::is_stub_backend() ? FLUIDRAY_API_VERSION_STRING " (stub)"
+                                               : FLUIDRAY_API_VERSION_STRING;
+}
+
+FLUIDRAY_API void fluidray_api_version(int32_t* major, int32_t* minor, int32_t* patch) {
+    if (major != nullptr) *major = FLUIDRAY_API_VERSION_MAJOR;
+    if (minor != nullptr) *minor = FLUIDRAY_API_VERSION_MINOR;
+    if (patch != nullptr) *patch = FLUIDRAY_API_VERSION_PATCH;
+}
+
+FLUIDRAY_API int32_t fluidray_abi_version(void) { return FLUIDRAY_ABI_VERSION; }
+
+FLUIDRAY_API const char* fluidray_status_string(fluidray_status status) {
+    switch (status) {
+    case FLUIDRAY_SUCCESS: return "FLUIDRAY_SUCCESS";
+    case FLUIDRAY_ERROR_INVALID_ARGUMENT: return "FLUIDRAY_ERROR_INVALID_ARGUMENT";
+    case FLUIDRAY_ERROR_INVALID_OPERATION: return "FLUIDRAY_ERROR_INVALID_OPERATION";
+    case FLUIDRAY_ERROR_OUT_OF_MEMORY: return "FLUIDRAY_ERROR_OUT_OF_MEMORY";
+    case FLUIDRAY_ERROR_PREPROCESS: return "FLUIDRAY_ERROR_PREPROCESS";
+    case FLUIDRAY_ERROR_RENDER: return "FLUIDRAY_ERROR_RENDER";
+    case FLUIDRAY_ERROR_IO: return "FLUIDRAY_ERROR_IO";
+    case FLUIDRAY_ERROR_MPI: return "FLUIDRAY_ERROR_MPI";
+    case FLUIDRAY_ERROR_UNSUPPORTED: return "FLUIDRAY_ERROR_UNSUPPORTED";
+    case FLUIDRAY_ERROR_UNKNOWN: return "FLUIDRAY_ERROR_UNKNOWN";
+    }
+    return "FLUIDRAY_STATUS_INVALID";
+}
+
+FLUIDRAY_API fluidray_status fluidray_config_init(fluidray_config* config) {
+    return guarded_free("fluidray_config_init", [&] {
+        if (config == nullptr) invalid("config is NULL");
+        *config = fluidray::detail::default_config();
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_frame_init(fluidray_frame* frame) {
+    return guarded_free("fluidray_frame_init", [&] {
+        if (frame == nullptr) invalid("frame is NULL");
+        *frame = fluidray_frame{};
+        frame->solver_step_s = -1.0;
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_context_create(const fluidray_config* config,
+                                                     fluidray_context* out) {
+    return guarded_free("fluidray_context_create", [&] {
+        if (out == nullptr) invalid("out is NULL");
+        *out = nullptr;
+        if (config == nullptr) invalid("config is NULL");
+        auto ctx = std::make_unique<fluidray_context_impl>();
+        ctx->settings = fluidray::detail::settings_from_config(*config);
+        ctx->backend = fluidray::detail::make_backend(ctx->settings);
+        {
+            std::lock_guard<std::mutex> lock(registry_mutex);
+            registry().insert(ctx.get());
+        }
+        *out = ctx.release();
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_context_destroy(fluidray_context ctx) {
+    const fluidray_status status = guarded("fluidray_context_destroy", ctx, [&](auto&) {
+        std::lock_guard<std::mutex> lock(registry_mutex);
+        registry().erase(ctx);
+    });
+    if (status == FLUIDRAY_SUCCESS) {
+        try {
+            delete ctx; // collective teardown happens in the backend's destructor
+        } catch (...) {
+            return record(nullptr, FLUIDRAY_ERROR_UNKNOWN,
+                          "fluidray_context_destroy: internal error while destroying");
+        }
+    }
+    return status;
+}
+
+FLUIDRAY_API const char* fluidray_get_last_error(fluidray_context ctx) {
+    try {
+        if (ctx != nullptr && is_live(ctx)) {
+            std::lock_guard<std::recursive_mutex> lock(ctx->mutex);
+            ctx->read_error.swap(ctx->last_error);
+            ctx->last_error.clear();
+            return ctx->read_error.c_str();
+        }
+        orphan_read.swap(orphan_error);
+        orphan_error.clear();
+        return orphan_read.c_str();
+    } catch (...) {
+        return "";
+    }
+}
+
+FLUIDRAY_API fluidray_status fluidray_set_error_callback(fluidray_context ctx,
+                                                         fluidray_error_function fn,
+                                                         void* user_ptr) {
+    return guarded("fluidray_set_error_callback", ctx, [&](fluidray_context_impl& c) {
+        c.error_fn = fn;
+        c.error_user = user_ptr;
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_execute(fluidray_context ctx, const fluidray_frame* frame) {
+    return guarded("fluidray_execute", ctx,
+                   [&](fluidray_context_impl& c) { c.backend->execute(frame); });
+}
+
+FLUIDRAY_API fluidray_status fluidray_render_again(fluidray_context ctx) {
+    return guarded("fluidray_render_again", ctx,
+                   [&](fluidray_context_impl& c) { c.backend->render_again(); });
+}
+
+FLUIDRAY_API fluidray_status fluidray_get_image(fluidray_context ctx, const uint8_t** rgba,
+                                                int32_t* width, int32_t* height) {
+    return guarded("fluidray_get_image", ctx, [&](fluidray_context_impl& c) {
+        if (rgba == nullptr) invalid("rgba is NULL");
+        *rgba = nullptr;
+        if (width == nullptr) invalid("width is NULL");
+        if (height == nullptr) invalid("height is NULL");
+        *width = 0;
+        *height = 0;
+        c.backend->image(rgba, width, height);
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_write_image(fluidray_context ctx, const char* path) {
+    return guarded("fluidray_write_image", ctx, [&](fluidray_context_impl& c) {
+        if (path == nullptr || path[0] == '\0') invalid("path is NULL or empty");
+        c.backend->write_image(path);
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_get_info(fluidray_context ctx, fluidray_info* info) {
+    return guarded("fluidray_get_info", ctx, [&](fluidray_context_impl& c) {
+        if (info == nullptr) invalid("info is NULL");
+        *info = c.backend->info();
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_set_camera(fluidray_context ctx, const double eye[3],
+                                                 const double target[3], const double up[3],
+                                                 double fov_deg) {
+    return guarded("fluidray_set_camera", ctx, [&](fluidray_context_impl& c) {
+        c.settings.camera = fluidray::detail::checked_camera(eye, target, up, fov_deg, "");
+        c.settings.camera_auto = false;
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_set_camera_auto(fluidray_context ctx) {
+    return guarded("fluidray_set_camera_auto", ctx,
+                   [&](fluidray_context_impl& c) { c.settings.camera_auto = true; });
+}
+
+FLUIDRAY_API fluidray_status fluidray_set_mode(fluidray_context ctx, fluidray_mode mode) {
+    return guarded("fluidray_set_mode", ctx, [&](fluidray_context_impl& c) {
+        c.settings.mode = fluidray::detail::checked_mode(static_cast<int32_t>(mode), "mode");
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_set_image_size(fluidray_context ctx, int32_t width,
+                                                     int32_t height) {
+    return guarded("fluidray_set_image_size", ctx, [&](fluidray_context_impl& c) {
+        fluidray::detail::check_image_size(width, height, "width", "height");
+        c.settings.width = width;
+        c.settings.height = height;
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_set_color_map(fluidray_context ctx, const char* name,
+                                                    fluidray_colormap colormap, double range_min,
+                                                    double range_max, int32_t auto_range) {
+    return guarded("fluidray_set_color_map", ctx, [&](fluidray_context_impl& c) {
+        const auto map =
+            fluidray::detail::checked_colormap(static_cast<int32_t>(colormap), "colormap");
+        const bool automatic = fluidray::detail::checked_flag(auto_range, "auto_range");
+        if (!automatic) fluidray::detail::check_range(range_min, range_max, "range_min", "range_max");
+        c.settings.color_by = name != nullptr ? name : "";
+        c.settings.colormap = map;
+        c.settings.auto_range = automatic;
+        c.settings.range_min = range_min;
+        c.settings.range_max = range_max;
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_set_keep_image(fluidray_context ctx, int32_t keep) {
+    return guarded("fluidray_set_keep_image", ctx, [&](fluidray_context_impl& c) {
+        c.settings.keep_image = fluidray::detail::checked_flag(keep, "keep");
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_set_output(fluidray_context ctx, const char* out_dir,
+                                                 int32_t write_images, int32_t write_stats) {
+    return guarded("fluidray_set_output", ctx, [&](fluidray_context_impl& c) {
+        const bool images = fluidray::detail::checked_flag(write_images, "write_images");
+        const bool stats = fluidray::detail::checked_flag(write_stats, "write_stats");
+        c.settings.out_dir = out_dir != nullptr ? out_dir : "";
+        c.settings.write_images = images;
+        c.settings.write_stats = stats;
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_add_triangles(fluidray_context ctx,
+                                                    const fluidray_array* vertices,
+                                                    int64_t vertex_count,
+                                                    const fluidray_array* indices,
+                                                    int64_t triangle_count, const float rgb[3]) {
+    return guarded("fluidray_add_triangles", ctx, [&](fluidray_context_impl& c) {
+        c.settings.meshes.push_back(fluidray::detail::triangles_from_arrays(
+            vertices, vertex_count, indices, triangle_count, rgb));
+        ++c.settings.meshes_revision;
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_clear_triangles(fluidray_context ctx) {
+    return guarded("fluidray_clear_triangles", ctx, [&](fluidray_context_impl& c) {
+        c.settings.meshes.clear();
+        ++c.settings.meshes_revision;
+    });
+}
+
+} // extern "C"

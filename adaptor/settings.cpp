@@ -1,0 +1,147 @@
+// Defaults and checks of fluidray_config and of the setters; every error names the field.
+#include "settings.hpp"
+#include "fluidray/error.hpp"
+#include <Eigen/Geometry>
+#include <cmath>
+#include <sstream>
+
+namespace fluidray::detail {
+
+namespace {
+
+[[noreturn]] void fail(const std::string& message) { throw Error(Stage::Adaptor, message); }
+
+// Largest image side accepted, in pixels: 16K, so that width * height * 4 stays far below 2^31.
+constexpr int32_t max_image_side = 16384;
+
+std::string vec_text(const double v[3]) {
+    std::ostringstream s;
+    s << "(" << v[0] << ", " << v[1] << ", " << v[2] << ")";
+    return s.str();
+}
+
+} // namespace
+
+fluidray_config default_config() {
+    fluidray_config c{};
+    c.comm = FLUIDRAY_COMM_NONE;
+    c.width = 1920;
+    c.height = 1080;
+    c.mode = FLUIDRAY_MODE_OPAQUE;
+    c.threads = 0;
+    c.every = 1;
+    c.write_images = 1;
+    c.write_stats = 1;
+    c.keep_image = 0;
+    c.colormap = FLUIDRAY_COLORMAP_VIRIDIS;
+    c.out_dir = nullptr;
+    c.color_by = nullptr;
+    c.range_min = 0.0;
+    c.range_max = 1.0;
+    c.auto_range = 1;
+    c.camera_auto = 1;
+    c.eye[0] = 0.0, c.eye[1] = 0.0, c.eye[2] = 5.0;
+    c.target[0] = 0.0, c.target[1] = 0.0, c.target[2] = 0.0;
+    c.up[0] = 0.0, c.up[1] = 1.0, c.up[2] = 0.0;
+    c.fov_deg = 45.0;
+    return c;
+}
+
+RenderMode checked_mode(int32_t mode, const char* what) {
+    if (mode < FLUIDRAY_MODE_OPAQUE || mode > FLUIDRAY_MODE_TRANSPARENT)
+        fail(std::string(what) + " is " + std::to_string(mode) +
+             ", not a fluidray_mode (0 opaque, 1 shadows, 2 ao, 3 transparent)");
+    return static_cast<RenderMode>(mode);
+}
+
+Colormap checked_colormap(int32_t colormap, const char* what) {
+    if (colormap < FLUIDRAY_COLORMAP_VIRIDIS || colormap > FLUIDRAY_COLORMAP_GREYSCALE)
+        fail(std::string(what) + " is " + std::to_string(colormap) +
+             ", not a fluidray_colormap (0 viridis, 1 coolwarm, 2 greyscale)");
+    return static_cast<Colormap>(colormap);
+}
+
+void check_image_size(int32_t width, int32_t height, const char* what_w, const char* what_h) {
+    if (width < 1 || width > max_image_side)
+        fail(std::string(what_w) + " is " + std::to_string(width) + ", must be 1.." +
+             std::to_string(max_image_side) + " pixels");
+    if (height < 1 || height > max_image_side)
+        fail(std::string(what_h) + " is " + std::to_string(height) + ", must be 1.." +
+             std::to_string(max_image_side) + " pixels");
+}
+
+Camera checked_camera(const double eye[3], const double target[3], const double up[3],
+                      double fov_deg, const char* prefix) {
+    const std::string p(prefix);
+    if (eye == nullptr) fail(p + "eye is NULL");
+    if (target == nullptr) fail(p + "target is NULL");
+    if (up == nullptr) fail(p + "up is NULL");
+    for (int i = 0; i < 3; ++i) {
+        if (!std::isfinite(eye[i])) fail(p + "eye " + vec_text(eye) + " is not finite");
+        if (!std::isfinite(target[i])) fail(p + "target " + vec_text(target) + " is not finite");
+        if (!std::isfinite(up[i])) fail(p + "up " + vec_text(up) + " is not finite");
+    }
+    Camera c;
+    c.eye = {eye[0], eye[1], eye[2]};
+    c.target = {target[0], target[1], target[2]};
+    c.up = {up[0], up[1], up[2]};
+    c.fov_deg = fov_deg;
+    const Eigen::Vector3d view = c.target - c.eye;
+    if (!(view.norm() > 0.0)) fail(p + "eye and " + p + "target coincide " + vec_text(eye));
+    if (!(c.up.norm() > 0.0)) fail(p + "up is the zero vector");
+    if (!(view.normalized().cross(c.up.normalized()).norm() > 1e-9))
+        fail(p + "up " + vec_text(up) + " is parallel to the view direction");
+    if (!(fov_deg > 0.0 && fov_deg < 180.0))
+        fail(p + "fov_deg is " + std::to_string(fov_deg) + ", must be in (0, 180) degrees");
+    return c;
+}
+
+void check_range(double range_min, double range_max, const char* what_min, const char* what_max) {
+    if (!std::isfinite(range_min)) fail(std::string(what_min) + " is not finite");
+    if (!std::isfinite(range_max)) fail(std::string(what_max) + " is not finite");
+    if (!(range_min < range_max))
+        fail(std::string(what_min) + " (" + std::to_string(range_min) + ") must be below " +
+             what_max + " (" + std::to_string(range_max) + ")");
+}
+
+bool checked_flag(int32_t value, const char* what) {
+    if (value != 0 && value != 1)
+        fail(std::string(what) + " is " + std::to_string(value) + ", must be 0 or 1");
+    return value == 1;
+}
+
+Settings settings_from_config(const fluidray_config& c) {
+    Settings s;
+    if (c.comm < 0 && c.comm != FLUIDRAY_COMM_NONE)
+        fail("config->comm is " + std::to_string(c.comm) +
+             ", not a Fortran communicator handle (MPI_Comm_c2f) nor FLUIDRAY_COMM_NONE (-1)");
+    s.comm = c.comm;
+    check_image_size(c.width, c.height, "config->width", "config->height");
+    s.width = c.width;
+    s.height = c.height;
+    s.mode = checked_mode(c.mode, "config->mode");
+    if (c.threads < 0) fail("config->threads is " + std::to_string(c.threads) + ", must be >= 0");
+    s.threads = c.threads;
+    if (c.every < 1) fail("config->every is " + std::to_string(c.every) + ", must be >= 1");
+    s.every = c.every;
+    s.write_images = checked_flag(c.write_images, "config->write_images");
+    s.write_stats = checked_flag(c.write_stats, "config->write_stats");
+    s.keep_image = checked_flag(c.keep_image, "config->keep_image");
+    s.colormap = checked_colormap(c.colormap, "config->colormap");
+    if (c.out_dir != nullptr) s.out_dir = c.out_dir;
+    if (c.color_by != nullptr) s.color_by = c.color_by;
+    s.auto_range = checked_flag(c.auto_range, "config->auto_range");
+    if (!s.auto_range) check_range(c.range_min, c.range_max, "config->range_min", "config->range_max");
+    s.range_min = c.range_min;
+    s.range_max = c.range_max;
+    s.camera_auto = checked_flag(c.camera_auto, "config->camera_auto");
+    if (!s.camera_auto)
+        s.camera = checked_camera(c.eye, c.target, c.up, c.fov_deg, "config->");
+    else if (!(c.fov_deg > 0.0 && c.fov_deg < 180.0))
+        fail("config->fov_deg is " + std::to_string(c.fov_deg) + ", must be in (0, 180) degrees");
+    else
+        s.camera.fov_deg = c.fov_deg;
+    return s;
+}
+
+} // namespace fluidray::detail

@@ -1,0 +1,88 @@
+// The stub backend (libfluidray_stub): same ABI, checks every argument and array exactly like
+// libfluidray and records the calls, but renders nothing; needs neither Embree nor ZeroMQ.
+#include "backend.hpp"
+#include "views.hpp"
+// Only MPI's C API is used; OpenMPI's deprecated C++ bindings would need libmpi_cxx.
+#ifndef OMPI_SKIP_MPICXX
+#define OMPI_SKIP_MPICXX 1
+#endif
+#ifndef MPICH_SKIP_MPICXX
+#define MPICH_SKIP_MPICXX 1
+#endif
+#include <mpi.h>
+
+namespace fluidray::detail {
+
+namespace {
+
+class StubBackend final : public Backend {
+  public:
+    explicit StubBackend(const Settings& settings) : settings_(settings) {
+        info_.last_step = -1;
+        info_.size = 1;
+        info_.is_stub = 1;
+        if (settings.comm != FLUIDRAY_COMM_NONE) {
+            int initialised = 0, finalised = 0;
+            MPI_Initialized(&initialised);
+            MPI_Finalized(&finalised);
+            if (!initialised || finalised)
+                throw ApiError(FLUIDRAY_ERROR_MPI,
+                               "config->comm is a communicator but MPI is not initialised "
+                               "(call MPI_Init first, or pass FLUIDRAY_COMM_NONE)");
+            MPI_Comm comm = MPI_Comm_f2c(settings.comm);
+            int rank = 0, size = 1;
+            if (comm == MPI_COMM_NULL || MPI_Comm_rank(comm, &rank) != MPI_SUCCESS ||
+                MPI_Comm_size(comm, &size) != MPI_SUCCESS)
+                throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                               "config->comm " + std::to_string(settings.comm) +
+                                   " is not a valid communicator");
+            info_.rank = rank;
+            info_.size = size;
+        }
+    }
+
+    void execute(const fluidray_frame* frame) override {
+        if (frame == nullptr) throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame is NULL");
+        if (frame->step % settings_.every == 0) {
+            const ParticleFrame p = checked_frame(frame);
+            ++info_.frames_processed;
+            info_.last_owned = static_cast<int64_t>(p.count);
+            info_.last_ghosts = static_cast<int64_t>(p.ghost_count);
+            info_.last_particles = info_.last_owned; // this rank only: the stub never communicates
+        } else {
+            frame_views(frame); // cheap shape checks even on skipped steps
+        }
+        ++info_.execute_calls;
+        info_.last_step = frame->step;
+        info_.last_time = frame->time;
+    }
+
+    void render_again() override {
+        if (info_.frames_processed == 0)
+            throw ApiError(FLUIDRAY_ERROR_INVALID_OPERATION, "no frame has been executed yet");
+    }
+
+    void image(const uint8_t**, int32_t*, int32_t*) override {
+        throw ApiError(FLUIDRAY_ERROR_UNSUPPORTED, "the stub backend renders no images");
+    }
+
+    void write_image(const std::string&) override {
+        throw ApiError(FLUIDRAY_ERROR_UNSUPPORTED, "the stub backend renders no images");
+    }
+
+    fluidray_info info() const override { return info_; }
+
+  private:
+    const Settings& settings_;
+    fluidray_info info_{};
+};
+
+} // namespace
+
+std::unique_ptr<Backend> make_backend(const Settings& settings) {
+    return std::make_unique<StubBackend>(settings);
+}
+
+bool is_stub_backend() { return true; }
+
+} // namespace fluidray::detail

@@ -1,0 +1,53 @@
+// Communicator: the MPI communicator a context works on, or "no MPI" (one process that never
+// calls MPI), plus the collective all-or-nothing agreement every failing frame goes through.
+#pragma once
+// Only MPI's C API is used; OpenMPI's deprecated C++ bindings would need libmpi_cxx.
+#ifndef OMPI_SKIP_MPICXX
+#define OMPI_SKIP_MPICXX 1
+#endif
+#ifndef MPICH_SKIP_MPICXX
+#define MPICH_SKIP_MPICXX 1
+#endif
+#include <mpi.h>
+#include <functional>
+#include <string>
+#include <utility>
+
+namespace fluidray {
+
+// Owns a duplicate of the solver's communicator, so fluidray's messages never mix with the
+// solver's and its error handler (errors return codes) does not touch the solver's.
+class Communicator {
+  public:
+    MPI_Comm comm = MPI_COMM_NULL; // MPI_COMM_NULL when mpi is false
+    bool mpi = false;              // false: a single process, no MPI call is ever made
+    int rank = 0;
+    int size = 1;
+
+    // From a Fortran handle (MPI_Comm_c2f), duplicated (collective); -1 means no MPI. Throws
+    // Error(Stage::Parallel) when MPI is not initialised or the handle is not a communicator.
+    static Communicator from_fortran(int handle);
+    // A single process without MPI.
+    static Communicator none() { return {}; }
+    bool parallel() const { return mpi && size > 1; }
+
+    Communicator() = default;
+    Communicator(Communicator&& o) noexcept { *this = std::move(o); }
+    Communicator& operator=(Communicator&& o) noexcept;
+    Communicator(const Communicator&) = delete;
+    Communicator& operator=(const Communicator&) = delete;
+    // Frees the duplicate (collective), unless MPI is already finalised.
+    ~Communicator();
+};
+
+// Collective: returns true on every rank iff `ok` is true on every rank. Otherwise every rank
+// gets the lowest failing rank's `code` and `message` (prefixed "rank r: " when size > 1), so
+// all ranks fail a frame together and nobody is left waiting in a later collective.
+bool agree(const Communicator& comm, bool ok, int& code, std::string& message);
+
+// Collective: runs fn on every rank; when it throws on any rank, throws on every rank the lowest
+// failing rank's error (fluidray::Error with its stage, or std::bad_alloc), so that the
+// collectives after it are reached by all ranks or by none.
+void all_or_none(const Communicator& comm, const std::function<void()>& fn);
+
+} // namespace fluidray

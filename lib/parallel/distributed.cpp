@@ -1,0 +1,296 @@
+// Allgather of owned particles and the sort-first row-band render with an MPI_Gatherv of pixels.
+#include "distributed.hpp"
+#include "fluidray/error.hpp"
+#include "core/timing.hpp"
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace fluidray {
+
+namespace {
+
+[[noreturn]] void fail(const std::string& message) { throw Error(Stage::Parallel, message); }
+
+void check(int rc, const char* what) {
+    if (rc != MPI_SUCCESS) fail(std::string(what) + " failed (MPI error " + std::to_string(rc) + ")");
+}
+
+// What one rank contributes, exchanged first so every rank can check consistency alike.
+enum Field { Count, HasVelocity, HasH, HasKind, HasAttribute, AttributeComponents, ConstantH, Fields };
+
+std::vector<int> displacements(const std::vector<int>& counts) {
+    std::vector<int> d(counts.size(), 0);
+    for (std::size_t r = 1; r < counts.size(); ++r) d[r] = d[r - 1] + counts[r - 1];
+    return d;
+}
+
+// Element counts per rank times `per`, checked against MPI's int counts.
+std::vector<int> scaled_counts(const std::vector<double>& table, int size, int per) {
+    std::vector<int> counts(static_cast<std::size_t>(size));
+    double total = 0.0;
+    for (int r = 0; r < size; ++r) {
+        const double c = table[static_cast<std::size_t>(r) * Fields + Count] * per;
+        total += c;
+        counts[static_cast<std::size_t>(r)] = static_cast<int>(c);
+    }
+    if (total > static_cast<double>(std::numeric_limits<int>::max()))
+        fail("the gathered frame has " + std::to_string(static_cast<long long>(total)) +
+             " values per array, more than one MPI_Allgatherv can carry");
+    return counts;
+}
+
+template <class T>
+void allgatherv(const std::vector<T>& mine, std::vector<T>& all, const std::vector<int>& counts,
+                MPI_Datatype type, const Communicator& comm, const char* what) {
+    const std::vector<int> displ = displacements(counts);
+    all.resize(static_cast<std::size_t>(displ.back() + counts.back()));
+    check(MPI_Allgatherv(mine.data(), static_cast<int>(mine.size()), type, all.data(),
+                         counts.data(), displ.data(), type, comm.comm),
+          what);
+}
+
+} // namespace
+
+ParticleFrame GatheredFrame::frame() const {
+    ParticleFrame f;
+    f.count = count;
+    f.position = ArrayView::of(position.data(), 3);
+    if (!velocity.empty()) f.velocity = ArrayView::of(velocity.data(), 3);
+    if (!smoothing_length.empty()) f.smoothing_length = ArrayView::of(smoothing_length.data(), 1);
+    f.constant_h = constant_h;
+    if (!kind.empty()) f.kind = ArrayView::of(kind.data(), 1);
+    if (!attribute_name.empty())
+        f.attributes.push_back({attribute_name, ArrayView::of(attribute.data(), attribute_components)});
+    return f;
+}
+
+GatheredFrame gather_frame(const ParticleFrame& local, const std::string& attribute,
+                           const Communicator& comm) {
+    Stopwatch watch;
+    GatheredFrame g;
+    const std::size_t n = local.count;
+    const NamedArray* attr = attribute.empty() ? nullptr : local.find_attribute(attribute);
+
+    // 1. Who has what.
+    double mine[Fields];
+    mine[Count] = static_cast<double>(n);
+    mine[HasVelocity] = local.velocity.empty() ? 0 : 1;
+    mine[HasH] = local.smoothing_length.empty() ? 0 : 1;
+    mine[HasKind] = local.kind.empty() ? 0 : 1;
+    mine[HasAttribute] = attr != nullptr ? 1 : 0;
+    mine[AttributeComponents] = attr != nullptr ? attr->view.components : 0;
+    mine[ConstantH] = local.constant_h;
+    const int size = comm.mpi ? comm.size : 1;
+    std::vector<double> table(static_cast<std::size_t>(size) * Fields);
+    if (comm.mpi)
+        check(MPI_Allgather(mine, Fields, MPI_DOUBLE, table.data(), Fields, MPI_DOUBLE, comm.comm),
+              "MPI_Allgather of the frame layout");
+    else
+        std::copy(mine, mine + Fields, table.begin());
+
+    // 2. Ranks with particles must agree; every rank checks the same table, so all throw alike.
+    int reference = -1;
+    for (int r = 0; r < size; ++r) {
+        const double* t = &table[static_cast<std::size_t>(r) * Fields];
+        g.count += static_cast<std::size_t>(t[Count]);
+        if (t[Count] == 0) continue;
+        if (reference < 0) {
+            reference = r;
+            continue;
+        }
+        const double* ref = &table[static_cast<std::size_t>(reference) * Fields];
+        const char* names[] = {"", "velocity", "smoothing_length", "kind", "attribute"};
+        for (int k = HasVelocity; k <= HasAttribute; ++k)
+            if (t[k] != ref[k])
+                fail(std::string("ranks ") + std::to_string(reference) + " and " +
+                     std::to_string(r) + " disagree on passing '" +
+                     (k == HasAttribute ? attribute : std::string(names[k])) + "'");
+        if (t[AttributeComponents] != ref[AttributeComponents])
+            fail("ranks " + std::to_string(reference) + " and " + std::to_string(r) +
+                 " pass attribute '" + attribute + "' with different component counts");
+        if (ref[HasH] == 0 && t[ConstantH] != ref[ConstantH])
+            fail("ranks " + std::to_string(reference) + " and " + std::to_string(r) +
+                 " pass different constant_h without a smoothing_length array");
+    }
+    if (reference < 0) {
+        g.gather_s = watch.seconds();
+        return g; // no particles anywhere; the caller decides what an empty frame means
+    }
+    const double* ref = &table[static_cast<std::size_t>(reference) * Fields];
+    g.constant_h = ref[ConstantH];
+    if (!attribute.empty() && ref[HasAttribute] != 0) {
+        g.attribute_name = attribute;
+        g.attribute_components = static_cast<int>(ref[AttributeComponents]);
+    }
+
+    // 3. Pack this rank's owned particles (converted to double, which is exact) and gather.
+    std::vector<double> buf;
+    auto pack = [&](const ArrayView& v, int comps) {
+        buf.resize(n * static_cast<std::size_t>(comps));
+        for (std::size_t i = 0; i < n; ++i)
+            for (int c = 0; c < comps; ++c) buf[i * comps + c] = v.get(i, c);
+    };
+    auto gather = [&](std::vector<double>& out, int comps, const char* what) {
+        if (!comm.mpi) {
+            out = buf;
+            return;
+        }
+        allgatherv(buf, out, scaled_counts(table, size, comps), MPI_DOUBLE, comm, what);
+    };
+    pack(local.position, 3);
+    gather(g.position, 3, "MPI_Allgatherv of positions");
+    if (ref[HasVelocity] != 0) {
+        pack(local.velocity, 3);
+        gather(g.velocity, 3, "MPI_Allgatherv of velocities");
+    }
+    if (ref[HasH] != 0) {
+        pack(local.smoothing_length, 1);
+        gather(g.smoothing_length, 1, "MPI_Allgatherv of smoothing lengths");
+    }
+    if (!g.attribute_name.empty()) {
+        pack(attr != nullptr ? attr->view : ArrayView{}, g.attribute_components);
+        if (attr == nullptr) buf.clear();
+        gather(g.attribute, g.attribute_components, "MPI_Allgatherv of the attribute");
+    }
+    if (ref[HasKind] != 0) {
+        std::vector<int32_t> kinds(n);
+        for (std::size_t i = 0; i < n; ++i) kinds[i] = static_cast<int32_t>(local.kind.get_int(i));
+        if (comm.mpi)
+            allgatherv(kinds, g.kind, scaled_counts(table, size, 1), MPI_INT32_T, comm,
+                       "MPI_Allgatherv of kinds");
+        else
+            g.kind = std::move(kinds);
+    }
+    g.gather_s = watch.seconds();
+    return g;
+}
+
+std::vector<PixelRegion> rank_regions(int width, int height, int rank, int size) {
+    std::vector<PixelRegion> out;
+    if (width <= 0 || height <= 0 || size <= 0) return out;
+    const int bands = std::min(height, 4 * size);
+    for (int b = rank; b < bands; b += size) {
+        PixelRegion r;
+        r.x0 = 0;
+        r.x1 = width;
+        r.y0 = static_cast<int>(static_cast<long long>(b) * height / bands);
+        r.y1 = static_cast<int>(static_cast<long long>(b + 1) * height / bands);
+        if (r.y1 > r.y0) out.push_back(r);
+    }
+    return out;
+}
+
+Image render_distributed(const Scene& scene, const Camera& camera, const RenderConfig& config,
+                         const Communicator& comm, DistributedRenderStats* stats, bool depth) {
+    DistributedRenderStats local;
+    if (!comm.parallel()) {
+        Image img = render(scene, camera, config, &local.render);
+        if (!depth) img.depth.clear();
+        if (stats != nullptr) *stats = local;
+        return img;
+    }
+    const int w = config.width, h = config.height;
+    // 1. Render this rank's bands and pack their rows; a failure anywhere stops every rank
+    // before the gathers below.
+    std::vector<uint8_t> rgba;
+    std::vector<float> dep;
+    all_or_none(comm, [&] {
+    for (const PixelRegion& r : rank_regions(w, h, comm.rank, comm.size)) {
+        RenderStats s;
+        const Image part = render(scene, camera, config, &s, &r);
+        local.render.render_s += s.render_s;
+        local.render.rays += s.rays;
+        local.render.secondary_rays += s.secondary_rays;
+        local.render.kernels_gathered += s.kernels_gathered;
+        local.render.samples += s.samples;
+        local.render.full_pass_rays += s.full_pass_rays;
+        const std::size_t row = static_cast<std::size_t>(w);
+        const std::size_t y0 = static_cast<std::size_t>(r.y0), y1 = static_cast<std::size_t>(r.y1);
+        rgba.insert(rgba.end(), part.rgba.begin() + y0 * row * 4, part.rgba.begin() + y1 * row * 4);
+        if (depth) {
+            if (part.depth.size() != row * static_cast<std::size_t>(h))
+                fail("render returned no depth channel to gather");
+            dep.insert(dep.end(), part.depth.begin() + y0 * row, part.depth.begin() + y1 * row);
+        }
+    }
+    });
+    // 2. Counters: sums, and the slowest rank's render time.
+    uint64_t counts[5] = {local.render.rays, local.render.secondary_rays,
+                          local.render.kernels_gathered, local.render.samples,
+                          local.render.full_pass_rays};
+    uint64_t sums[5] = {0, 0, 0, 0, 0};
+    double slowest = 0.0;
+    check(MPI_Reduce(counts, sums, 5, MPI_UINT64_T, MPI_SUM, 0, comm.comm), "MPI_Reduce of counters");
+    check(MPI_Reduce(&local.render.render_s, &slowest, 1, MPI_DOUBLE, MPI_MAX, 0, comm.comm),
+          "MPI_Reduce of render times");
+
+    // 3. Pixels to rank 0, in rank order; rank 0 knows every rank's bands.
+    Stopwatch watch;
+    std::vector<int> byte_counts, byte_displ;
+    const long long row_bytes = 4LL * w;
+    if (comm.rank == 0) {
+        byte_counts.resize(static_cast<std::size_t>(comm.size));
+        long long total = 0;
+        for (int q = 0; q < comm.size; ++q) {
+            long long rows = 0;
+            for (const PixelRegion& r : rank_regions(w, h, q, comm.size)) rows += r.y1 - r.y0;
+            byte_counts[static_cast<std::size_t>(q)] = static_cast<int>(rows * row_bytes);
+            total += rows * row_bytes;
+        }
+        if (total != row_bytes * h) fail("row bands do not cover the image");
+        byte_displ = displacements(byte_counts);
+    }
+    std::vector<uint8_t> all(comm.rank == 0 ? static_cast<std::size_t>(row_bytes) * h : 0);
+    check(MPI_Gatherv(rgba.data(), static_cast<int>(rgba.size()), MPI_BYTE, all.data(),
+                      byte_counts.data(), byte_displ.data(), MPI_BYTE, 0, comm.comm),
+          "MPI_Gatherv of pixels");
+    std::vector<float> all_depth;
+    if (depth) {
+        std::vector<int> dc, dd;
+        for (int c : byte_counts) dc.push_back(c / 4);
+        dd = displacements(dc.empty() ? std::vector<int>{0} : dc);
+        all_depth.resize(comm.rank == 0 ? static_cast<std::size_t>(w) * h : 0);
+        check(MPI_Gatherv(dep.data(), static_cast<int>(dep.size()), MPI_FLOAT, all_depth.data(),
+                          dc.data(), dd.data(), MPI_FLOAT, 0, comm.comm),
+              "MPI_Gatherv of depth");
+    }
+    local.gather_s = watch.seconds();
+
+    Image img;
+    if (comm.rank != 0) return img;
+    img.width = w;
+    img.height = h;
+    img.rgba.resize(static_cast<std::size_t>(row_bytes) * h);
+    if (depth) img.depth.resize(static_cast<std::size_t>(w) * h);
+    for (int q = 0; q < comm.size; ++q) {
+        std::size_t offset = static_cast<std::size_t>(byte_displ[static_cast<std::size_t>(q)]);
+        for (const PixelRegion& r : rank_regions(w, h, q, comm.size)) {
+            const std::size_t bytes = static_cast<std::size_t>((r.y1 - r.y0) * row_bytes);
+            std::memcpy(img.rgba.data() + static_cast<std::size_t>(r.y0 * row_bytes),
+                        all.data() + offset, bytes);
+            if (depth)
+                std::memcpy(img.depth.data() + static_cast<std::size_t>(r.y0) * w,
+                            all_depth.data() + offset / 4, bytes);
+            offset += bytes;
+        }
+    }
+    if (stats != nullptr) {
+        stats->render = local.render;
+        stats->render.rays = sums[0];
+        stats->render.secondary_rays = sums[1];
+        stats->render.kernels_gathered = sums[2];
+        stats->render.samples = sums[3];
+        stats->render.full_pass_rays = sums[4];
+        stats->render.render_s = slowest;
+        stats->render.kernels_per_ray_mean =
+            sums[0] > 0 ? static_cast<double>(sums[2]) / static_cast<double>(sums[0]) : 0.0;
+        stats->render.samples_per_ray_mean =
+            sums[0] > 0 ? static_cast<double>(sums[3]) / static_cast<double>(sums[0]) : 0.0;
+        stats->gather_s = local.gather_s;
+    }
+    return img;
+}
+
+} // namespace fluidray
