@@ -68,7 +68,10 @@ struct RenderConfig {
     uint64_t seed = 7;         // AO sample sequence
     int threads = 0;           // 0 = default
     int tile_size = 32;        // pixels
-    bool progress = false;     // progress bar on stderr
+    bool progress = false;     // progress bar on stderr (only when the render takes > 1 s)
+    // Extra outputs.
+    bool normals = false;       // fill Image::normal (world-space unit normals; 0 for misses)
+    bool kernel_counts = false; // fill Image::kernel_count (kernels gathered per primary ray)
 };
 
 // An RGBA8 image with optional float depth (ray distance, +inf for misses) and normals.
@@ -76,7 +79,9 @@ struct Image {
     int width = 0, height = 0;
     std::vector<uint8_t> rgba;  // 4 * width * height, row 0 at the top
     std::vector<float> depth;   // width * height
-    std::vector<float> normal;  // 3 * width * height (empty unless asked for)
+    std::vector<float> normal;  // 3 * width * height (empty unless RenderConfig::normals)
+    std::vector<uint16_t> kernel_count; // width * height, kernels gathered per primary ray
+                                        // (saturating; empty unless RenderConfig::kernel_counts)
 };
 
 // Counters of one render.

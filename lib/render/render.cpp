@@ -1,0 +1,205 @@
+// render/render.cpp — render(): validates the config, splits the image (or a PixelRegion) into
+// tiles traced in parallel with OpenMP dynamic scheduling, and sums the statistics.
+#include "fluidray/error.hpp"
+#include "render/camera.hpp"
+#include "render/shade.hpp"
+#include <omp.h>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace fluidray {
+namespace {
+
+void validate_config(const RenderConfig& c) {
+    auto fail = [](const std::string& m) { throw Error(Stage::Render, "RenderConfig: " + m); };
+    if (c.width <= 0 || c.height <= 0 || c.width > 65536 || c.height > 65536)
+        fail("width and height must be in [1, 65536], got " + std::to_string(c.width) + "x" +
+             std::to_string(c.height));
+    if (!(c.step > 0.0) || !std::isfinite(c.step)) fail("step must be finite and > 0");
+    if (c.bisection_iterations < 0 || c.bisection_iterations > 200)
+        fail("bisection_iterations must be in [0, 200]");
+    if (!std::isfinite(c.offset_culling)) fail("offset_culling must be finite");
+    if (c.ao_samples < 0 || c.ao_samples > 4096) fail("ao_samples must be in [0, 4096]");
+    if (!(c.ao_distance > 0.0) || !std::isfinite(c.ao_distance)) fail("ao_distance must be finite and > 0");
+    if (!c.light_dir.allFinite() || !(c.light_dir.norm() > 0.0f)) fail("light_dir must be finite and non-zero");
+    if (!(c.absorption >= 0.0) || !std::isfinite(c.absorption)) fail("absorption must be finite and >= 0");
+    if (c.max_transparent_bounces < 0 || c.max_transparent_bounces > 1000)
+        fail("max_transparent_bounces must be in [0, 1000]");
+    if (c.threads < 0) fail("threads must be >= 0");
+    if (c.tile_size <= 0) fail("tile_size must be > 0");
+    if (!c.surface_colour.allFinite() || !c.background.allFinite()) fail("colours must be finite");
+    if (!std::isfinite(c.range_min) || !std::isfinite(c.range_max)) fail("range must be finite");
+    switch (c.mode) {
+    case RenderMode::Opaque: case RenderMode::Shadows: case RenderMode::AO:
+    case RenderMode::Transparent: break;
+    default: fail("unknown mode " + std::to_string(static_cast<int>(c.mode)));
+    }
+    switch (c.colormap) {
+    case Colormap::Viridis: case Colormap::Coolwarm: case Colormap::Greyscale: break;
+    default: fail("unknown colormap " + std::to_string(static_cast<int>(c.colormap)));
+    }
+}
+
+uint8_t to_byte(float v) {
+    if (!(v > 0.0f)) return 0;
+    if (v >= 1.0f) return 255;
+    return static_cast<uint8_t>(std::lround(v * 255.0f));
+}
+
+// A progress bar on stderr, drawn only once the render has run for a second.
+class Progress {
+  public:
+    Progress(bool on, std::size_t total) : on_(on), total_(total), t0_(clock::now()) {}
+    void tick() {
+        const std::size_t done = ++done_;
+        if (!on_ || omp_get_thread_num() != 0) return;
+        const double s = std::chrono::duration<double>(clock::now() - t0_).count();
+        if (s < 1.0) return;
+        const int width = 40, filled = int(width * done / std::max<std::size_t>(1, total_));
+        std::fprintf(stderr, "\rrender [%.*s%*s] %3d%% %.1fs", filled,
+                     "########################################", width - filled, "",
+                     int(100 * done / std::max<std::size_t>(1, total_)), s);
+        drawn_ = true;
+    }
+    ~Progress() {
+        if (drawn_) std::fprintf(stderr, "\n");
+    }
+
+  private:
+    using clock = std::chrono::steady_clock;
+    bool on_;
+    std::size_t total_;
+    std::atomic<std::size_t> done_{0};
+    clock::time_point t0_;
+    bool drawn_ = false;
+};
+
+} // namespace
+
+Image render(const Scene& scene, const Camera& camera, const RenderConfig& config,
+             RenderStats* stats, const PixelRegion* region) {
+    const auto t_start = std::chrono::steady_clock::now();
+    validate_config(config);
+    const Scene::Impl& S = scene.impl();
+    const SurfaceModel& M = S.model;
+    const int W = config.width, H = config.height;
+    PixelRegion R{0, 0, W, H};
+    if (region) {
+        R = *region;
+        if (R.x0 < 0 || R.y0 < 0 || R.x1 > W || R.y1 > H || R.x0 > R.x1 || R.y0 > R.y1)
+            throw Error(Stage::Render, "PixelRegion [" + std::to_string(R.x0) + "," +
+                                           std::to_string(R.x1) + ")x[" + std::to_string(R.y0) +
+                                           "," + std::to_string(R.y1) + ") outside the " +
+                                           std::to_string(W) + "x" + std::to_string(H) + " image");
+    }
+    const detail::PinholeRays rays(camera, W, H);
+
+    // Knobs in model units; reference mode overrides the accuracy ones.
+    const double h = M.h_avg > 0.0f ? double(M.h_avg) : 1.0;
+    detail::IntersectParams ip;
+    ip.iso = M.iso;
+    ip.step = config.step * h;
+    ip.offset = config.offset_culling * h;
+    ip.bisection = config.bisection_iterations;
+    ip.interval_skipping = config.interval_skipping;
+    ip.precise = false;
+    if (config.reference) {
+        ip.step = 0.005 * h;
+        ip.offset = 0.0;
+        ip.bisection = 40;
+        ip.interval_skipping = false;
+        ip.precise = true;
+    }
+    detail::ShadeParams sp;
+    sp.mode = config.mode;
+    sp.colour_map = config.colour_map && S.has_attribute;
+    sp.colormap = config.colormap;
+    sp.range_lo = config.auto_range ? S.attribute_min : config.range_min;
+    sp.range_hi = config.auto_range ? S.attribute_max : config.range_max;
+    sp.to_light = -config.light_dir.cast<double>().normalized();
+    sp.sky_up = rays.up;
+    sp.surface_colour = config.surface_colour;
+    sp.background = config.background;
+    sp.h = h;
+    sp.ray_offset = 0.1 * h;
+    sp.ao_distance = config.ao_distance * h;
+    sp.ao_samples = config.ao_samples;
+    sp.absorption = config.absorption / h;
+    sp.max_bounces = config.max_transparent_bounces;
+    sp.fast_occlusion = config.occlusion_fast_path && !config.reference;
+    sp.seed = config.seed;
+
+    Image img;
+    img.width = W;
+    img.height = H;
+    const std::size_t npix = std::size_t(W) * std::size_t(H);
+    img.rgba.resize(4 * npix);
+    for (std::size_t i = 0; i < npix; ++i) {
+        img.rgba[4 * i + 0] = to_byte(config.background.x());
+        img.rgba[4 * i + 1] = to_byte(config.background.y());
+        img.rgba[4 * i + 2] = to_byte(config.background.z());
+        img.rgba[4 * i + 3] = 255;
+    }
+    img.depth.assign(npix, std::numeric_limits<float>::infinity());
+    if (config.normals) img.normal.assign(3 * npix, 0.0f);
+    if (config.kernel_counts) img.kernel_count.assign(npix, 0);
+
+    const int ts = config.tile_size;
+    const int tiles_x = (R.x1 - R.x0 + ts - 1) / ts, tiles_y = (R.y1 - R.y0 + ts - 1) / ts;
+    const int ntiles = tiles_x * tiles_y;
+    const Eigen::Vector3d org = camera.eye - M.origin; // model coordinates
+    Progress progress(config.progress, std::size_t(ntiles));
+
+    uint64_t rays_n = 0, kernels = 0, samples = 0, full = 0, secondary = 0;
+    const int threads = config.threads > 0 ? config.threads : omp_get_max_threads();
+#pragma omp parallel num_threads(threads) reduction(+ : rays_n, kernels, samples, full, secondary)
+    {
+        detail::Tracer tracer(S, ip);
+        detail::PixelCounters pc;
+        std::vector<detail::Crossing> crossings;
+        crossings.reserve(64);
+#pragma omp for schedule(dynamic, 1)
+        for (int tile = 0; tile < ntiles; ++tile) {
+            const int x0 = R.x0 + (tile % tiles_x) * ts, y0 = R.y0 + (tile / tiles_x) * ts;
+            const int x1 = std::min(x0 + ts, R.x1), y1 = std::min(y0 + ts, R.y1);
+            for (int y = y0; y < y1; ++y) {
+                for (int x = x0; x < x1; ++x) {
+                    const std::size_t i = std::size_t(y) * W + x;
+                    const detail::PixelResult r =
+                        detail::shade_pixel(sp, tracer, S, org, rays.direction(x, y), i, crossings, pc);
+                    img.rgba[4 * i + 0] = to_byte(r.colour.x());
+                    img.rgba[4 * i + 1] = to_byte(r.colour.y());
+                    img.rgba[4 * i + 2] = to_byte(r.colour.z());
+                    img.depth[i] = r.depth;
+                    if (config.normals)
+                        for (int a = 0; a < 3; ++a) img.normal[3 * i + a] = r.normal[a];
+                    if (config.kernel_counts)
+                        img.kernel_count[i] = uint16_t(std::min<uint64_t>(r.kernels, 65535));
+                    ++rays_n;
+                }
+            }
+            progress.tick();
+        }
+        kernels += pc.primary.kernels;
+        samples += pc.primary.samples;
+        full += pc.full_pass_rays;
+        secondary += pc.secondary_rays;
+    }
+    if (stats) {
+        stats->render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+        stats->rays = rays_n;
+        stats->secondary_rays = secondary;
+        stats->kernels_gathered = kernels;
+        stats->samples = samples;
+        stats->full_pass_rays = full;
+        stats->kernels_per_ray_mean = rays_n ? double(kernels) / double(rays_n) : 0.0;
+        stats->samples_per_ray_mean = rays_n ? double(samples) / double(rays_n) : 0.0;
+    }
+    return img;
+}
+
+} // namespace fluidray

@@ -1,0 +1,149 @@
+// test_render_models.hpp — hand-built SurfaceModels for the renderer tests (isolated kernels,
+// ellipsoids, lattice blocks, random clusters) with brute-force densities.
+#pragma once
+#include "fluidray/model.hpp"
+#include "fluidray/render.hpp"
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace fluidray_test {
+
+using fluidray::SurfaceModel;
+using Eigen::Matrix3f;
+using Eigen::Vector3d;
+using Eigen::Vector3f;
+
+// q* with P(q*) = level (P decreasing on [0, 1]).
+inline double profile_root(double level) {
+    double lo = 0.0, hi = 1.0;
+    for (int i = 0; i < 200; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        if (fluidray::kernel_profile(mid) > level) lo = mid;
+        else hi = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+inline void add_kernel(SurfaceModel& m, const Vector3f& c, const Matrix3f& G, float coeff,
+                       float attribute = 0.0f) {
+    m.centre.push_back(c);
+    m.G.push_back(G);
+    m.coeff.push_back(coeff);
+    m.source_index.push_back(static_cast<uint32_t>(m.centre.size() - 1));
+    if (!m.attribute.empty() || attribute != 0.0f) {
+        m.attribute.resize(m.centre.size() - 1, 0.0f);
+        m.attribute.push_back(attribute);
+    }
+}
+
+// Tight bounds of every kernel (paper eq. 11): half extent k = norm of row k of G^-1.
+inline void compute_bounds(SurfaceModel& m) {
+    m.bounds.resize(m.thick_count());
+    for (std::size_t i = 0; i < m.thick_count(); ++i) {
+        const Eigen::Matrix3d Gi = m.G[i].cast<double>().inverse();
+        for (int k = 0; k < 3; ++k) {
+            const double e = Gi.row(k).norm() * (1.0 + 1e-6);
+            m.bounds[i].lo[k] = static_cast<float>(m.centre[i][k] - e);
+            m.bounds[i].hi[k] = static_cast<float>(m.centre[i][k] + e);
+        }
+    }
+}
+
+// coeff_i = det(G_i) / rho_i with rho_i = sum_j det(G_j) P(|G_j (x_i - x_j)|) over all kernels
+// (brute force; paper eq. 2), then the bounds.
+inline void brute_force_coefficients(SurfaceModel& m) {
+    const std::size_t n = m.thick_count();
+    std::vector<double> det(n);
+    for (std::size_t j = 0; j < n; ++j) det[j] = m.G[j].cast<double>().determinant();
+    m.coeff.assign(n, 0.0f);
+    for (std::size_t i = 0; i < n; ++i) {
+        double rho = 0.0;
+        for (std::size_t j = 0; j < n; ++j) {
+            const Vector3d r = (m.centre[i] - m.centre[j]).cast<double>();
+            rho += det[j] * fluidray::kernel_profile((m.G[j].cast<double>() * r).norm());
+        }
+        m.coeff[i] = static_cast<float>(det[i] / rho);
+    }
+    compute_bounds(m);
+}
+
+// A block of nx x ny x nz lattice particles (spacing 0.4 h, the paper's ideal spacing) with
+// isotropic kernels G = I / (support h): particles within 0.8 h of a face are thick kernels,
+// the rest inner spheres of radius 0.5 h. Lower corner at `lo`.
+inline void add_lattice_block(SurfaceModel& m, const Vector3f& lo, int nx, int ny, int nz,
+                              float h, float support = 1.0f) {
+    const float s = 0.4f * h;
+    const Matrix3f G = Matrix3f::Identity() / (support * h);
+    for (int k = 0; k < nz; ++k)
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                const Vector3f p = lo + s * Vector3f(float(i), float(j), float(k));
+                const float d = s * float(std::min({i, j, k, nx - 1 - i, ny - 1 - j, nz - 1 - k}));
+                if (d < 0.8f * h) {
+                    add_kernel(m, p, G, 1.0f, p.y());
+                } else {
+                    m.inner_centre.push_back(p);
+                    m.inner_radius.push_back(0.5f * h);
+                }
+            }
+}
+
+// Random rotation from a seeded generator.
+inline Matrix3f random_rotation(std::mt19937& rng) {
+    std::normal_distribution<float> nd(0.0f, 1.0f);
+    Eigen::Quaternionf q(nd(rng), nd(rng), nd(rng), nd(rng));
+    q.normalize();
+    return q.toRotationMatrix();
+}
+
+// `clusters` clusters of `per_cluster` random ellipsoids (axes 0.6..1.4 h) spread over
+// ~1.2 h around random centres in a box of size `extent` h; brute-force coefficients; inner
+// spheres (radius 0.25 h) only where the field stays above iso * 1.5 on the whole sphere,
+// so they lie strictly inside the surface as the method assumes.
+inline SurfaceModel random_clusters(uint32_t seed, int clusters, int per_cluster, float h,
+                                    float extent = 6.0f) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::normal_distribution<float> nd(0.0f, 1.0f);
+    SurfaceModel m;
+    m.h_avg = h;
+    for (int c = 0; c < clusters; ++c) {
+        const Vector3f cc = extent * h * Vector3f(u(rng), u(rng), u(rng));
+        for (int i = 0; i < per_cluster; ++i) {
+            const Vector3f p = cc + 0.6f * h * Vector3f(nd(rng), nd(rng), nd(rng));
+            const Matrix3f R = random_rotation(rng);
+            const Vector3f ax(0.6f + 0.8f * u(rng), 0.6f + 0.8f * u(rng), 0.6f + 0.8f * u(rng));
+            const Matrix3f G = R * ax.cwiseInverse().asDiagonal() * R.transpose() / h;
+            add_kernel(m, p, G, 1.0f, u(rng));
+        }
+    }
+    brute_force_coefficients(m);
+    // Inner spheres at kernel centres that are deep inside.
+    const float r = 0.25f * h;
+    const int dirs = 26;
+    for (std::size_t i = 0; i < m.thick_count(); i += 2) {
+        bool deep = fluidray::field_brute_force(m, m.centre[i].cast<double>()) > 1.5 * m.iso;
+        for (int d = 0; d < dirs && deep; ++d) {
+            const int a = d < 13 ? d : d + 1; // skip the centre of the 3x3x3 stencil
+            const Vector3f dir = Vector3f(float(a % 3) - 1, float((a / 3) % 3) - 1, float(a / 9) - 1).normalized();
+            deep = fluidray::field_brute_force(m, (m.centre[i] + r * dir).cast<double>()) > 1.5 * m.iso;
+        }
+        if (deep) {
+            m.inner_centre.push_back(m.centre[i]);
+            m.inner_radius.push_back(r);
+        }
+    }
+    return m;
+}
+
+// A camera looking at the model's bounds from an oblique direction.
+inline fluidray::Camera frame_model(const SurfaceModel& m, double aspect, double fov = 40.0) {
+    const fluidray::AABB b = m.bounds_all();
+    const Vector3d lo = m.origin + b.lo.cast<double>(), hi = m.origin + b.hi.cast<double>();
+    return fluidray::Camera::frame(lo, hi, aspect, fov);
+}
+
+} // namespace fluidray_test
