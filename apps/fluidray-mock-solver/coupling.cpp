@@ -1,0 +1,147 @@
+// coupling.cpp — the mock solver's in-situ coupling through the C ABI (include/fluidray/fluidray.h):
+// strided views straight into the solver's array of structs, its ghosts and neighbour lists.
+#include "coupling.hpp"
+
+#include "fluidray/fluidray.h"
+
+#include <cstddef>
+#include <cstdio>
+#include <sstream>
+
+namespace fluidray::mock {
+
+struct Coupling::Impl {
+    fluidray_context ctx = nullptr;
+    bool neighbours = true;
+    int rank = 0;
+    int64_t failures = 0;
+};
+
+namespace {
+
+fluidray_array view(const void* data, fluidray_type type, int components, std::ptrdiff_t stride) {
+    fluidray_array a;
+    a.data = data;
+    a.type = type;
+    a.components = components;
+    a.stride = stride;
+    return a;
+}
+
+int32_t mode_of(const std::string& m) {
+    if (m == "shadows") return FLUIDRAY_MODE_SHADOWS;
+    if (m == "ao") return FLUIDRAY_MODE_AO;
+    if (m == "transparent") return FLUIDRAY_MODE_TRANSPARENT;
+    return FLUIDRAY_MODE_OPAQUE;
+}
+
+int32_t colormap_of(const std::string& c) {
+    if (c == "coolwarm") return FLUIDRAY_COLORMAP_COOLWARM;
+    if (c == "greyscale") return FLUIDRAY_COLORMAP_GREYSCALE;
+    return FLUIDRAY_COLORMAP_VIRIDIS;
+}
+
+void report(int rank, const char* call, fluidray_status s, fluidray_context ctx, int64_t step) {
+    std::fprintf(stderr, "fluidray-mock-solver: rank %d: %s failed at step %lld: %s: %s\n", rank, call,
+                 static_cast<long long>(step), fluidray_status_string(s), fluidray_get_last_error(ctx));
+}
+
+} // namespace
+
+Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_unique<Impl>()) {
+    MPI_Comm_rank(comm, &impl_->rank);
+    impl_->neighbours = o.neighbours;
+    fluidray_config c;
+    fluidray_config_init(&c);
+    c.comm = static_cast<int32_t>(MPI_Comm_c2f(comm));
+    c.width = o.width;
+    c.height = o.height;
+    c.mode = mode_of(o.mode);
+    c.threads = o.threads;
+    c.every = 1; // the solver calls only on the steps it wants drawn
+    c.out_dir = o.out_dir.empty() ? nullptr : o.out_dir.c_str();
+    c.color_by = o.color_by.empty() ? nullptr : o.color_by.c_str();
+    c.colormap = colormap_of(o.colormap);
+    if (o.camera_tank) {
+        // A fixed oblique view of the whole tank, so frames of one run line up as a movie.
+        c.camera_auto = 0;
+        const double* b = o.box;
+        const double target[3] = {0.5 * b[0], 0.3 * b[1], 0.5 * b[2]};
+        const double eye[3] = {0.5 * b[0] + 0.25 * b[0], target[1] + 0.9 * b[1], target[2] + 1.3 * b[0]};
+        for (int a = 0; a < 3; ++a) {
+            c.eye[a] = eye[a];
+            c.target[a] = target[a];
+        }
+        c.up[0] = 0;
+        c.up[1] = 1;
+        c.up[2] = 0;
+        c.fov_deg = 40.0;
+    }
+    const fluidray_status s = fluidray_context_create(&c, &impl_->ctx);
+    if (s != FLUIDRAY_SUCCESS) {
+        std::fprintf(stderr, "fluidray-mock-solver: rank %d: fluidray_context_create failed: %s: %s "
+                             "(running without visualisation)\n",
+                     impl_->rank, fluidray_status_string(s), fluidray_get_last_error(nullptr));
+        impl_->ctx = nullptr;
+    }
+}
+
+Coupling::~Coupling() {
+    if (impl_->ctx) fluidray_context_destroy(impl_->ctx);
+}
+
+bool Coupling::active() const { return impl_->ctx != nullptr; }
+
+bool Coupling::visualise(int64_t step, double time, double solver_step_s,
+                         const std::vector<Particle>& parts, std::size_t owned, std::size_t ghosts,
+                         const NeighbourLists& lists) {
+    if (!impl_->ctx) return true;
+    const Particle* base = parts.data();
+    const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(sizeof(Particle));
+    fluidray_frame f;
+    fluidray_frame_init(&f);
+    f.step = step;
+    f.time = time;
+    f.solver_step_s = solver_step_s;
+    f.owned_count = static_cast<int64_t>(owned);
+    f.ghost_count = static_cast<int64_t>(ghosts);
+    f.position = view(base ? base->x : nullptr, FLUIDRAY_TYPE_FLOAT64, 3, stride);
+    f.velocity = view(base ? base->v : nullptr, FLUIDRAY_TYPE_FLOAT64, 3, stride);
+    f.smoothing_length = view(base ? &base->h_vis : nullptr, FLUIDRAY_TYPE_FLOAT64, 1, stride);
+    f.kind = view(base ? &base->kind : nullptr, FLUIDRAY_TYPE_INT32, 1, stride);
+    const fluidray_attribute attributes[3] = {
+        {"speed", view(base ? &base->speed : nullptr, FLUIDRAY_TYPE_FLOAT64, 1, stride)},
+        {"pressure", view(base ? &base->p : nullptr, FLUIDRAY_TYPE_FLOAT64, 1, stride)},
+        {"density", view(base ? &base->rho : nullptr, FLUIDRAY_TYPE_FLOAT64, 1, stride)},
+    };
+    f.attributes = attributes;
+    f.attribute_count = 3;
+    if (impl_->neighbours) {
+        f.neighbour_offsets = view(lists.offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0);
+        f.neighbour_indices = view(lists.indices.data(), FLUIDRAY_TYPE_INT32, 1, 0);
+    }
+    const fluidray_status s = fluidray_execute(impl_->ctx, &f);
+    if (s != FLUIDRAY_SUCCESS) {
+        ++impl_->failures;
+        report(impl_->rank, "fluidray_execute", s, impl_->ctx, step);
+        return false;
+    }
+    return true;
+}
+
+std::string Coupling::summary() const {
+    std::ostringstream os;
+    os << "fluidray " << fluidray_version_string();
+    if (!impl_->ctx) {
+        os << ": no context (visualisation off)";
+        return os.str();
+    }
+    fluidray_info info;
+    if (fluidray_get_info(impl_->ctx, &info) == FLUIDRAY_SUCCESS)
+        os << ": " << info.frames_processed << " frames processed, " << info.frames_rendered
+           << " rendered, last preprocess " << info.preprocess_s << " s, render " << info.render_s
+           << " s, failures " << impl_->failures;
+    return os.str();
+}
+
+} // namespace fluidray::mock
