@@ -1,0 +1,84 @@
+# ABI tests (label abi): exported symbols, ABI pins, a plain-C99 solver, misuse, the stub
+# backend, the Fortran module, and the 2-rank image against the 1-rank image.
+if(NOT TARGET fluidray_stub)
+  return()
+endif()
+set(_abi_libs fluidray_stub)
+if(TARGET fluidray)
+  list(APPEND _abi_libs fluidray)
+endif()
+
+function(fluidray_abi_test name)
+  set_tests_properties(${name} PROPERTIES LABELS abi TIMEOUT 300 ${ARGN})
+endfunction()
+
+# Strict C99: the header (and the tests' helper) must be plain, warning-free C.
+set(_c99_flags -std=c99 -pedantic -Wall -Wextra -Werror)
+
+foreach(lib ${_abi_libs})
+  # Only the fluidray_* C ABI is exported, exactly the checked-in list.
+  add_test(NAME abi.symbols.${lib}
+    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:${lib}>
+            -DEXPECTED=${CMAKE_CURRENT_SOURCE_DIR}/exported_symbols.txt
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/symbols.cmake)
+  fluidray_abi_test(abi.symbols.${lib})
+
+  add_executable(abi_pins_${lib} abi_pins.cpp)
+  target_link_libraries(abi_pins_${lib} PRIVATE ${lib} fluidray_core)
+  add_test(NAME abi.pins.${lib} COMMAND abi_pins_${lib})
+  fluidray_abi_test(abi.pins.${lib})
+
+  add_executable(abi_c99_frame_${lib} c99_frame.c)
+  target_compile_options(abi_c99_frame_${lib} PRIVATE ${_c99_flags})
+  set_target_properties(abi_c99_frame_${lib} PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+  target_link_libraries(abi_c99_frame_${lib} PRIVATE ${lib} MPI::MPI_C m)
+  add_test(NAME abi.c99_frame.${lib}
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS} -np 1 $<TARGET_FILE:abi_c99_frame_${lib}>
+            ${CMAKE_CURRENT_BINARY_DIR}/c99_out_${lib})
+  fluidray_abi_test(abi.c99_frame.${lib})
+
+  add_executable(abi_misuse_${lib} misuse.cpp $<TARGET_OBJECTS:fluidray_catch_main>)
+  target_link_libraries(abi_misuse_${lib} PRIVATE ${lib} Catch2::Catch2)
+  if(lib STREQUAL "fluidray_stub")
+    target_compile_definitions(abi_misuse_${lib} PRIVATE FLUIDRAY_TEST_STUB)
+  endif()
+  add_test(NAME abi.misuse.${lib} COMMAND abi_misuse_${lib})
+  fluidray_abi_test(abi.misuse.${lib})
+endforeach()
+
+add_executable(abi_stub stub.c)
+target_compile_options(abi_stub PRIVATE ${_c99_flags})
+set_target_properties(abi_stub PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+target_link_libraries(abi_stub PRIVATE fluidray_stub m)
+add_test(NAME abi.stub COMMAND abi_stub)
+fluidray_abi_test(abi.stub)
+
+# Fortran: the shipped module and a program compiled with mpifort at test time.
+find_program(FLUIDRAY_MPIFORT NAMES mpifort mpif90)
+if(FLUIDRAY_MPIFORT)
+  foreach(lib ${_abi_libs})
+    add_test(NAME abi.fortran.${lib}
+      COMMAND ${CMAKE_COMMAND} -DFC=${FLUIDRAY_MPIFORT}
+              -DMODULE=${PROJECT_SOURCE_DIR}/include/fluidray/fluidray.f90
+              -DPROGRAM=${CMAKE_CURRENT_SOURCE_DIR}/fortran_frame.f90
+              -DLIBDIR=$<TARGET_FILE_DIR:${lib}> -DLIB=${lib}
+              -DWORK=${CMAKE_CURRENT_BINARY_DIR}/fortran_${lib}
+              -DMPIEXEC=${MPIEXEC_EXECUTABLE} "-DMPIEXEC_FLAGS=${MPIEXEC_FLAGS}"
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/fortran.cmake)
+    fluidray_abi_test(abi.fortran.${lib})
+  endforeach()
+endif()
+
+# The K-rank image equals the 1-rank image, pixel for pixel.
+if(TARGET fluidray)
+  add_executable(abi_mpi_image mpi_image.c)
+  target_compile_options(abi_mpi_image PRIVATE ${_c99_flags})
+  set_target_properties(abi_mpi_image PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+  target_link_libraries(abi_mpi_image PRIVATE fluidray MPI::MPI_C m)
+  add_test(NAME abi.mpi_image.np2
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS} -np 2 $<TARGET_FILE:abi_mpi_image>)
+  fluidray_abi_test(abi.mpi_image.np2 PROCESSORS 2)
+  add_test(NAME abi.mpi_image.np3
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS} -np 3 $<TARGET_FILE:abi_mpi_image>)
+  fluidray_abi_test(abi.mpi_image.np3 PROCESSORS 2)
+endif()

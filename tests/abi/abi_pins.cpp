@@ -1,0 +1,188 @@
+// ABI pins of fluidray.h: enum values, function signatures and struct layouts (x86-64 / LP64).
+// Only add assertions: changing or removing one means the ABI changed (bump FLUIDRAY_ABI_VERSION).
+#include "fluidray/fluidray.h"
+#include "fluidray/frame.hpp"
+#include "fluidray/render.hpp"
+#include <cstddef>
+#include <cstdio>
+#include <cstring>
+#include <type_traits>
+
+// --- enum values ---
+static_assert(FLUIDRAY_COMM_NONE == -1, "");
+static_assert(FLUIDRAY_SUCCESS == 0, "");
+static_assert(FLUIDRAY_ERROR_INVALID_ARGUMENT == 1, "");
+static_assert(FLUIDRAY_ERROR_INVALID_OPERATION == 2, "");
+static_assert(FLUIDRAY_ERROR_OUT_OF_MEMORY == 3, "");
+static_assert(FLUIDRAY_ERROR_PREPROCESS == 4, "");
+static_assert(FLUIDRAY_ERROR_RENDER == 5, "");
+static_assert(FLUIDRAY_ERROR_IO == 6, "");
+static_assert(FLUIDRAY_ERROR_MPI == 7, "");
+static_assert(FLUIDRAY_ERROR_UNSUPPORTED == 8, "");
+static_assert(FLUIDRAY_ERROR_UNKNOWN == 9, "");
+static_assert(FLUIDRAY_TYPE_FLOAT32 == 0 && FLUIDRAY_TYPE_FLOAT64 == 1, "");
+static_assert(FLUIDRAY_TYPE_INT32 == 2 && FLUIDRAY_TYPE_INT64 == 3, "");
+static_assert(FLUIDRAY_KIND_INNER == 0 && FLUIDRAY_KIND_ISOLATED == 1, "");
+static_assert(FLUIDRAY_KIND_WALL == 2 && FLUIDRAY_KIND_FREE_SURFACE == 3, "");
+static_assert(FLUIDRAY_MODE_OPAQUE == 0 && FLUIDRAY_MODE_SHADOWS == 1, "");
+static_assert(FLUIDRAY_MODE_AO == 2 && FLUIDRAY_MODE_TRANSPARENT == 3, "");
+static_assert(FLUIDRAY_COLORMAP_VIRIDIS == 0 && FLUIDRAY_COLORMAP_COOLWARM == 1, "");
+static_assert(FLUIDRAY_COLORMAP_GREYSCALE == 2, "");
+static_assert(sizeof(fluidray_status) == 4 && sizeof(fluidray_mode) == 4, "");
+static_assert(sizeof(fluidray_colormap) == 4 && sizeof(fluidray_type) == 4, "");
+
+// The C values match the C++ API's (the adaptor casts between them).
+static_assert(static_cast<int>(fluidray::ScalarType::Float32) == FLUIDRAY_TYPE_FLOAT32, "");
+static_assert(static_cast<int>(fluidray::ScalarType::Float64) == FLUIDRAY_TYPE_FLOAT64, "");
+static_assert(static_cast<int>(fluidray::ScalarType::Int32) == FLUIDRAY_TYPE_INT32, "");
+static_assert(static_cast<int>(fluidray::ScalarType::Int64) == FLUIDRAY_TYPE_INT64, "");
+static_assert(static_cast<int>(fluidray::Kind::Inner) == FLUIDRAY_KIND_INNER, "");
+static_assert(static_cast<int>(fluidray::Kind::Isolated) == FLUIDRAY_KIND_ISOLATED, "");
+static_assert(static_cast<int>(fluidray::Kind::Wall) == FLUIDRAY_KIND_WALL, "");
+static_assert(static_cast<int>(fluidray::Kind::FreeSurface) == FLUIDRAY_KIND_FREE_SURFACE, "");
+static_assert(static_cast<int>(fluidray::RenderMode::Opaque) == FLUIDRAY_MODE_OPAQUE, "");
+static_assert(static_cast<int>(fluidray::RenderMode::Shadows) == FLUIDRAY_MODE_SHADOWS, "");
+static_assert(static_cast<int>(fluidray::RenderMode::AO) == FLUIDRAY_MODE_AO, "");
+static_assert(static_cast<int>(fluidray::RenderMode::Transparent) == FLUIDRAY_MODE_TRANSPARENT, "");
+static_assert(static_cast<int>(fluidray::Colormap::Viridis) == FLUIDRAY_COLORMAP_VIRIDIS, "");
+static_assert(static_cast<int>(fluidray::Colormap::Coolwarm) == FLUIDRAY_COLORMAP_COOLWARM, "");
+static_assert(static_cast<int>(fluidray::Colormap::Greyscale) == FLUIDRAY_COLORMAP_GREYSCALE, "");
+
+// --- signatures ---
+#define PIN(fn, type) static_assert(std::is_same<decltype(&fn), type>::value, #fn)
+using ctx_t = fluidray_context;
+using st = fluidray_status;
+PIN(fluidray_version_string, const char* (*)(void));
+PIN(fluidray_api_version, void (*)(int32_t*, int32_t*, int32_t*));
+PIN(fluidray_abi_version, int32_t (*)(void));
+PIN(fluidray_status_string, const char* (*)(fluidray_status));
+PIN(fluidray_config_init, st (*)(fluidray_config*));
+PIN(fluidray_frame_init, st (*)(fluidray_frame*));
+PIN(fluidray_context_create, st (*)(const fluidray_config*, ctx_t*));
+PIN(fluidray_context_destroy, st (*)(ctx_t));
+PIN(fluidray_get_last_error, const char* (*)(ctx_t));
+PIN(fluidray_set_error_callback, st (*)(ctx_t, fluidray_error_function, void*));
+PIN(fluidray_execute, st (*)(ctx_t, const fluidray_frame*));
+PIN(fluidray_render_again, st (*)(ctx_t));
+PIN(fluidray_get_image, st (*)(ctx_t, const uint8_t**, int32_t*, int32_t*));
+PIN(fluidray_write_image, st (*)(ctx_t, const char*));
+PIN(fluidray_get_info, st (*)(ctx_t, fluidray_info*));
+PIN(fluidray_set_camera, st (*)(ctx_t, const double*, const double*, const double*, double));
+PIN(fluidray_set_camera_auto, st (*)(ctx_t));
+PIN(fluidray_set_mode, st (*)(ctx_t, fluidray_mode));
+PIN(fluidray_set_image_size, st (*)(ctx_t, int32_t, int32_t));
+PIN(fluidray_set_color_map, st (*)(ctx_t, const char*, fluidray_colormap, double, double, int32_t));
+PIN(fluidray_set_keep_image, st (*)(ctx_t, int32_t));
+PIN(fluidray_set_output, st (*)(ctx_t, const char*, int32_t, int32_t));
+PIN(fluidray_add_triangles,
+    st (*)(ctx_t, const fluidray_array*, int64_t, const fluidray_array*, int64_t, const float*));
+PIN(fluidray_clear_triangles, st (*)(ctx_t));
+static_assert(std::is_same<fluidray_error_function,
+                           void (*)(void*, fluidray_status, const char*)>::value, "");
+
+// --- struct layouts ---
+#define AT(type, field, offset) static_assert(offsetof(type, field) == offset, #type "." #field)
+static_assert(sizeof(fluidray_array) == 24, "");
+AT(fluidray_array, data, 0);
+AT(fluidray_array, type, 8);
+AT(fluidray_array, components, 12);
+AT(fluidray_array, stride, 16);
+
+static_assert(sizeof(fluidray_attribute) == 32, "");
+AT(fluidray_attribute, name, 0);
+AT(fluidray_attribute, array, 8);
+
+static_assert(sizeof(fluidray_config) == 160, "");
+AT(fluidray_config, comm, 0);
+AT(fluidray_config, width, 4);
+AT(fluidray_config, height, 8);
+AT(fluidray_config, mode, 12);
+AT(fluidray_config, threads, 16);
+AT(fluidray_config, every, 20);
+AT(fluidray_config, write_images, 24);
+AT(fluidray_config, write_stats, 28);
+AT(fluidray_config, keep_image, 32);
+AT(fluidray_config, colormap, 36);
+AT(fluidray_config, out_dir, 40);
+AT(fluidray_config, color_by, 48);
+AT(fluidray_config, range_min, 56);
+AT(fluidray_config, range_max, 64);
+AT(fluidray_config, auto_range, 72);
+AT(fluidray_config, camera_auto, 76);
+AT(fluidray_config, eye, 80);
+AT(fluidray_config, target, 104);
+AT(fluidray_config, up, 128);
+AT(fluidray_config, fov_deg, 152);
+
+static_assert(sizeof(fluidray_frame) == 208, "");
+AT(fluidray_frame, step, 0);
+AT(fluidray_frame, time, 8);
+AT(fluidray_frame, solver_step_s, 16);
+AT(fluidray_frame, owned_count, 24);
+AT(fluidray_frame, ghost_count, 32);
+AT(fluidray_frame, constant_h, 40);
+AT(fluidray_frame, position, 48);
+AT(fluidray_frame, velocity, 72);
+AT(fluidray_frame, smoothing_length, 96);
+AT(fluidray_frame, kind, 120);
+AT(fluidray_frame, attributes, 144);
+AT(fluidray_frame, attribute_count, 152);
+AT(fluidray_frame, neighbour_offsets, 160);
+AT(fluidray_frame, neighbour_indices, 184);
+
+static_assert(sizeof(fluidray_info) == 112, "");
+AT(fluidray_info, execute_calls, 0);
+AT(fluidray_info, frames_processed, 8);
+AT(fluidray_info, frames_rendered, 16);
+AT(fluidray_info, last_step, 24);
+AT(fluidray_info, last_time, 32);
+AT(fluidray_info, last_owned, 40);
+AT(fluidray_info, last_ghosts, 48);
+AT(fluidray_info, last_particles, 56);
+AT(fluidray_info, thick_particles, 64);
+AT(fluidray_info, preprocess_s, 72);
+AT(fluidray_info, render_s, 80);
+AT(fluidray_info, gather_s, 88);
+AT(fluidray_info, rank, 96);
+AT(fluidray_info, size, 100);
+AT(fluidray_info, is_stub, 104);
+AT(fluidray_info, reserved, 108);
+
+static_assert(std::is_standard_layout<fluidray_frame>::value, "");
+static_assert(std::is_trivially_copyable<fluidray_config>::value, "");
+
+// Run time: the library linked is the one the header describes.
+int main() {
+    int failures = 0;
+    int32_t major = -1, minor = -1, patch = -1;
+    fluidray_api_version(&major, &minor, &patch);
+    if (major != FLUIDRAY_API_VERSION_MAJOR || minor != FLUIDRAY_API_VERSION_MINOR ||
+        patch != FLUIDRAY_API_VERSION_PATCH) {
+        std::printf("API version %d.%d.%d, header says %s\n", major, minor, patch,
+                    FLUIDRAY_API_VERSION_STRING);
+        ++failures;
+    }
+    if (fluidray_abi_version() != FLUIDRAY_ABI_VERSION) {
+        std::printf("ABI version %d, header says %d\n", fluidray_abi_version(), FLUIDRAY_ABI_VERSION);
+        ++failures;
+    }
+    if (std::strncmp(fluidray_version_string(), FLUIDRAY_API_VERSION_STRING,
+                     std::strlen(FLUIDRAY_API_VERSION_STRING)) != 0) {
+        std::printf("version string '%s'\n", fluidray_version_string());
+        ++failures;
+    }
+    const int values[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9};
+    const char* names[] = {"FLUIDRAY_SUCCESS", "FLUIDRAY_ERROR_INVALID_ARGUMENT",
+                           "FLUIDRAY_ERROR_INVALID_OPERATION", "FLUIDRAY_ERROR_OUT_OF_MEMORY",
+                           "FLUIDRAY_ERROR_PREPROCESS", "FLUIDRAY_ERROR_RENDER",
+                           "FLUIDRAY_ERROR_IO", "FLUIDRAY_ERROR_MPI",
+                           "FLUIDRAY_ERROR_UNSUPPORTED", "FLUIDRAY_ERROR_UNKNOWN"};
+    for (int i = 0; i < 10; ++i)
+        if (std::strcmp(fluidray_status_string(static_cast<fluidray_status>(values[i])), names[i]) != 0) {
+            std::printf("status %d is named '%s'\n", values[i],
+                        fluidray_status_string(static_cast<fluidray_status>(values[i])));
+            ++failures;
+        }
+    std::printf("%s: %s\n", fluidray_version_string(), failures == 0 ? "ABI pins hold" : "FAILED");
+    return failures == 0 ? 0 : 1;
+}

@@ -1,0 +1,92 @@
+! A Fortran solver's use of fluidray through the shipped iso_c_binding module: MPI_COMM_WORLD's
+! handle, one frame from (3, n) arrays, the image fetched, a bad argument reported by name.
+program fortran_frame
+  use, intrinsic :: iso_c_binding
+  use mpi
+  use fluidray
+  implicit none
+  type(fluidray_config) :: cfg
+  type(fluidray_frame) :: frame
+  type(fluidray_info) :: info
+  type(c_ptr) :: ctx, rgba
+  real(c_double), allocatable, target :: x(:, :), v(:, :)
+  integer(c_int32_t) :: w, h
+  integer :: ierr, i, j, k, n, status, failures
+  character(len=:), allocatable :: message
+
+  failures = 0
+  call MPI_Init(ierr)
+  if (fluidray_abi_version() < 1) failures = failures + 1
+  print '(a, a)', 'fluidray ', fluidray_version_string()
+
+  status = fluidray_config_init(cfg)
+  cfg%comm = MPI_COMM_WORLD
+  cfg%width = 48
+  cfg%height = 32
+  cfg%keep_image = 1
+  status = fluidray_context_create(cfg, ctx)
+  if (status /= FLUIDRAY_SUCCESS) then
+    print '(a)', fluidray_get_last_error(c_null_ptr)
+    stop 1
+  end if
+
+  ! A 10 x 6 x 6 block at spacing 0.4 h, moving sideways.
+  allocate(x(3, 360), v(3, 360))
+  n = 0
+  do k = 0, 5
+    do j = 0, 5
+      do i = 0, 9
+        n = n + 1
+        x(:, n) = [0.4d0 * i, 0.4d0 * j, 0.4d0 * k]
+        v(:, n) = [1d0, 0d0, 0d0]
+      end do
+    end do
+  end do
+
+  status = fluidray_frame_init(frame)
+  frame%step = 7
+  frame%time = 0.7d0
+  frame%solver_step_s = 0.01d0
+  frame%owned_count = n
+  frame%position = fluidray_view_f64(x(1, 1), 3)
+  frame%velocity = fluidray_view_f64(v(1, 1), 3)
+  frame%constant_h = 1d0
+  status = fluidray_execute(ctx, frame)
+  if (status /= FLUIDRAY_SUCCESS) then
+    print '(a)', 'execute: ' // fluidray_get_last_error(ctx)
+    failures = failures + 1
+  end if
+
+  status = fluidray_get_info(ctx, info)
+  if (info%last_step /= 7 .or. info%last_owned /= n) failures = failures + 1
+  if (info%is_stub == 0) then
+    if (info%frames_rendered /= 1) failures = failures + 1
+    status = fluidray_get_image(ctx, rgba, w, h)
+    if (status /= FLUIDRAY_SUCCESS .or. w /= 48 .or. h /= 32 .or. .not. c_associated(rgba)) then
+      print '(a)', 'get_image: ' // fluidray_get_last_error(ctx)
+      failures = failures + 1
+    end if
+  end if
+
+  ! A bad argument comes back as a status and a message naming it; the next call works.
+  frame%owned_count = -1
+  status = fluidray_execute(ctx, frame)
+  message = fluidray_get_last_error(ctx)
+  if (status /= FLUIDRAY_ERROR_INVALID_ARGUMENT .or. index(message, 'frame->owned_count') == 0) then
+    print '(a, i0, a, a)', 'expected an invalid argument, got ', status, ': ', message
+    failures = failures + 1
+  end if
+  frame%owned_count = n
+  status = fluidray_set_color_map(ctx, '', FLUIDRAY_COLORMAP_VIRIDIS, 0d0, 1d0, 1)
+  if (status /= FLUIDRAY_SUCCESS) failures = failures + 1
+  status = fluidray_execute(ctx, frame)
+  if (status /= FLUIDRAY_SUCCESS) failures = failures + 1
+
+  status = fluidray_context_destroy(ctx)
+  call MPI_Finalize(ierr)
+  if (failures /= 0) then
+    print '(a, i0, a)', 'fortran frame: FAILED (', failures, ')'
+    stop 1
+  end if
+  print '(a)', 'fortran frame: OK'
+end program

@@ -1,0 +1,386 @@
+// Misuse of the C ABI: every null, negative, NaN or inconsistent argument returns a status and a
+// message naming the argument, never a crash, and the next valid call succeeds. Built against
+// libfluidray and against libfluidray_stub (FLUIDRAY_TEST_STUB).
+#include "fluidray/fluidray.h"
+#include "particles.h"
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace {
+
+// A context without MPI and without output, and a valid frame of a small block.
+struct Fixture {
+    fluidray_context ctx = nullptr;
+    std::vector<test_particle> particles = std::vector<test_particle>(8 * 8 * 8);
+    fluidray_attribute pressure{};
+    fluidray_frame frame{};
+    int64_t n = 0;
+
+    Fixture() {
+        fluidray_config config;
+        REQUIRE(fluidray_config_init(&config) == FLUIDRAY_SUCCESS);
+        config.width = 32;
+        config.height = 24;
+        REQUIRE(fluidray_context_create(&config, &ctx) == FLUIDRAY_SUCCESS);
+        n = test_block(particles.data(), 8, 8, 8, 1.0);
+        reset();
+    }
+    ~Fixture() { fluidray_context_destroy(ctx); }
+    void reset() { test_frame(&frame, particles.data(), n, &pressure, 1); }
+    std::string error() { return fluidray_get_last_error(ctx); }
+    // The frame must fail with `status` and a message containing `needle`; then, with the
+    // frame restored, the next call must succeed.
+    void expect_failure(fluidray_status status, const std::string& needle,
+                        const std::function<void()>& restore = [] {}) {
+        const fluidray_status got = fluidray_execute(ctx, &frame);
+        const std::string message = error();
+        INFO("message: " << message);
+        CHECK(got == status);
+        CHECK(message.find(needle) != std::string::npos);
+        CHECK(message.find("fluidray_execute") != std::string::npos);
+        restore();
+        reset();
+        CHECK(fluidray_execute(ctx, &frame) == FLUIDRAY_SUCCESS);
+        CHECK(error().empty());
+    }
+};
+
+} // namespace
+
+TEST_CASE("null context is rejected by every call, with a message", "[abi][misuse]") {
+    fluidray_frame frame;
+    fluidray_frame_init(&frame);
+    fluidray_info info;
+    const uint8_t* rgba = nullptr;
+    int32_t w = 0, h = 0;
+    const double v[3] = {0, 0, 0};
+    const fluidray_status statuses[] = {
+        fluidray_context_destroy(nullptr),
+        fluidray_execute(nullptr, &frame),
+        fluidray_render_again(nullptr),
+        fluidray_get_image(nullptr, &rgba, &w, &h),
+        fluidray_write_image(nullptr, "x.png"),
+        fluidray_get_info(nullptr, &info),
+        fluidray_set_camera(nullptr, v, v, v, 45.0),
+        fluidray_set_camera_auto(nullptr),
+        fluidray_set_mode(nullptr, FLUIDRAY_MODE_AO),
+        fluidray_set_image_size(nullptr, 10, 10),
+        fluidray_set_color_map(nullptr, "a", FLUIDRAY_COLORMAP_VIRIDIS, 0, 1, 1),
+        fluidray_set_keep_image(nullptr, 1),
+        fluidray_set_output(nullptr, "d", 1, 1),
+        fluidray_clear_triangles(nullptr),
+        fluidray_set_error_callback(nullptr, nullptr, nullptr),
+    };
+    for (fluidray_status s : statuses) CHECK(s == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    const std::string message = fluidray_get_last_error(nullptr);
+    CHECK(message == "fluidray_set_error_callback: ctx is NULL");
+    CHECK(std::string(fluidray_get_last_error(nullptr)).empty()); // read clears
+}
+
+TEST_CASE("creation checks config and out, naming the field", "[abi][misuse]") {
+    fluidray_context ctx = reinterpret_cast<fluidray_context>(1);
+    CHECK(fluidray_context_create(nullptr, &ctx) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(ctx == nullptr);
+    CHECK(std::string(fluidray_get_last_error(nullptr)).find("config is NULL") != std::string::npos);
+    fluidray_config config;
+    REQUIRE(fluidray_config_init(&config) == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_context_create(&config, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(std::string(fluidray_get_last_error(nullptr)).find("out is NULL") != std::string::npos);
+    CHECK(fluidray_config_init(nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(fluidray_frame_init(nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+
+    struct Case {
+        const char* field;
+        void (*spoil)(fluidray_config&);
+    };
+    const Case cases[] = {
+        {"config->width", [](fluidray_config& c) { c.width = 0; }},
+        {"config->height", [](fluidray_config& c) { c.height = -5; }},
+        {"config->mode", [](fluidray_config& c) { c.mode = 9; }},
+        {"config->colormap", [](fluidray_config& c) { c.colormap = -1; }},
+        {"config->every", [](fluidray_config& c) { c.every = 0; }},
+        {"config->threads", [](fluidray_config& c) { c.threads = -2; }},
+        {"config->comm", [](fluidray_config& c) { c.comm = -7; }},
+        {"config->write_images", [](fluidray_config& c) { c.write_images = 2; }},
+        {"config->fov_deg", [](fluidray_config& c) { c.fov_deg = 180.0; }},
+        {"config->eye", [](fluidray_config& c) {
+             c.camera_auto = 0;
+             c.eye[1] = std::numeric_limits<double>::quiet_NaN();
+         }},
+        {"config->range_min", [](fluidray_config& c) {
+             c.auto_range = 0;
+             c.range_min = 2.0;
+         }},
+    };
+    for (const Case& k : cases) {
+        fluidray_config c;
+        fluidray_config_init(&c);
+        k.spoil(c);
+        fluidray_context bad = nullptr;
+        CHECK(fluidray_context_create(&c, &bad) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+        CHECK(bad == nullptr);
+        const std::string message = fluidray_get_last_error(nullptr);
+        INFO("field " << k.field << ", message: " << message);
+        CHECK(message.find(k.field) != std::string::npos);
+    }
+    // And after all that, a valid creation works.
+    fluidray_context good = nullptr;
+    REQUIRE(fluidray_context_create(&config, &good) == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_context_destroy(good) == FLUIDRAY_SUCCESS);
+}
+
+TEST_CASE("bad frames return a status naming the argument; the next call works", "[abi][misuse]") {
+    Fixture f;
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+
+    SECTION("null frame") {
+        CHECK(fluidray_execute(f.ctx, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+        CHECK(f.error() == "fluidray_execute: frame is NULL");
+        CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    }
+    SECTION("null arrays with non-zero counts") {
+        f.frame.position.data = nullptr;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->position.data is NULL");
+        f.frame.attributes = nullptr;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->attributes is NULL");
+        f.frame.smoothing_length.data = nullptr;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->constant_h");
+        f.pressure.array.data = nullptr;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->attributes[0].array");
+        f.pressure.name = nullptr;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->attributes[0].name");
+    }
+    SECTION("negative counts") {
+        f.frame.owned_count = -1;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->owned_count");
+        f.frame.ghost_count = -3;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->ghost_count");
+        f.frame.attribute_count = -1;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->attribute_count");
+        f.frame.owned_count = std::numeric_limits<int64_t>::max();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->owned_count");
+    }
+    SECTION("NaN and infinite data") {
+        test_particle& p7 = f.particles[7];
+        test_particle& p3 = f.particles[3];
+        test_particle& p4 = f.particles[4];
+        const test_particle s7 = p7, s3 = p3, s4 = p4;
+        p7.x[2] = std::numeric_limits<float>::quiet_NaN();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->position has a non-finite value at index 7", [&] { p7 = s7; });
+        p3.v[0] = std::numeric_limits<float>::infinity();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->velocity", [&] { p3 = s3; });
+        p4.h = std::numeric_limits<double>::quiet_NaN();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->smoothing_length",
+                         [&] { p4 = s4; });
+        p4.h = -1.0;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->smoothing_length",
+                         [&] { p4 = s4; });
+        f.frame.time = std::numeric_limits<double>::quiet_NaN();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->time");
+    }
+    SECTION("mismatched strides, types and components") {
+        f.frame.position.stride = 8; // smaller than 3 x float32
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->position.stride is 8 bytes");
+        f.frame.velocity.stride = -12;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->velocity.stride");
+        f.frame.smoothing_length.stride = 36; // not a multiple of 8
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->smoothing_length.stride");
+        f.frame.position.type = 17;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->position.type");
+        f.frame.position.type = FLUIDRAY_TYPE_INT32;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->position.type");
+        f.frame.kind.type = FLUIDRAY_TYPE_FLOAT32;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->kind.type");
+        f.frame.velocity.components = 2;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->velocity.components");
+        f.pressure.array.components = 5;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->attributes[0].array");
+        f.frame.position.data = reinterpret_cast<const char*>(f.particles[0].x) + 1;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->position.data is not aligned");
+    }
+    SECTION("kind codes and neighbour lists") {
+        const int32_t k9 = f.particles[9].kind;
+        f.particles[9].kind = 7;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->kind",
+                         [&] { f.particles[9].kind = k9; });
+        std::vector<int32_t> offsets(static_cast<std::size_t>(f.n) + 1, 0);
+        std::vector<int32_t> indices(1, 0);
+        f.frame.neighbour_offsets = {offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->neighbour_indices");
+        offsets.back() = 1;
+        indices[0] = static_cast<int32_t>(f.n) + 5; // beyond owned + ghosts
+        f.frame.neighbour_offsets = {offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+        f.frame.neighbour_indices = {indices.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->neighbour_indices");
+        offsets[3] = 9; // decreasing offsets
+        f.frame.neighbour_offsets = {offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+        f.frame.neighbour_indices = {indices.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->neighbour_offsets");
+    }
+}
+
+TEST_CASE("setters check their arguments", "[abi][misuse]") {
+    Fixture f;
+    const double eye[3] = {0, 0, 5}, target[3] = {0, 0, 0}, up[3] = {0, 1, 0};
+    const double nan3[3] = {std::nan(""), 0, 0};
+    CHECK(fluidray_set_camera(f.ctx, nullptr, target, up, 45) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error() == "fluidray_set_camera: eye is NULL");
+    CHECK(fluidray_set_camera(f.ctx, eye, nan3, up, 45) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("target") != std::string::npos);
+    const double along[3] = {0, 0, -2};
+    CHECK(fluidray_set_camera(f.ctx, eye, target, along, 45) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("up") != std::string::npos);
+    CHECK(fluidray_set_camera(f.ctx, eye, eye, up, 45) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(fluidray_set_camera(f.ctx, eye, target, up, 0) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("fov_deg") != std::string::npos);
+    CHECK(fluidray_set_camera(f.ctx, eye, target, up, 45) == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_set_mode(f.ctx, static_cast<fluidray_mode>(4)) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("mode") != std::string::npos);
+    CHECK(fluidray_set_image_size(f.ctx, 0, 10) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("width") != std::string::npos);
+    CHECK(fluidray_set_image_size(f.ctx, 10, 100000) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("height") != std::string::npos);
+    CHECK(fluidray_set_color_map(f.ctx, "p", static_cast<fluidray_colormap>(3), 0, 1, 1) ==
+          FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("colormap") != std::string::npos);
+    CHECK(fluidray_set_color_map(f.ctx, "p", FLUIDRAY_COLORMAP_VIRIDIS, 1, 1, 0) ==
+          FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("range_min") != std::string::npos);
+    CHECK(fluidray_set_keep_image(f.ctx, 3) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("keep") != std::string::npos);
+    CHECK(fluidray_set_output(f.ctx, nullptr, 5, 1) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("write_images") != std::string::npos);
+    CHECK(fluidray_write_image(f.ctx, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("path") != std::string::npos);
+    CHECK(fluidray_get_info(f.ctx, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("info") != std::string::npos);
+    const uint8_t* rgba = nullptr;
+    int32_t w = 0;
+    CHECK(fluidray_get_image(f.ctx, &rgba, &w, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("height") != std::string::npos);
+
+    const float vertices[] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    const int32_t bad[] = {0, 1, 3};
+    const int32_t good[] = {0, 1, 2};
+    fluidray_array v = {vertices, FLUIDRAY_TYPE_FLOAT32, 3, 0};
+    fluidray_array t = {bad, FLUIDRAY_TYPE_INT32, 3, 0};
+    CHECK(fluidray_add_triangles(f.ctx, &v, 3, &t, 1, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("indices of triangle 0") != std::string::npos);
+    CHECK(fluidray_add_triangles(f.ctx, nullptr, 3, &t, 1, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("vertices") != std::string::npos);
+    CHECK(fluidray_add_triangles(f.ctx, &v, -1, &t, 1, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("vertex_count") != std::string::npos);
+    t.data = good;
+    const float grey[3] = {0.5f, 0.5f, 0.5f};
+    CHECK(fluidray_add_triangles(f.ctx, &v, 3, &t, 1, grey) == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_clear_triangles(f.ctx) == FLUIDRAY_SUCCESS);
+    // Nothing broke: a frame still goes through.
+    CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+}
+
+TEST_CASE("the last error stays until read; the callback sees every error", "[abi][misuse]") {
+    Fixture f;
+    struct Seen {
+        int calls = 0;
+        fluidray_status status = FLUIDRAY_SUCCESS;
+        std::string message;
+    } seen;
+    auto callback = [](void* user, fluidray_status status, const char* message) {
+        Seen* s = static_cast<Seen*>(user);
+        ++s->calls;
+        s->status = status;
+        s->message = message;
+    };
+    REQUIRE(fluidray_set_error_callback(f.ctx, callback, &seen) == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_set_mode(f.ctx, static_cast<fluidray_mode>(-1)) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS); // success keeps the message
+    CHECK(fluidray_execute(f.ctx, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(seen.calls == 2);
+    CHECK(seen.status == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(seen.message == "fluidray_execute: frame is NULL");
+    CHECK(f.error() == "fluidray_execute: frame is NULL"); // the latest one
+    CHECK(f.error().empty());
+    REQUIRE(fluidray_set_error_callback(f.ctx, nullptr, nullptr) == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_execute(f.ctx, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(seen.calls == 2);
+}
+
+TEST_CASE("calls after destroy are rejected; destroy then create works", "[abi][misuse]") {
+    fluidray_config config;
+    fluidray_config_init(&config);
+    for (int round = 0; round < 3; ++round) {
+        fluidray_context ctx = nullptr;
+        REQUIRE(fluidray_context_create(&config, &ctx) == FLUIDRAY_SUCCESS);
+        std::vector<test_particle> p(5 * 5 * 5);
+        fluidray_attribute a;
+        fluidray_frame frame;
+        test_frame(&frame, p.data(), test_block(p.data(), 5, 5, 5, 1.0), &a, 0);
+        CHECK(fluidray_execute(ctx, &frame) == FLUIDRAY_SUCCESS);
+        REQUIRE(fluidray_context_destroy(ctx) == FLUIDRAY_SUCCESS);
+        // The handle is dead now; the registry rejects it instead of touching freed memory.
+        fluidray_context dead = ctx;
+        CHECK(fluidray_execute(dead, &frame) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+        CHECK(std::string(fluidray_get_last_error(dead)).find("not a live context") != std::string::npos);
+        CHECK(fluidray_context_destroy(dead) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    }
+}
+
+TEST_CASE("nothing to render yet is an invalid operation", "[abi][misuse]") {
+    Fixture f;
+    const uint8_t* rgba = reinterpret_cast<const uint8_t*>(1);
+    int32_t w = -1, h = -1;
+#ifdef FLUIDRAY_TEST_STUB
+    CHECK(fluidray_render_again(f.ctx) == FLUIDRAY_ERROR_INVALID_OPERATION);
+    CHECK(fluidray_get_image(f.ctx, &rgba, &w, &h) == FLUIDRAY_ERROR_UNSUPPORTED);
+#else
+    CHECK(fluidray_render_again(f.ctx) == FLUIDRAY_ERROR_INVALID_OPERATION);
+    CHECK(f.error().find("no model") != std::string::npos);
+    CHECK(fluidray_get_image(f.ctx, &rgba, &w, &h) == FLUIDRAY_ERROR_INVALID_OPERATION);
+    CHECK(rgba == nullptr);
+    CHECK(w == 0);
+    // Without output and keep_image nothing is rendered, so still nothing to show.
+    CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    fluidray_info info;
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.frames_processed == 1);
+    CHECK(info.frames_rendered == 0);
+    CHECK(fluidray_render_again(f.ctx) == FLUIDRAY_ERROR_INVALID_OPERATION);
+#endif
+}
+
+#ifndef FLUIDRAY_TEST_STUB
+TEST_CASE("a failing frame between good ones leaves the context working", "[abi][misuse]") {
+    Fixture f;
+    REQUIRE(fluidray_set_keep_image(f.ctx, 1) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_set_color_map(f.ctx, "pressure", FLUIDRAY_COLORMAP_VIRIDIS, 0, 1, 1) ==
+            FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    const uint8_t* rgba = nullptr;
+    int32_t w = 0, h = 0;
+    REQUIRE(fluidray_get_image(f.ctx, &rgba, &w, &h) == FLUIDRAY_SUCCESS);
+    CHECK(w == 32);
+    CHECK(h == 24);
+    const std::vector<uint8_t> first(rgba, rgba + 4 * w * h);
+    // An unknown colour attribute fails the frame, naming it.
+    REQUIRE(fluidray_set_color_map(f.ctx, "vorticity", FLUIDRAY_COLORMAP_VIRIDIS, 0, 1, 1) ==
+            FLUIDRAY_SUCCESS);
+    CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("'vorticity'") != std::string::npos);
+    // An empty frame fails too.
+    REQUIRE(fluidray_set_color_map(f.ctx, "pressure", FLUIDRAY_COLORMAP_VIRIDIS, 0, 1, 1) ==
+            FLUIDRAY_SUCCESS);
+    f.frame.owned_count = 0;
+    CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().find("owned_count is 0") != std::string::npos);
+    // The next good frame renders the same image as the first.
+    f.reset();
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_get_image(f.ctx, &rgba, &w, &h) == FLUIDRAY_SUCCESS);
+    CHECK(std::vector<uint8_t>(rgba, rgba + 4 * w * h) == first);
+}
+#endif
