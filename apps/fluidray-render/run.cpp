@@ -1,0 +1,151 @@
+// The offline pipeline: read -> validate -> preprocess -> Scene -> render -> write. Every
+// output is checked for writability before the work starts and written atomically after.
+#include "fluidray/error.hpp"
+#include "fluidray/io.hpp"
+#include "options.hpp"
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <omp.h>
+#include <sstream>
+
+namespace fluidray::cli {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+nlohmann::ordered_json vec_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+void check_folder(const std::string& path) {
+    const std::filesystem::path p(path);
+    const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : ".";
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec)) throw RunError(path + ": folder '" + dir.string() + "' does not exist");
+}
+
+} // namespace
+
+void run(const RenderJob& job) {
+    const auto t_start = std::chrono::steady_clock::now();
+    if (job.threads > 0) omp_set_num_threads(job.threads);
+    const int threads = job.threads > 0 ? job.threads : omp_get_max_threads();
+
+    // Fail before the long part when an output cannot be written.
+    try {
+        if (!job.out.empty()) check_image_path(job.out);
+        if (!job.depth_out.empty()) check_image_path(job.depth_out);
+    } catch (const Error& e) {
+        throw RunError(e.what());
+    }
+    if (!job.stats.empty()) check_folder(job.stats);
+
+    // Read and validate.
+    auto t0 = std::chrono::steady_clock::now();
+    ParticleData data = read_particles(job.input);
+    const double read_s = seconds_since(t0);
+    if (data.count() == 0) throw RunError("empty frame: " + job.input + " has no particles");
+    if (job.constant_h > 0.0) {
+        data.smoothing_length.clear(); // the command line wins over the file
+    } else if (data.smoothing_length.empty()) {
+        throw RunError(job.input + " has no smoothing length array (h, smoothing_length, hsml): give --h H or "
+                                   "--particle-radius R");
+    }
+    const ParticleFrame frame = data.frame(job.constant_h);
+    try {
+        validate(frame);
+    } catch (const Error& e) {
+        throw RunError(std::string(e.what()) + " (in " + job.input + ")");
+    }
+    if (!job.color_by.empty() && frame.find_attribute(job.color_by) == nullptr) {
+        std::string names;
+        for (const auto& a : frame.attributes) names += (names.empty() ? "" : ", ") + a.name;
+        throw RunError("unknown --color-by '" + job.color_by + "': " + job.input +
+                       (names.empty() ? " has no attributes" : " has " + names));
+    }
+    std::vector<TriangleMesh> meshes;
+    for (const std::string& obj : job.obj) meshes.push_back(read_obj(obj));
+
+    // Preprocess, scene, camera.
+    const SurfaceModel model = preprocess(frame, job.preprocess);
+    t0 = std::chrono::steady_clock::now();
+    const Scene scene(model, meshes);
+    const double scene_s = seconds_since(t0);
+    const AABB b = model.bounds_all();
+    if (b.empty()) throw RunError("the surface model of " + job.input + " is empty");
+    const Eigen::Vector3d lo = model.origin + b.lo.cast<double>();
+    const Eigen::Vector3d hi = model.origin + b.hi.cast<double>();
+    const double aspect = double(job.render.width) / double(job.render.height);
+    Camera camera;
+    if (job.eye) {
+        camera.eye = *job.eye;
+        camera.target = job.target ? *job.target : Eigen::Vector3d(0.5 * (lo + hi));
+        camera.up = job.up ? *job.up : Eigen::Vector3d(0, 1, 0);
+        camera.fov_deg = job.fov_deg;
+        if ((camera.target - camera.eye).norm() == 0.0) throw RunError("--eye is the centre of the fluid: give --target");
+    } else {
+        camera = Camera::frame(lo, hi, aspect, job.fov_deg);
+    }
+
+    // Render.
+    RenderStats rs;
+    const Image image = render(scene, camera, job.render, &rs);
+    if (!job.depth_out.empty() && image.depth.size() != image.rgba.size() / 4)
+        throw RunError("the renderer returned no depth for --depth-out");
+
+    // Write: images first, stats last (they describe the written images).
+    t0 = std::chrono::steady_clock::now();
+    if (!job.out.empty()) write_image(job.out, image);
+    if (!job.depth_out.empty()) write_depth(job.depth_out, image);
+    const double write_s = seconds_since(t0);
+
+    if (!job.stats.empty()) {
+        const PreprocessStats& ps = model.stats;
+        nlohmann::ordered_json pre = nlohmann::ordered_json::object();
+        for (const StageTime& st : ps.stage_s) pre[st.name] = st.seconds;
+        pre["total"] = ps.total_s;
+        nlohmann::ordered_json s;
+        s["input"] = job.input;
+        s["particles"] = ps.particles;
+        s["thick_particles"] = ps.thick_particles;
+        s["inner_particles"] = ps.inner_particles;
+        s["boundary_particles"] = ps.boundary_particles;
+        s["isolated_particles"] = ps.isolated_particles;
+        s["components"] = ps.components;
+        s["degenerate_kernels"] = ps.degenerate_kernels;
+        s["kinds_from_solver"] = ps.kinds_from_solver;
+        s["h_avg"] = model.h_avg;
+        s["iso"] = model.iso;
+        s["read_s"] = read_s;
+        s["preprocess_s"] = pre;
+        s["scene_s"] = scene_s;
+        s["render_s"] = rs.render_s;
+        s["write_s"] = write_s;
+        s["total_s"] = seconds_since(t_start);
+        s["rays"] = rs.rays;
+        s["secondary_rays"] = rs.secondary_rays;
+        s["kernels_gathered"] = rs.kernels_gathered;
+        s["samples"] = rs.samples;
+        s["full_pass_rays"] = rs.full_pass_rays;
+        s["kernels_per_ray_mean"] = rs.kernels_per_ray_mean;
+        s["samples_per_ray_mean"] = rs.samples_per_ray_mean;
+        s["scaling_fit"] = {{"name", scaling_fit_name(ps.scaling_fit)}, {"coeffs", ps.scaling_coeffs}};
+        s["width"] = job.render.width;
+        s["height"] = job.render.height;
+        s["mode"] = mode_name(job.render.mode);
+        s["reference"] = job.render.reference;
+        s["threads"] = threads;
+        s["color_by"] = job.color_by;
+        s["camera"] = {{"eye", vec_json(camera.eye)},
+                       {"target", vec_json(camera.target)},
+                       {"up", vec_json(camera.up)},
+                       {"fov_deg", camera.fov_deg}};
+        if (!job.out.empty()) s["out"] = job.out;
+        if (!job.depth_out.empty()) s["depth_out"] = job.depth_out;
+        write_text(job.stats, s.dump(2) + "\n");
+    }
+}
+
+} // namespace fluidray::cli
