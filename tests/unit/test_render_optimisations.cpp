@@ -1,0 +1,253 @@
+// test_render_optimisations.cpp — each optimisation against the plain path it replaces, on
+// seeded random scenes (clusters of random ellipsoids with inner spheres): offset culling,
+// interval skipping, the occlusion fast path; and default vs reference accuracy.
+#include "test_render_models.hpp"
+#include "fluidray/render.hpp"
+#include "render/intersect.hpp"
+#include "render/scene.hpp"
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdlib>
+
+using namespace fluidray;
+using namespace fluidray_test;
+
+namespace {
+
+struct MaskDiff {
+    int only_one = 0;   // pixels where exactly one image hits
+    double max_err = 0; // max |depth difference| over pixels both hit, in h
+    int colour_diff = 0; // pixels whose colour differs by more than 8/255 in a channel
+};
+
+MaskDiff diff(const Image& a, const Image& b, double h) {
+    MaskDiff d;
+    for (std::size_t i = 0; i < a.depth.size(); ++i) {
+        const bool ha = std::isfinite(a.depth[i]), hb = std::isfinite(b.depth[i]);
+        if (ha != hb) ++d.only_one;
+        else if (ha) d.max_err = std::max(d.max_err, std::abs(double(a.depth[i]) - b.depth[i]) / h);
+        for (int c = 0; c < 3; ++c)
+            if (std::abs(int(a.rgba[4 * i + c]) - int(b.rgba[4 * i + c])) > 8) {
+                ++d.colour_diff;
+                break;
+            }
+    }
+    return d;
+}
+
+RenderConfig small_config(RenderMode mode = RenderMode::Opaque) {
+    RenderConfig cfg;
+    cfg.width = 96;
+    cfg.height = 72;
+    cfg.mode = mode;
+    return cfg;
+}
+
+// The splash scene: a lattice pool, a column of stretched ellipsoids (a sheet rising from it)
+// and isolated droplets (k_n = 0.35 spheres) above, with brute-force densities.
+SurfaceModel splash_scene(uint32_t seed) {
+    const float h = 0.1f;
+    SurfaceModel m;
+    m.h_avg = h;
+    add_lattice_block(m, Vector3f(0, 0, 0), 18, 6, 18, h, 0.7f);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (int i = 0; i < 40; ++i) { // sheet: flattened kernels along a curved band
+        const float s = float(i) / 40.0f;
+        const Vector3f p(0.3f + 0.6f * s, 0.3f + 0.35f * std::sin(3.0f * s), 0.35f + 0.05f * u(rng));
+        const Matrix3f R = random_rotation(rng);
+        const Matrix3f G = R * Vector3f(1 / 1.8f, 1 / 1.8f, 1 / 0.6f).asDiagonal() * R.transpose() / h;
+        add_kernel(m, p, G, 1.0f, p.y());
+    }
+    for (int i = 0; i < 30; ++i) { // droplets
+        const Vector3f p(0.72f * u(rng), 0.5f + 0.4f * u(rng), 0.72f * u(rng));
+        add_kernel(m, p, Matrix3f::Identity() / (0.35f * h), 1.0f, p.y());
+    }
+    brute_force_coefficients(m);
+    return m;
+}
+
+// The same view from `factor` times the distance.
+Camera closer(Camera c, double factor) {
+    c.eye = c.target + factor * (c.eye - c.target);
+    return c;
+}
+
+// Lattice kernels with support 0.7 h: with support h the iso surface of a flat face lies
+// ~0.48 h behind the first kernel entry, at the edge of the 0.5 h culling offset, and oblique
+// rays would mostly fall through to the full pass.
+SurfaceModel lattice_scene() {
+    SurfaceModel m;
+    m.h_avg = 0.1f;
+    add_lattice_block(m, Vector3f(0, 0, 0), 14, 10, 12, 0.1f, 0.7f);
+    brute_force_coefficients(m);
+    return m;
+}
+
+} // namespace
+
+TEST_CASE("offset culling gives the image of the plain all-hit path", "[render][optim]") {
+    for (uint32_t seed : {11u, 12u, 13u}) {
+        const SurfaceModel m = random_clusters(seed, 4, 40, 0.2f);
+        Scene scene(m);
+        const Camera cam = frame_model(m, 96.0 / 72.0);
+        RenderConfig on = small_config(), off = small_config();
+        off.offset_culling = 0.0;
+        RenderStats s_on, s_off;
+        const Image a = render(scene, cam, on, &s_on), b = render(scene, cam, off, &s_off);
+        const MaskDiff d = diff(a, b, m.h_avg);
+        INFO("seed " << seed << " only-one " << d.only_one << " max depth err/h " << d.max_err
+                     << " kernels/ray on " << s_on.kernels_per_ray_mean << " off "
+                     << s_off.kernels_per_ray_mean);
+        CHECK(d.only_one <= 2); // grazing pixels where the gap jump moves the samples
+        CHECK(d.max_err <= 1e-3);
+    }
+    // Through a block, culling must cut the kernels a ray collects (paper Fig. 4).
+    const SurfaceModel m = lattice_scene();
+    Scene scene(m);
+    const Camera cam = closer(frame_model(m, 4.0 / 3.0), 0.7);
+    RenderConfig on = small_config(), off = small_config();
+    off.offset_culling = 0.0;
+    RenderStats s_on, s_off;
+    const Image a = render(scene, cam, on, &s_on), b = render(scene, cam, off, &s_off);
+    const MaskDiff d = diff(a, b, m.h_avg);
+    INFO("lattice: only-one " << d.only_one << " max err/h " << d.max_err << " kernels/ray on "
+                              << s_on.kernels_per_ray_mean << " off " << s_off.kernels_per_ray_mean);
+    CHECK(d.only_one <= 2);
+    CHECK(d.max_err <= 1e-3);
+    CHECK(s_on.kernels_per_ray_mean < 0.8 * s_off.kernels_per_ray_mean);
+}
+
+TEST_CASE("interval skipping gives the image and the crossings of the plain path", "[render][optim]") {
+    for (uint32_t seed : {21u, 22u, 23u}) {
+        const SurfaceModel m = random_clusters(seed, 4, 40, 0.2f);
+        REQUIRE(m.inner_count() > 5);
+        Scene scene(m);
+        const Camera cam = frame_model(m, 96.0 / 72.0);
+        for (RenderMode mode : {RenderMode::Opaque, RenderMode::Transparent}) {
+            RenderConfig on = small_config(mode), off = small_config(mode);
+            off.interval_skipping = false;
+            const Image a = render(scene, cam, on), b = render(scene, cam, off);
+            const MaskDiff d = diff(a, b, m.h_avg);
+            INFO("seed " << seed << " mode " << int(mode) << " only-one " << d.only_one
+                         << " max depth err/h " << d.max_err << " colour diffs " << d.colour_diff);
+            CHECK(d.only_one <= 2);
+            CHECK(d.max_err <= 1e-3);
+            CHECK(d.colour_diff <= 5);
+        }
+        // Exits and re-entries along rays through the clusters, one by one.
+        detail::IntersectParams ps;
+        ps.step = 0.1 * m.h_avg;
+        ps.offset = 0;
+        ps.iso = m.iso;
+        detail::IntersectParams pp = ps;
+        pp.interval_skipping = false;
+        detail::Tracer ts(scene.impl(), ps), tp(scene.impl(), pp);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(-1.0, 1.0);
+        int compared = 0, differing = 0;
+        for (int r = 0; r < 300; ++r) {
+            const std::size_t k = std::size_t(r) % m.inner_count();
+            const Vector3d target = m.inner_centre[k].cast<double>();
+            const Vector3d dir = Vector3d(u(rng), u(rng), u(rng)).normalized();
+            const Vector3d org = target - 10.0 * m.h_avg * dir;
+            std::vector<detail::Crossing> cs, cp;
+            detail::QueryCounters q;
+            ts.crossings(org, dir, 0, 1e30, 64, false, cs, q);
+            tp.crossings(org, dir, 0, 1e30, 64, false, cp, q);
+            if (cs.size() != cp.size()) {
+                ++differing;
+                continue;
+            }
+            for (std::size_t i = 0; i < cs.size(); ++i) {
+                ++compared;
+                if (cs[i].entering != cp[i].entering || std::abs(cs[i].t - cp[i].t) > 1e-3 * m.h_avg)
+                    ++differing;
+            }
+        }
+        INFO("seed " << seed << " crossings compared " << compared << " differing " << differing);
+        CHECK(compared > 300);
+        CHECK(differing <= 3); // an exit-and-re-entry inside one sampling step is seen by neither
+    }
+}
+
+TEST_CASE("the occlusion fast path gives the shadows and AO of the full intersection", "[render][optim]") {
+    for (uint32_t seed : {31u, 32u}) {
+        const SurfaceModel m = random_clusters(seed, 4, 40, 0.2f);
+        Scene scene(m);
+        const Camera cam = frame_model(m, 96.0 / 72.0);
+        for (RenderMode mode : {RenderMode::Shadows, RenderMode::AO}) {
+            RenderConfig fast = small_config(mode), full = small_config(mode);
+            full.occlusion_fast_path = false;
+            if (mode == RenderMode::AO) {
+                fast.width = full.width = 48;
+                fast.height = full.height = 36;
+            }
+            const Image a = render(scene, cam, fast), b = render(scene, cam, full);
+            const MaskDiff d = diff(a, b, m.h_avg);
+            INFO("seed " << seed << " mode " << int(mode) << " only-one " << d.only_one
+                         << " colour diffs " << d.colour_diff);
+            CHECK(d.only_one == 0);
+            CHECK(d.max_err == 0.0);
+            CHECK(d.colour_diff <= int(a.depth.size() / 200)); // <= 0.5% of pixels
+        }
+    }
+}
+
+TEST_CASE("the same image for any thread count", "[render]") {
+    const SurfaceModel m = random_clusters(41u, 3, 30, 0.2f);
+    Scene scene(m);
+    const Camera cam = frame_model(m, 96.0 / 72.0);
+    RenderConfig c1 = small_config(RenderMode::AO), c2 = c1;
+    c1.width = c2.width = 40;
+    c1.height = c2.height = 30;
+    c1.threads = 1;
+    c2.threads = 2;
+    c2.tile_size = 7;
+    const Image a = render(scene, cam, c1), b = render(scene, cam, c2);
+    CHECK(a.rgba == b.rgba);
+    CHECK(std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0);
+}
+
+TEST_CASE("default settings against the reference: lattice block and splash", "[render][accuracy]") {
+    for (int scene_id = 0; scene_id < 2; ++scene_id) {
+        const SurfaceModel m = scene_id == 0 ? lattice_scene() : splash_scene(5u);
+        Scene scene(m);
+        const Camera cam = closer(frame_model(m, 4.0 / 3.0), 0.7);
+        RenderConfig def;
+        def.width = 80;
+        def.height = 60;
+        RenderConfig ref = def;
+        ref.reference = true;
+        const Image a = render(scene, cam, def), b = render(scene, cam, ref);
+        const DepthError e = compare_depth(a, b, m.h_avg);
+        INFO("scene " << scene_id << " median " << e.median << " p99 " << e.p99 << " max "
+                      << e.max << " mismatch " << e.mismatch_fraction << " both " << e.both_hit);
+        CHECK(e.both_hit > 1000);
+        CHECK(e.median <= 0.01);
+        CHECK(e.p99 <= 0.05);
+        CHECK(e.mismatch_fraction <= 0.005);
+    }
+}
+
+TEST_CASE("region renders only its pixels, identical to the full image there", "[render]") {
+    const SurfaceModel m = random_clusters(51u, 3, 30, 0.2f);
+    Scene scene(m);
+    const Camera cam = frame_model(m, 96.0 / 72.0);
+    const RenderConfig cfg = small_config();
+    const Image full = render(scene, cam, cfg);
+    const PixelRegion r{10, 20, 70, 50};
+    const Image part = render(scene, cam, cfg, nullptr, &r);
+    int inside_diff = 0, outside_hit = 0;
+    for (int y = 0; y < cfg.height; ++y)
+        for (int x = 0; x < cfg.width; ++x) {
+            const std::size_t i = std::size_t(y) * cfg.width + x;
+            const bool in = x >= r.x0 && x < r.x1 && y >= r.y0 && y < r.y1;
+            if (in && (full.depth[i] != part.depth[i] && !(std::isinf(full.depth[i]) && std::isinf(part.depth[i])))) ++inside_diff;
+            if (!in && std::isfinite(part.depth[i])) ++outside_hit;
+        }
+    CHECK(inside_diff == 0);
+    CHECK(outside_hit == 0);
+    const PixelRegion bad{0, 0, 200, 10};
+    CHECK_THROWS(render(scene, cam, cfg, nullptr, &bad));
+}
