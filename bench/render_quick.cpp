@@ -1,0 +1,53 @@
+// render_quick.cpp — one render of the dam break for profiling (not part of the bench suite's
+// figures): --particles, --mode, --width, --height, --repeat, --no-culling, --out-png.
+#include "render_common.hpp"
+#include "fluidray/io.hpp"
+#include <CLI/CLI.hpp>
+
+int main(int argc, char** argv) {
+    CLI::App app{"bench_render_quick"};
+    std::size_t particles = 586000;
+    int width = 960, height = 540, repeat = 3, mode = 0;
+    bool no_culling = false, reference = false;
+    std::string png;
+    app.add_option("--particles", particles);
+    app.add_option("--width", width);
+    app.add_option("--height", height);
+    app.add_option("--repeat", repeat);
+    app.add_option("--mode", mode);
+    app.add_flag("--no-culling", no_culling);
+    app.add_flag("--reference", reference);
+    app.add_option("--out-png", png);
+    CLI11_PARSE(app, argc, argv);
+    double pre = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    const fluidray::SurfaceModel m = bench::dam_break_model(particles, &pre);
+    const double gen = bench::seconds_since(t0);
+    const auto t1 = std::chrono::steady_clock::now();
+    fluidray::Scene scene(m);
+    const double build = bench::seconds_since(t1);
+    fluidray::RenderConfig cfg;
+    cfg.width = width;
+    cfg.height = height;
+    cfg.mode = fluidray::RenderMode(mode);
+    cfg.reference = reference;
+    if (no_culling) cfg.offset_culling = 0;
+    const fluidray::Camera cam = bench::auto_camera(m, double(width) / height);
+    nlohmann::json runs = nlohmann::json::array();
+    fluidray::Image img;
+    fluidray::RenderStats st;
+    for (int r = 0; r < repeat; ++r) {
+        img = fluidray::render(scene, cam, cfg, &st);
+        runs.push_back(st.render_s);
+    }
+    nlohmann::json j = {{"thick", m.thick_count()}, {"inner", m.inner_count()},
+                        {"generate_preprocess_s", gen}, {"preprocess_s", pre},
+                        {"scene_build_s", build}, {"render_s", runs},
+                        {"kernels_per_ray", st.kernels_per_ray_mean},
+                        {"samples_per_ray", st.samples_per_ray_mean},
+                        {"full_pass_rays", st.full_pass_rays}, {"rays", st.rays},
+                        {"secondary_rays", st.secondary_rays}};
+    bench::emit(j, "");
+    if (!png.empty()) fluidray::write_image(png, img);
+    return 0;
+}
