@@ -16,6 +16,7 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <unistd.h>
@@ -161,6 +162,10 @@ int run(int argc, char** argv, MPI_Comm comm) {
         std::fflush(stdout);
     }
 
+    if (rank == 0 && !vis.out_dir.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(vis.out_dir, ec); // fluidray reports it if this failed
+    }
     Coupling coupling(vis, comm);
     NeighbourLists lists;
     Rates rates;
@@ -238,6 +243,13 @@ int run(int argc, char** argv, MPI_Comm comm) {
                             g.kinds[3], mean_step, vis_s);
                 if (opt.checksum) std::printf("checksum step %d: %016" PRIx64 "\n", n, state);
                 std::fflush(stdout);
+            }
+            if (rank == 0 && opt.checksum && !vis.out_dir.empty()) {
+                // Next to the frames, so tests can compare runs at different rank counts.
+                std::ofstream f(vis.out_dir + "/checksums.txt", n == 0 ? std::ios::trunc : std::ios::app);
+                char line[64];
+                std::snprintf(line, sizeof line, "step %d state %016" PRIx64 "\n", n, state);
+                f << line;
             }
             if (!g.finite || g.particles != static_cast<int64_t>(total)) {
                 if (rank == 0)

@@ -1,0 +1,106 @@
+# Integration tests (label integration): the mock SPH solver under mpirun, rendering in situ
+# through the C ABI. Frames of 1, 2 and 3 ranks must match (the solver's physics is bitwise
+# rank-count independent, see apps/fluidray-mock-solver/README.md), fluidray must not touch the
+# solver's memory (--checksum), the solver's neighbour lists must give the image fluidray's own
+# search gives, the stub backend must work without Embree, and a failing render must not stop
+# the solver. Label asan: a 200-step run whose resident set must not grow (sanitizer builds).
+if(NOT TARGET fluidray-mock-solver)
+  return()
+endif()
+
+add_executable(mock_compare mock_compare.cpp)
+target_link_libraries(mock_compare PRIVATE fluidray_io)
+set_target_properties(mock_compare PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+
+set(_out ${CMAKE_CURRENT_BINARY_DIR}/mock)
+# Small and quick: ~3400 particles (1600 refined), frames at steps 0, 20, 40, 160x90.
+set(_small --particles 4000 --steps 40 --every 20 --width 160 --height 90 --threads 1 --quiet)
+set(_mpirun ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS})
+
+function(mock_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "PROPERTIES;REQUIRES" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  set_tests_properties(${name} PROPERTIES LABELS integration TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
+  if(T_REQUIRES)
+    set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED "${T_REQUIRES}")
+  endif()
+endfunction()
+
+# Clears the output folders first, so a stale frame never passes a comparison.
+add_test(NAME integration.mock.clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${_out})
+mock_test(integration.mock.clean PROPERTIES FIXTURES_SETUP mock_clean)
+
+if(TARGET fluidray)
+  foreach(np 1 2 3)
+    add_test(NAME integration.mock.np${np}
+      COMMAND ${_mpirun} -np ${np} $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum
+              --out ${_out}/np${np})
+    mock_test(integration.mock.np${np} PROPERTIES FIXTURES_SETUP mock_np${np} REQUIRES mock_clean)
+  endforeach()
+  foreach(np 2 3)
+    # Images within 1/255 per channel and the same solver state checksums as one rank.
+    add_test(NAME integration.mock.ranks_np${np}_vs_np1
+      COMMAND mock_compare ${_out}/np1 ${_out}/np${np} 1 3)
+    mock_test(integration.mock.ranks_np${np}_vs_np1 REQUIRES mock_np1 mock_np${np})
+  endforeach()
+
+  # fluidray's own neighbour search must give the image the solver's lists give.
+  add_test(NAME integration.mock.no_neighbours
+    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --no-neighbours
+            --out ${_out}/np2_no_neighbours)
+  mock_test(integration.mock.no_neighbours PROPERTIES FIXTURES_SETUP mock_nonb REQUIRES mock_clean)
+  add_test(NAME integration.mock.no_neighbours_vs_lists
+    COMMAND mock_compare ${_out}/np2 ${_out}/np2_no_neighbours 1 3)
+  mock_test(integration.mock.no_neighbours_vs_lists REQUIRES mock_np2 mock_nonb)
+
+  # Other modes and colour mapping run through the same path (frames written, memory untouched).
+  add_test(NAME integration.mock.shadows_pressure
+    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --mode shadows
+            --color-by pressure --out ${_out}/np2_shadows)
+  mock_test(integration.mock.shadows_pressure REQUIRES mock_clean)
+
+  # A render that cannot write its output must not take the solver down: fluidray reports the
+  # error, the solver counts it and finishes its steps (exit status 0, the done line printed).
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/not_a_folder "a file where the output folder should be\n")
+  add_test(NAME integration.mock.render_failure_survived
+    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small}
+            --out ${CMAKE_CURRENT_BINARY_DIR}/not_a_folder/frames)
+  mock_test(integration.mock.render_failure_survived PROPERTIES
+    PASS_REGULAR_EXPRESSION "done, 40 steps.*, [1-9][0-9]* visualisation failure")
+
+  # Longer and larger: the dam break stays finite and loses no particle for 300 steps.
+  add_test(NAME integration.mock.stability
+    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> --particles 12000 --steps 300
+            --every 100 --threads 1 --quiet)
+  mock_test(integration.mock.stability TIMEOUT 600)
+endif()
+
+if(TARGET fluidray-mock-solver-stub)
+  # The stub backend validates and records without Embree; the solver must run against it.
+  add_test(NAME integration.mock.stub
+    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver-stub> ${_small} --checksum
+            --out ${_out}/stub)
+  mock_test(integration.mock.stub REQUIRES mock_clean PROPERTIES
+    PASS_REGULAR_EXPRESSION "done, 40 steps.*, 0 visualisation failure.*stub.*: 3 frames processed")
+endif()
+
+# Bad command lines fail with a message, not a crash.
+add_test(NAME integration.mock.bad_mode
+  COMMAND ${_mpirun} -np 1 $<TARGET_FILE:fluidray-mock-solver> --mode bogus)
+mock_test(integration.mock.bad_mode PROPERTIES WILL_FAIL TRUE)
+
+if(FLUIDRAY_SANITIZE AND TARGET fluidray)
+  # 200 steps rendered every 20 under AddressSanitizer: no leak (LeakSanitizer at exit) and a
+  # resident set that grows by at most 24 MiB after the 60-step warm-up (sampled every 20 steps
+  # from /proc/self/statm by the solver itself). The quarantine is kept small so that freed
+  # memory ASan holds back does not look like growth.
+  add_test(NAME integration.mock.asan_long_run
+    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> --particles 4000 --steps 200
+            --every 20 --width 160 --height 90 --threads 1 --checksum --rss-check --rss-margin 24
+            --rss-warmup 60 --out ${_out}/asan)
+  set_tests_properties(integration.mock.asan_long_run PROPERTIES LABELS "asan;integration" TIMEOUT 1800
+    FIXTURES_REQUIRED mock_clean
+    ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:quarantine_size_mb=16:abort_on_error=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0")
+endif()
