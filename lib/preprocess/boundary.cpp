@@ -5,12 +5,13 @@
 
 namespace fluidray::detail {
 
-BoundaryCounts classify_boundary(Workspace& ws, const NeighbourSearch& search,
-                                 bool kinds_from_solver, const PreprocessConfig& config,
-                                 std::vector<uint8_t>& thick) {
+namespace {
+
+// The pass itself; with solver kinds the centre of mass is not needed.
+template <bool kCentreOfMass>
+void classify_pass(Workspace& ws, const NeighbourSearch& search, const PreprocessConfig& config,
+                   std::vector<uint8_t>& thick) {
     const std::size_t n = ws.size();
-    ws.neighbours_h.assign(n, 0);
-    thick.assign(n, 0);
     const double rq = std::max(1.0, config.r_boundary);
     const double rb = config.r_boundary;
     const auto iso_n = static_cast<uint32_t>(std::max(0, config.isolated_neighbours));
@@ -23,7 +24,7 @@ BoundaryCounts classify_boundary(Workspace& ws, const NeighbourSearch& search,
     {
         // Particles within r_b h_i, kept until we know whether i is a boundary particle.
         std::vector<uint32_t> near;
-        near.reserve(128);
+        near.reserve(256);
 #pragma omp for schedule(dynamic, 256)
         for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
             const auto i = static_cast<uint32_t>(ii);
@@ -37,15 +38,13 @@ BoundaryCounts classify_boundary(Workspace& ws, const NeighbourSearch& search,
                 if (d2 <= rb2) near.push_back(j);
                 if (j == i || d2 > h2) return;
                 ++count;
-                sum += ws.x[j] - xi;
+                if (kCentreOfMass) sum += ws.x[j] - xi;
             });
             ws.neighbours_h[i] = count;
             int32_t k = ws.kind[i];
-            if (count < iso_n) {
-                k = isolated;
-            } else if (!kinds_from_solver && count == 0) {
-                k = free_surface;
-            } else if (!kinds_from_solver) {
+            if (count < iso_n || count == 0) {
+                k = count < iso_n ? isolated : free_surface;
+            } else if (kCentreOfMass) {
                 // Centre-of-mass rule: offset of the neighbours' mean from x_i, units of h_i.
                 const double offset = (sum / static_cast<double>(count)).norm();
                 k = offset > config.com_offset * hi ? free_surface : inner;
@@ -55,6 +54,21 @@ BoundaryCounts classify_boundary(Workspace& ws, const NeighbourSearch& search,
                 for (uint32_t j : near) __atomic_store_n(&flag[j], uint8_t(1), __ATOMIC_RELAXED);
         }
     }
+}
+
+} // namespace
+
+BoundaryCounts classify_boundary(Workspace& ws, const NeighbourSearch& search,
+                                 bool kinds_from_solver, const PreprocessConfig& config,
+                                 std::vector<uint8_t>& thick) {
+    const std::size_t n = ws.size();
+    ws.neighbours_h.assign(n, 0);
+    thick.assign(n, 0);
+    const auto isolated = static_cast<int32_t>(Kind::Isolated);
+    if (kinds_from_solver)
+        classify_pass<false>(ws, search, config, thick);
+    else
+        classify_pass<true>(ws, search, config, thick);
 
     BoundaryCounts c;
     for (std::size_t i = 0; i < n; ++i) {

@@ -30,6 +30,14 @@ bool zyx_less(const CellKey& a, const CellKey& b) {
     return a.x < b.x;
 }
 
+// Order inside a cell: ascending x, ties by index — lets a query trim a row to its chord.
+void sort_cell(uint32_t* b, uint32_t* e, const std::vector<Eigen::Vector3d>& p) {
+    std::sort(b, e, [&](uint32_t i, uint32_t j) {
+        const double xi = p[i].x(), xj = p[j].x();
+        return xi < xj || (xi == xj && i < j);
+    });
+}
+
 } // namespace
 
 HashGrid::HashGrid(const std::vector<Eigen::Vector3d>& points, double cell) {
@@ -56,30 +64,32 @@ void HashGrid::build(const std::vector<Eigen::Vector3d>& points, std::size_t n, 
     const auto N = static_cast<int64_t>(n);
     std::vector<CellKey> key(n);
     double max_abs = 0.0;
-    bool bad = false;
-#pragma omp parallel for schedule(static) reduction(max : max_abs) reduction(|| : bad)
+    int bad = 0;
+#pragma omp parallel for schedule(dynamic, 8192) reduction(max : max_abs) reduction(| : bad)
     for (int64_t i = 0; i < N; ++i) {
         const Eigen::Vector3d& p = points[static_cast<std::size_t>(i)];
         double c[3];
         for (int a = 0; a < 3; ++a) {
             c[a] = std::floor(p[a] * inv_cell_);
-            if (!(std::abs(c[a]) < 4e18)) bad = true;
+            if (!(std::abs(c[a]) < 4e18)) {
+                bad |= 1;
+                c[a] = 0.0;
+            }
             max_abs = std::max(max_abs, std::abs(p[a]));
         }
-        key[static_cast<std::size_t>(i)] = bad ? CellKey{0, 0, 0}
-                                               : CellKey{static_cast<int64_t>(c[0]),
-                                                         static_cast<int64_t>(c[1]),
-                                                         static_cast<int64_t>(c[2])};
+        key[static_cast<std::size_t>(i)] = CellKey{
+            static_cast<int64_t>(c[0]), static_cast<int64_t>(c[1]), static_cast<int64_t>(c[2])};
     }
     if (bad)
         throw Error(Stage::Grid, "a position is not finite or too far from the origin for the "
                                  "hash grid cell size");
     slack_ = cell_ * 1e-9 + max_abs * 1e-13;
+    max_abs_ = max_abs;
 
     // Concurrent binning on libcuckoo: each cell collects its point indices.
     libcuckoo::cuckoohash_map<CellKey, std::vector<uint32_t>, CellKeyHash> map;
     map.reserve(n / 8 + 16);
-#pragma omp parallel for schedule(dynamic, 4096)
+#pragma omp parallel for schedule(dynamic, 8192)
     for (int64_t i = 0; i < N; ++i) {
         const auto idx = static_cast<uint32_t>(i);
         map.upsert(
@@ -87,7 +97,7 @@ void HashGrid::build(const std::vector<Eigen::Vector3d>& points, std::size_t n, 
             std::size_t(1), idx);
     }
 
-    // Compact: cells sorted in (z, y, x) order, indices ascending inside a cell, so the layout
+    // Compact: cells sorted in (z, y, x) order, points sorted inside a cell, so the layout
     // does not depend on the thread interleaving above.
     std::vector<std::pair<CellKey, std::vector<uint32_t>>> cells;
     {
@@ -98,44 +108,108 @@ void HashGrid::build(const std::vector<Eigen::Vector3d>& points, std::size_t n, 
     std::sort(cells.begin(), cells.end(),
               [](const auto& a, const auto& b) { return zyx_less(a.first, b.first); });
     const auto C = static_cast<int64_t>(cells.size());
-#pragma omp parallel for schedule(dynamic, 64)
-    for (int64_t c = 0; c < C; ++c) {
-        auto& v = cells[static_cast<std::size_t>(c)].second;
-        std::sort(v.begin(), v.end());
-    }
     cell_begin_.assign(cells.size() + 1, 0);
     for (std::size_t c = 0; c < cells.size(); ++c)
         cell_begin_[c + 1] = cell_begin_[c] + static_cast<uint32_t>(cells[c].second.size());
     order_.resize(n);
+    std::vector<int64_t> keys(3 * cells.size());
+#pragma omp parallel for schedule(dynamic, 256)
+    for (int64_t c = 0; c < C; ++c) {
+        const auto& cc = cells[static_cast<std::size_t>(c)];
+        uint32_t* out = order_.data() + cell_begin_[static_cast<std::size_t>(c)];
+        std::copy(cc.second.begin(), cc.second.end(), out);
+        sort_cell(out, out + cc.second.size(), points);
+        keys[3 * c] = cc.first.x;
+        keys[3 * c + 1] = cc.first.y;
+        keys[3 * c + 2] = cc.first.z;
+    }
+    finish(points, keys);
+}
+
+HashGrid::HashGrid(const HashGrid& other, const std::vector<Eigen::Vector3d>& points,
+                   const std::vector<uint32_t>& to_new, std::size_t keep) {
+    cell_ = other.cell_;
+    inv_cell_ = other.inv_cell_;
+    if (to_new.size() < other.order_.size())
+        throw Error(Stage::Grid, "hash grid renumbering is shorter than the grid");
+    const std::size_t nc = other.cells();
+    // Keep each cell's surviving points, renumbered; drop cells left empty.
+    std::vector<uint32_t> kept(nc);
+#pragma omp parallel for schedule(dynamic, 256)
+    for (int64_t c = 0; c < static_cast<int64_t>(nc); ++c) {
+        uint32_t k = 0;
+        for (uint32_t s = other.cell_begin_[c]; s < other.cell_begin_[c + 1]; ++s)
+            k += to_new[other.order_[s]] < keep;
+        kept[static_cast<std::size_t>(c)] = k;
+    }
+    std::vector<uint32_t> src_cell;
+    cell_begin_.assign(1, 0);
+    for (std::size_t c = 0; c < nc; ++c)
+        if (kept[c] > 0) {
+            src_cell.push_back(static_cast<uint32_t>(c));
+            cell_begin_.push_back(cell_begin_.back() + kept[c]);
+        }
+    const std::size_t m = src_cell.size();
+    order_.resize(cell_begin_.back());
+    std::vector<int64_t> keys(3 * m);
+    double max_abs = 0.0;
+#pragma omp parallel for schedule(dynamic, 256) reduction(max : max_abs)
+    for (int64_t c = 0; c < static_cast<int64_t>(m); ++c) {
+        const uint32_t oc = src_cell[static_cast<std::size_t>(c)];
+        uint32_t* out = order_.data() + cell_begin_[static_cast<std::size_t>(c)];
+        uint32_t* o = out;
+        for (uint32_t s = other.cell_begin_[oc]; s < other.cell_begin_[oc + 1]; ++s) {
+            const uint32_t j = to_new[other.order_[s]];
+            if (j < keep) {
+                *o++ = j;
+                const Eigen::Vector3d& p = points[j];
+                max_abs = std::max({max_abs, std::abs(p.x()), std::abs(p.y()), std::abs(p.z())});
+            }
+        }
+        sort_cell(out, o, points); // ties in x are now ordered by the new index
+        for (int a = 0; a < 3; ++a) keys[3 * c + a] = other.cell_key_[3 * oc + a];
+    }
+    slack_ = cell_ * 1e-9 + max_abs * 1e-13;
+    max_abs_ = max_abs;
+    finish(points, keys);
+}
+
+void HashGrid::finish(const std::vector<Eigen::Vector3d>& points, const std::vector<int64_t>& keys) {
+    const std::size_t n = order_.size(), nc = cell_begin_.size() - 1;
+    cell_key_ = keys;
     sorted_.resize(n);
+    fx_.resize(n);
+    fy_.resize(n);
+    fz_.resize(n);
+#pragma omp parallel for schedule(dynamic, 8192)
+    for (int64_t k = 0; k < static_cast<int64_t>(n); ++k) {
+        const Eigen::Vector3d& p = points[order_[static_cast<std::size_t>(k)]];
+        sorted_[k] = p;
+        fx_[k] = static_cast<float>(p.x());
+        fy_[k] = static_cast<float>(p.y());
+        fz_[k] = static_cast<float>(p.z());
+    }
     lo_[0] = lo_[1] = lo_[2] = std::numeric_limits<int64_t>::max();
     hi_[0] = hi_[1] = hi_[2] = std::numeric_limits<int64_t>::min();
-    for (const auto& c : cells) {
-        lo_[0] = std::min(lo_[0], c.first.x), hi_[0] = std::max(hi_[0], c.first.x);
-        lo_[1] = std::min(lo_[1], c.first.y), hi_[1] = std::max(hi_[1], c.first.y);
-        lo_[2] = std::min(lo_[2], c.first.z), hi_[2] = std::max(hi_[2], c.first.z);
-    }
-#pragma omp parallel for schedule(dynamic, 64)
-    for (int64_t c = 0; c < C; ++c) {
-        const auto& v = cells[static_cast<std::size_t>(c)].second;
-        uint32_t k = cell_begin_[static_cast<std::size_t>(c)];
-        for (uint32_t j : v) {
-            order_[k] = j;
-            sorted_[k] = points[j];
-            ++k;
+    for (std::size_t c = 0; c < nc; ++c)
+        for (int a = 0; a < 3; ++a) {
+            lo_[a] = std::min(lo_[a], keys[3 * c + a]);
+            hi_[a] = std::max(hi_[a], keys[3 * c + a]);
         }
+    if (nc == 0) {
+        lo_[0] = lo_[1] = lo_[2] = 0;
+        hi_[0] = hi_[1] = hi_[2] = -1;
     }
-
     // Open addressing with linear probing at load <= 1/2.
     std::size_t cap = 16;
-    while (cap < 2 * cells.size()) cap *= 2;
+    while (cap < 2 * nc) cap *= 2;
     table_.assign(cap, Slot{0, 0, 0, 0, 0});
     mask_ = cap - 1;
-    for (std::size_t c = 0; c < cells.size(); ++c) {
-        const CellKey& k = cells[c].first;
-        uint64_t s = hash(k.x, k.y, k.z) & mask_;
+    for (std::size_t c = 0; c < nc; ++c) {
+        const int64_t* k = &keys[3 * c];
+        uint64_t s = hash(k[0], k[1], k[2]) & mask_;
         while (table_[s].end != 0) s = (s + 1) & mask_;
-        table_[s] = Slot{k.x, k.y, k.z, cell_begin_[c], cell_begin_[c + 1]};
+        table_[s] = Slot{k[0], k[1], k[2], cell_begin_[c], cell_begin_[c + 1]};
     }
 }
 

@@ -8,21 +8,30 @@
 #include <cmath>
 #include <cstdint>
 #include <vector>
+#if defined(__SSE2__) && !defined(FLUIDRAY_NO_SIMD)
+#include <emmintrin.h>
+#endif
 
 namespace fluidray::detail {
 
 class HashGrid {
   public:
     HashGrid() = default;
-    // Grid over `points` (kept by reference: they must outlive the grid) with the given
+    // Grid over `points` (copied in cell order, so queries stream memory) with the given
     // cell size (> 0). Built in parallel with OpenMP threads.
     HashGrid(const std::vector<Eigen::Vector3d>& points, double cell);
     // Grid over the first `count` points only (e.g. the thick boundary after regrouping).
     HashGrid(const std::vector<Eigen::Vector3d>& points, double cell, std::size_t count);
+    // The same grid after the points were renumbered: `points` are the renumbered points
+    // (point j of `other` is now points[to_new[j]]), and only new indices < keep are kept.
+    // Equal to HashGrid(points, other.cell(), keep) when those are the first `keep` points,
+    // without hashing again (cells are reused, so this is what the regroup step uses).
+    HashGrid(const HashGrid& other, const std::vector<Eigen::Vector3d>& points,
+             const std::vector<uint32_t>& to_new, std::size_t keep);
 
     // Calls f(j, distance_squared) for every point j with |p_j - q| <= r (inclusive),
     // q itself included if it is one of the points. Order is deterministic: cells in
-    // (z, y, x) order, ascending point index within a cell.
+    // (z, y, x) order, inside a cell by ascending x coordinate, ties by ascending index.
     template <class F> void for_each_within(const Eigen::Vector3d& q, double r, F&& f) const;
 
     // Indices of the points within r of q (inclusive), ascending.
@@ -34,6 +43,8 @@ class HashGrid {
 
   private:
     void build(const std::vector<Eigen::Vector3d>& points, std::size_t count, double cell);
+    // Fills sorted_/fx_.. from order_ and the hash table from the cell keys (CSR order).
+    void finish(const std::vector<Eigen::Vector3d>& points, const std::vector<int64_t>& keys);
     // Cell range [begin, end) into order_ for cell (cx, cy, cz); false when absent.
     bool cell_range(int64_t cx, int64_t cy, int64_t cz, uint32_t& begin, uint32_t& end) const;
     static uint64_t hash(int64_t cx, int64_t cy, int64_t cz) {
@@ -62,7 +73,10 @@ class HashGrid {
     std::vector<uint32_t> cell_begin_;     // CSR over cells in (z, y, x) order
     std::vector<uint32_t> order_;          // point indices, cell by cell, ascending in a cell
     std::vector<Eigen::Vector3d> sorted_;  // points in order_ order: queries stream memory
+    std::vector<float> fx_, fy_, fz_;      // the same as float, for the prefilter
+    double max_abs_ = 0.0;                 // largest |coordinate| of the points
     int64_t lo_[3] = {0, 0, 0}, hi_[3] = {-1, -1, -1}; // occupied cell bounds
+    std::vector<int64_t> cell_key_; // 3 per cell (x, y, z), CSR order
 
     friend struct GridTestAccess;
 };
@@ -70,11 +84,41 @@ class HashGrid {
 template <class F>
 inline void HashGrid::scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2,
                            F& f) const {
+    // Float prefilter with a threshold widened by the float rounding bound, then the exact
+    // double test: same result as a double-only scan, several times fewer cycles.
+    const double r = std::sqrt(r2);
+    const double m = std::max({max_abs_, std::abs(q.x()), std::abs(q.y()), std::abs(q.z())});
+    const double widened = r + 1e-6 * (m + r);
+    const float thr = static_cast<float>(widened * widened * (1.0 + 1e-5));
+    const float qx = static_cast<float>(q.x()), qy = static_cast<float>(q.y()),
+                qz = static_cast<float>(q.z());
+    const float *X = fx_.data(), *Y = fy_.data(), *Z = fz_.data();
     const Eigen::Vector3d* P = sorted_.data();
-    for (uint32_t k = b; k < e; ++k) {
+    auto exact = [&](uint32_t k) {
         const double dx = P[k].x() - q.x(), dy = P[k].y() - q.y(), dz = P[k].z() - q.z();
         const double d2 = dx * dx + dy * dy + dz * dz;
         if (d2 <= r2) f(order_[k], d2);
+    };
+    uint32_t k = b;
+#if defined(__SSE2__) && !defined(FLUIDRAY_NO_SIMD)
+    const __m128 vx = _mm_set1_ps(qx), vy = _mm_set1_ps(qy), vz = _mm_set1_ps(qz),
+                 vt = _mm_set1_ps(thr);
+    for (; k + 4 <= e; k += 4) {
+        const __m128 dx = _mm_sub_ps(_mm_loadu_ps(X + k), vx);
+        const __m128 dy = _mm_sub_ps(_mm_loadu_ps(Y + k), vy);
+        const __m128 dz = _mm_sub_ps(_mm_loadu_ps(Z + k), vz);
+        const __m128 d2 =
+            _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+        unsigned mask = static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(d2, vt)));
+        while (mask) {
+            exact(k + static_cast<uint32_t>(__builtin_ctz(mask)));
+            mask &= mask - 1;
+        }
+    }
+#endif
+    for (; k < e; ++k) {
+        const float dx = X[k] - qx, dy = Y[k] - qy, dz = Z[k] - qz;
+        if (dx * dx + dy * dy + dz * dz <= thr) exact(k);
     }
 }
 
@@ -82,13 +126,15 @@ template <class F>
 void HashGrid::for_each_within(const Eigen::Vector3d& q, double r, F&& f) const {
     if (order_.empty() || !(r >= 0.0)) return;
     const double r2 = r * r;
+    // Rounding allowance of this query (see slack_), growing with |q| and r.
+    const double sl = slack_ + 1e-12 * (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) + r);
     // Cell range of the ball, clamped to the occupied cells so that huge radii stay bounded.
     auto lo_cell = [&](int a) {
-        const double c = std::floor((q[a] - r - slack_) * inv_cell_);
+        const double c = std::floor((q[a] - r - sl) * inv_cell_);
         return c <= static_cast<double>(lo_[a]) ? lo_[a] : static_cast<int64_t>(c);
     };
     auto hi_cell = [&](int a) {
-        const double c = std::floor((q[a] + r + slack_) * inv_cell_);
+        const double c = std::floor((q[a] + r + sl) * inv_cell_);
         return c >= static_cast<double>(hi_[a]) ? hi_[a] : static_cast<int64_t>(c);
     };
     const int64_t x0 = lo_cell(0), x1 = hi_cell(0), y0 = lo_cell(1), y1 = hi_cell(1),
@@ -104,32 +150,45 @@ void HashGrid::for_each_within(const Eigen::Vector3d& q, double r, F&& f) const 
     }
     for (int64_t cz = z0; cz <= z1; ++cz) {
         // Distance from q to the slab of this z row; skips rows the ball does not reach.
-        const double zl = static_cast<double>(cz) * cell_ - slack_, zh = zl + cell_ + 2 * slack_;
+        const double zl = static_cast<double>(cz) * cell_ - sl, zh = zl + cell_ + 2 * sl;
         const double dz = q.z() < zl ? zl - q.z() : (q.z() > zh ? q.z() - zh : 0.0);
         if (dz * dz > r2) continue;
         for (int64_t cy = y0; cy <= y1; ++cy) {
-            const double yl = static_cast<double>(cy) * cell_ - slack_,
-                         yh = yl + cell_ + 2 * slack_;
+            const double yl = static_cast<double>(cy) * cell_ - sl,
+                         yh = yl + cell_ + 2 * sl;
             const double dy = q.y() < yl ? yl - q.y() : (q.y() > yh ? q.y() - yh : 0.0);
             const double rest = r2 - dz * dz - dy * dy;
             if (rest < 0.0) continue;
             // Narrow the x range to the chord of the ball in this row.
-            const double rx = std::sqrt(rest) + slack_;
+            const double rx = std::sqrt(rest) + sl;
             int64_t a0 = static_cast<int64_t>(std::floor((q.x() - rx) * inv_cell_));
             int64_t a1 = static_cast<int64_t>(std::floor((q.x() + rx) * inv_cell_));
             a0 = std::max(a0, x0);
             a1 = std::min(a1, x1);
-            // Cells of one row are contiguous in CSR order: merge them into one scan.
-            uint32_t rb = 0, re = 0;
+            // Cells of one row are contiguous in CSR order and sorted by x inside: one scan
+            // over the chord, trimmed by binary search in the first and last cell.
+            uint32_t rb = 0, re = 0, fb = 0, fe = 0;
             bool any = false;
             for (int64_t cx = a0; cx <= a1; ++cx) {
                 uint32_t b, e;
                 if (!cell_range(cx, cy, cz, b, e)) continue;
-                if (!any) rb = b;
+                if (!any) rb = b, fe = e;
+                fb = b;
                 re = e;
                 any = true;
             }
-            if (any) scan(rb, re, q, r2, f);
+            if (!any) continue;
+            const double xl = q.x() - rx, xh = q.x() + rx;
+            const Eigen::Vector3d* P = sorted_.data();
+            rb = static_cast<uint32_t>(
+                std::lower_bound(P + rb, P + fe, xl,
+                                 [](const Eigen::Vector3d& p, double v) { return p.x() < v; }) -
+                P);
+            re = static_cast<uint32_t>(
+                std::upper_bound(P + std::max(fb, rb), P + re, xh,
+                                 [](double v, const Eigen::Vector3d& p) { return v < p.x(); }) -
+                P);
+            if (rb < re) scan(rb, re, q, r2, f);
         }
     }
 }

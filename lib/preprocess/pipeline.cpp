@@ -260,8 +260,10 @@ SurfaceModel preprocess(const ParticleFrame& frame, const PreprocessConfig& conf
     // --- Regroup and update search structures ---
     std::vector<uint32_t> to_ws;
     regroup(ws, thick, to_ws);
-    if (need_grid) *grid = HashGrid(ws.x, ws.h_avg);
-    const HashGrid thick_grid(ws.x, ws.h_avg, ws.n_thick);
+    // The cells do not change: renumber the grid instead of hashing again.
+    const HashGrid thick_grid = need_grid ? HashGrid(*grid, ws.x, to_ws, ws.n_thick)
+                                          : HashGrid(ws.x, ws.h_avg, ws.n_thick);
+    if (need_grid) *grid = HashGrid(*grid, ws.x, to_ws, n);
     NeighbourSearch search(ws.x, grid.get());
     if (rows) search.use_rows(frame.neighbour_offsets, frame.neighbour_indices, frame.count,
                               ws.source.data(), to_ws.data());

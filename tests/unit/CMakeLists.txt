@@ -17,7 +17,7 @@ function(fluidray_unit name pattern)
 endfunction()
 
 fluidray_unit(unit_core "test_core_*.cpp" fluidray_core)
-fluidray_unit(unit_preprocess "test_preprocess_*.cpp" fluidray_preprocess libcuckoo::libcuckoo)
+fluidray_unit(unit_preprocess "test_preprocess_*.cpp" fluidray_preprocess fluidray_io libcuckoo::libcuckoo)
 fluidray_unit(unit_io "test_io_*.cpp" fluidray_io)
 fluidray_unit(unit_render "test_render_*.cpp" fluidray_render fluidray_preprocess fluidray_io embree)
 if(TARGET fluidray_parallel)
