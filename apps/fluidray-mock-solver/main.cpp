@@ -241,9 +241,9 @@ int run(int argc, char** argv, MPI_Comm comm) {
                             ", solver %.4f s/step, fluidray %.3f s\n",
                             n, time, pairs[1] ? static_cast<double>(pairs[0]) / pairs[1] : 0.0, g.max_speed, g.rho_min, g.rho_max, g.kinds[0], g.kinds[1], g.kinds[2],
                             g.kinds[3], mean_step, vis_s);
-                if (opt.checksum) std::printf("checksum step %d: %016" PRIx64 "\n", n, state);
-                std::fflush(stdout);
             }
+            if (rank == 0 && opt.checksum) std::printf("checksum step %d: %016" PRIx64 "\n", n, state);
+            std::fflush(stdout);
             if (rank == 0 && opt.checksum && !vis.out_dir.empty()) {
                 // Next to the frames, so tests can compare runs at different rank counts.
                 std::ofstream f(vis.out_dir + "/checksums.txt", n == 0 ? std::ios::trunc : std::ios::app);

@@ -46,6 +46,15 @@ if(TARGET fluidray)
     mock_test(integration.mock.ranks_np${np}_vs_np1 REQUIRES mock_np1 mock_np${np})
   endforeach()
 
+  # Neither thread count nor list skin (rebuild every step) may change the state or the image.
+  add_test(NAME integration.mock.threads_skin
+    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --threads 2
+            --skin 0 --out ${_out}/np2_threads_skin)
+  mock_test(integration.mock.threads_skin PROPERTIES FIXTURES_SETUP mock_ts REQUIRES mock_clean)
+  add_test(NAME integration.mock.threads_skin_vs_np1
+    COMMAND mock_compare ${_out}/np1 ${_out}/np2_threads_skin 1 3)
+  mock_test(integration.mock.threads_skin_vs_np1 REQUIRES mock_np1 mock_ts)
+
   # fluidray's own neighbour search must give the image the solver's lists give.
   add_test(NAME integration.mock.no_neighbours
     COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --no-neighbours
