@@ -5,6 +5,7 @@
 #include "fluidray/preprocess.hpp"
 #include "fluidray/render.hpp"
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -13,6 +14,14 @@
 #include <string>
 
 namespace bench {
+
+// CPU seconds of the whole process (all threads): on a shared, oversubscribed machine the
+// wall clock overstates the work; cpu_s / threads estimates the wall time on idle cores.
+inline double process_cpu_s() {
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 inline double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -28,6 +37,57 @@ inline fluidray::SurfaceModel dam_break_model(std::size_t particles, double* pre
     pc.attribute = "speed";
     fluidray::SurfaceModel m = fluidray::preprocess(frame, pc);
     if (preprocess_s) *preprocess_s = m.stats.total_s;
+    return m;
+}
+
+template <typename T>
+void write_vec(std::ofstream& f, const std::vector<T>& v) {
+    const uint64_t n = v.size();
+    f.write(reinterpret_cast<const char*>(&n), sizeof n);
+    f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(n * sizeof(T)));
+}
+template <typename T>
+bool read_vec(std::ifstream& f, std::vector<T>& v) {
+    uint64_t n = 0;
+    if (!f.read(reinterpret_cast<char*>(&n), sizeof n) || n > (1ull << 32)) return false;
+    v.resize(n);
+    return bool(f.read(reinterpret_cast<char*>(v.data()), std::streamsize(n * sizeof(T))));
+}
+
+// dam_break_model, cached as a raw dump under /tmp so that repeated benchmark runs skip the
+// generator and preprocess(); preprocess_s is the time of the run that made the cache.
+inline fluidray::SurfaceModel cached_dam_break_model(std::size_t particles, double* preprocess_s = nullptr) {
+    const std::string path = "/tmp/fluidray_bench_dambreak_" + std::to_string(particles) + ".bin";
+    fluidray::SurfaceModel m;
+    {
+        std::ifstream f(path, std::ios::binary);
+        double pre = 0;
+        if (f && f.read(reinterpret_cast<char*>(&pre), sizeof pre) &&
+            f.read(reinterpret_cast<char*>(m.origin.data()), sizeof(double) * 3) &&
+            f.read(reinterpret_cast<char*>(&m.h_avg), sizeof(float)) &&
+            f.read(reinterpret_cast<char*>(&m.iso), sizeof(float)) && read_vec(f, m.centre) &&
+            read_vec(f, m.G) && read_vec(f, m.bounds) && read_vec(f, m.coeff) &&
+            read_vec(f, m.attribute) && read_vec(f, m.inner_centre) && read_vec(f, m.inner_radius)) {
+            m.attribute_name = "speed";
+            if (preprocess_s) *preprocess_s = pre;
+            return m;
+        }
+    }
+    double pre = 0;
+    m = dam_break_model(particles, &pre);
+    if (preprocess_s) *preprocess_s = pre;
+    std::ofstream f(path, std::ios::binary);
+    f.write(reinterpret_cast<const char*>(&pre), sizeof pre);
+    f.write(reinterpret_cast<const char*>(m.origin.data()), sizeof(double) * 3);
+    f.write(reinterpret_cast<const char*>(&m.h_avg), sizeof(float));
+    f.write(reinterpret_cast<const char*>(&m.iso), sizeof(float));
+    write_vec(f, m.centre);
+    write_vec(f, m.G);
+    write_vec(f, m.bounds);
+    write_vec(f, m.coeff);
+    write_vec(f, m.attribute);
+    write_vec(f, m.inner_centre);
+    write_vec(f, m.inner_radius);
     return m;
 }
 

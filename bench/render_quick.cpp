@@ -10,6 +10,8 @@ int main(int argc, char** argv) {
     int width = 960, height = 540, repeat = 3, mode = 0;
     bool no_culling = false, reference = false;
     std::string png;
+    double zoom = 1.0;
+    app.add_option("--zoom", zoom, "eye distance factor (< 1: closer); < 0: look away");
     app.add_option("--particles", particles);
     app.add_option("--width", width);
     app.add_option("--height", height);
@@ -21,7 +23,7 @@ int main(int argc, char** argv) {
     CLI11_PARSE(app, argc, argv);
     double pre = 0;
     const auto t0 = std::chrono::steady_clock::now();
-    const fluidray::SurfaceModel m = bench::dam_break_model(particles, &pre);
+    const fluidray::SurfaceModel m = bench::cached_dam_break_model(particles, &pre);
     const double gen = bench::seconds_since(t0);
     const auto t1 = std::chrono::steady_clock::now();
     fluidray::Scene scene(m);
@@ -32,17 +34,22 @@ int main(int argc, char** argv) {
     cfg.mode = fluidray::RenderMode(mode);
     cfg.reference = reference;
     if (no_culling) cfg.offset_culling = 0;
-    const fluidray::Camera cam = bench::auto_camera(m, double(width) / height);
+    fluidray::Camera cam = bench::auto_camera(m, double(width) / height);
+    if (zoom < 0) cam.target = cam.eye + (cam.eye - cam.target);
+    else cam.eye = cam.target + zoom * (cam.eye - cam.target);
     nlohmann::json runs = nlohmann::json::array();
     fluidray::Image img;
     fluidray::RenderStats st;
+    nlohmann::json cpu = nlohmann::json::array();
     for (int r = 0; r < repeat; ++r) {
+        const double c0 = bench::process_cpu_s();
         img = fluidray::render(scene, cam, cfg, &st);
+        cpu.push_back(bench::process_cpu_s() - c0);
         runs.push_back(st.render_s);
     }
     nlohmann::json j = {{"thick", m.thick_count()}, {"inner", m.inner_count()},
                         {"generate_preprocess_s", gen}, {"preprocess_s", pre},
-                        {"scene_build_s", build}, {"render_s", runs},
+                        {"scene_build_s", build}, {"render_s", runs}, {"render_cpu_s", cpu},
                         {"kernels_per_ray", st.kernels_per_ray_mean},
                         {"samples_per_ray", st.samples_per_ray_mean},
                         {"full_pass_rays", st.full_pass_rays}, {"rays", st.rays},

@@ -91,7 +91,7 @@ inline bool sphere_interval(const RayContext& rc, const SphereRecord& s, Real& t
 
 void ellipsoid_bounds_cb(const RTCBoundsFunctionArguments* args) {
     const auto* scene = static_cast<const Scene::Impl*>(args->geometryUserPtr);
-    const AABB& b = scene->model.bounds[args->primID];
+    const AABB& b = scene->kernel_bounds[args->primID];
     RTCBounds* o = args->bounds_o;
     o->lower_x = b.lo.x();
     o->lower_y = b.lo.y();

@@ -1,5 +1,7 @@
 // render/intersect.cpp — the two-pass surface intersection of paper Listing 3 over the gathered
 // kernels, in float (default) or double (reference mode).
+// errno from sqrt would keep the field loop from vectorising; q^2 is never negative here.
+#pragma GCC optimize("no-math-errno")
 #include "render/intersect.hpp"
 #include <algorithm>
 #include <cmath>

@@ -5,6 +5,7 @@
 #include "render/gather.hpp"
 #include <Eigen/LU>
 #include <cmath>
+#include <algorithm>
 #include <mutex>
 #include <string>
 
@@ -107,6 +108,40 @@ RTCScene user_scene(RTCDevice device, unsigned count, void* user, RTCBoundsFunct
     return scene;
 }
 
+// 30-bit Morton code of p within [lo, lo + extent].
+uint32_t morton(const Eigen::Vector3f& p, const Eigen::Vector3f& lo, float inv_extent) {
+    auto spread = [](uint32_t v) {
+        v = (v | (v << 16)) & 0x030000FFu;
+        v = (v | (v << 8)) & 0x0300F00Fu;
+        v = (v | (v << 4)) & 0x030C30C3u;
+        v = (v | (v << 2)) & 0x09249249u;
+        return v;
+    };
+    uint32_t c[3];
+    for (int a = 0; a < 3; ++a) {
+        const float u = std::min(std::max((p[a] - lo[a]) * inv_extent, 0.0f), 1.0f);
+        c[a] = static_cast<uint32_t>(u * 1023.0f);
+    }
+    return spread(c[0]) | (spread(c[1]) << 1) | (spread(c[2]) << 2);
+}
+
+// Permutation that sorts points along a Morton curve: kernels that a ray meets together
+// then sit together in memory, which the callbacks' record loads are bound by.
+std::vector<uint32_t> morton_order(const std::vector<Eigen::Vector3f>& pts) {
+    AABB b;
+    for (const auto& p : pts) b.extend(p);
+    std::vector<uint32_t> order(pts.size());
+    if (pts.empty()) return order;
+    const float extent = (b.hi - b.lo).maxCoeff();
+    const float inv = extent > 0 ? 1.0f / extent : 0.0f;
+    std::vector<std::pair<uint32_t, uint32_t>> keyed(pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i)
+        keyed[i] = {morton(pts[i], b.lo, inv), static_cast<uint32_t>(i)};
+    std::sort(keyed.begin(), keyed.end());
+    for (std::size_t i = 0; i < pts.size(); ++i) order[i] = keyed[i].second;
+    return order;
+}
+
 } // namespace
 
 Scene::Impl::Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes) : model(m) {
@@ -118,12 +153,16 @@ Scene::Impl::Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes
             model.bounds[i] = detail::ellipsoid_bounds(model.centre[i], model.G[i]);
     }
     kernels.resize(n);
+    kernel_bounds.resize(n);
     has_attribute = !model.attribute.empty() && n > 0;
     if (has_attribute) {
         attribute_min = attribute_max = model.attribute[0];
     }
-    for (std::size_t i = 0; i < n; ++i) {
-        detail::KernelRecord& k = kernels[i];
+    const std::vector<uint32_t> korder = morton_order(model.centre);
+    for (std::size_t j = 0; j < n; ++j) {
+        const std::size_t i = korder[j];
+        kernel_bounds[j] = model.bounds[i];
+        detail::KernelRecord& k = kernels[j];
         for (int a = 0; a < 3; ++a) k.c[a] = model.centre[i][a];
         for (int r = 0; r < 3; ++r)
             for (int c = 0; c < 3; ++c) k.G[3 * r + c] = model.G[i](r, c);
@@ -136,9 +175,11 @@ Scene::Impl::Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes
         }
     }
     inner.resize(model.inner_count());
-    for (std::size_t i = 0; i < inner.size(); ++i) {
-        for (int a = 0; a < 3; ++a) inner[i].c[a] = model.inner_centre[i][a];
-        inner[i].r = model.inner_radius[i];
+    const std::vector<uint32_t> sorder = morton_order(model.inner_centre);
+    for (std::size_t j = 0; j < inner.size(); ++j) {
+        const std::size_t i = sorder[j];
+        for (int a = 0; a < 3; ++a) inner[j].c[a] = model.inner_centre[i][a];
+        inner[j].r = model.inner_radius[i];
     }
     for (std::size_t g = 0; g < meshes.size(); ++g) {
         const TriangleMesh& mesh = meshes[g];

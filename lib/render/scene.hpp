@@ -41,7 +41,9 @@ struct Scene::Impl {
     RTCScene ellipsoids = nullptr; // user geometry, one primitive per thick kernel
     RTCScene spheres = nullptr;    // user geometry, inner spheres; null without inner particles
     RTCScene triangles = nullptr;  // triangle meshes; null without meshes
+    // Kernels and spheres in Morton order (primitive IDs index these, not the model).
     std::vector<detail::KernelRecord> kernels;
+    std::vector<AABB> kernel_bounds;
     std::vector<detail::SphereRecord> inner;
     std::vector<Eigen::Vector3f> mesh_colour; // per triangle geometry ID
     bool has_attribute = false;
