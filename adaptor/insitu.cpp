@@ -90,7 +90,7 @@ DistributedRenderStats InSituBackend::render_now() {
     rc.auto_range = settings_.auto_range;
     rc.range_min = static_cast<float>(settings_.range_min);
     rc.range_max = static_cast<float>(settings_.range_max);
-    rc.threads = settings_.threads;
+    rc.threads = comm_.threads(settings_.threads);
     Camera camera = settings_.camera;
     if (settings_.camera_auto) {
         const AABB b = model_->bounds_all();
@@ -175,7 +175,7 @@ void InSituBackend::execute(const fluidray_frame* frame) {
 
     // Stage 2: preprocessing, the same deterministic input on every rank.
     PreprocessConfig pc;
-    pc.threads = settings_.threads;
+    pc.threads = comm_.threads(settings_.threads);
     pc.attribute = attribute;
     std::unique_ptr<SurfaceModel> model;
     collective([&] { model = std::make_unique<SurfaceModel>(preprocess(*full, pc)); });

@@ -101,7 +101,9 @@ ParticleFrame frame_views(const fluidray_frame* f) {
     p.velocity = array_view(f->velocity, "frame->velocity", n, 3, Allowed::Floats, false);
     p.smoothing_length =
         array_view(f->smoothing_length, "frame->smoothing_length", n, 1, Allowed::Floats, false);
-    if (p.smoothing_length.empty() && !(f->constant_h > 0.0 && std::isfinite(f->constant_h)))
+    // A rank without particles (an empty slab) need not say anything about h.
+    if (n > 0 && p.smoothing_length.empty() &&
+        !(f->constant_h > 0.0 && std::isfinite(f->constant_h)))
         fail("frame->smoothing_length.data is NULL and frame->constant_h is " +
              std::to_string(f->constant_h) + "; give one of them (h > 0)");
     p.constant_h = f->constant_h;
@@ -144,6 +146,7 @@ ParticleFrame frame_views(const fluidray_frame* f) {
 
 ParticleFrame checked_frame(const fluidray_frame* f) {
     ParticleFrame p = frame_views(f);
+    if (p.total() == 0) return p; // nothing to check (and no h needed) on an empty rank
     try {
         validate(p);
     } catch (const Error& e) {

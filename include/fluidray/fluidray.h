@@ -8,7 +8,9 @@
 
 #include "fluidray/fluidray_version.h"
 
-#if defined(_WIN32)
+#if defined(_WIN32) && defined(FLUIDRAY_BUILDING)
+#define FLUIDRAY_API __declspec(dllexport)
+#elif defined(_WIN32)
 #define FLUIDRAY_API __declspec(dllimport)
 #elif defined(__GNUC__)
 #define FLUIDRAY_API __attribute__((visibility("default")))
@@ -91,7 +93,7 @@ typedef struct fluidray_config {
     int32_t width;        /* image width in pixels; default 1920 */
     int32_t height;       /* image height in pixels; default 1080 */
     int32_t mode;         /* a fluidray_mode value; default FLUIDRAY_MODE_OPAQUE */
-    int32_t threads;      /* OpenMP threads per rank; default 0 = the OpenMP default */
+    int32_t threads;      /* OpenMP threads per rank; default 0 = cores / ranks per node */
     int32_t every;        /* work only on steps with step % every == 0; default 1 = every call */
     int32_t write_images; /* 1: rank 0 writes <out_dir>/frame_%06d.png (step); default 1 */
     int32_t write_stats;  /* 1: rank 0 appends a JSON line to <out_dir>/stats.jsonl; default 1 */

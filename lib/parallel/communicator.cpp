@@ -1,7 +1,9 @@
 // Fortran-handle conversion and the failure agreement over a communicator.
 #include "communicator.hpp"
 #include "fluidray/error.hpp"
+#include <algorithm>
 #include <new>
+#include <omp.h>
 #include <vector>
 
 namespace fluidray {
@@ -28,6 +30,13 @@ Communicator Communicator::from_fortran(int handle) {
     MPI_Comm_set_errhandler(c.comm, MPI_ERRORS_RETURN);
     MPI_Comm_rank(c.comm, &c.rank);
     MPI_Comm_size(c.comm, &c.size);
+    MPI_Comm node = MPI_COMM_NULL;
+    if (MPI_Comm_split_type(c.comm, MPI_COMM_TYPE_SHARED, c.rank, MPI_INFO_NULL, &node) ==
+            MPI_SUCCESS &&
+        node != MPI_COMM_NULL) {
+        MPI_Comm_size(node, &c.node_ranks);
+        MPI_Comm_free(&node);
+    }
     return c;
 }
 
@@ -38,6 +47,7 @@ Communicator& Communicator::operator=(Communicator&& o) noexcept {
         mpi = std::exchange(o.mpi, false);
         rank = std::exchange(o.rank, 0);
         size = std::exchange(o.size, 1);
+        node_ranks = std::exchange(o.node_ranks, 1);
     }
     return *this;
 }
@@ -49,6 +59,11 @@ Communicator::~Communicator() {
     if (!finalised) MPI_Comm_free(&comm);
     comm = MPI_COMM_NULL;
     mpi = false;
+}
+
+int Communicator::threads(int requested) const {
+    if (requested > 0) return requested;
+    return std::max(1, omp_get_max_threads() / std::max(1, node_ranks));
 }
 
 bool agree(const Communicator& comm, bool ok, int& code, std::string& message) {

@@ -23,6 +23,7 @@ class Communicator {
     bool mpi = false;              // false: a single process, no MPI call is ever made
     int rank = 0;
     int size = 1;
+    int node_ranks = 1; // ranks of this communicator on this node (sharing its cores)
 
     // From a Fortran handle (MPI_Comm_c2f), duplicated (collective); -1 means no MPI. Throws
     // Error(Stage::Parallel) when MPI is not initialised or the handle is not a communicator.
@@ -30,6 +31,9 @@ class Communicator {
     // A single process without MPI.
     static Communicator none() { return {}; }
     bool parallel() const { return mpi && size > 1; }
+    // OpenMP threads for this rank when the user asked for the default (0): the cores' default
+    // shared among the ranks on this node, at least 1; `requested` > 0 is returned as is.
+    int threads(int requested) const;
 
     Communicator() = default;
     Communicator(Communicator&& o) noexcept { *this = std::move(o); }

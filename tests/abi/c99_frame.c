@@ -96,6 +96,22 @@ int main(int argc, char** argv) {
         return 1;
     }
     CALL(fluidray_set_error_callback(ctx, on_error, &errors));
+    /* A floor under the fluid, copied by the library. */
+    {
+        const double floor_xyz[12] = {-2, -0.3, -2, 9, -0.3, -2, 9, -0.3, 6, -2, -0.3, 6};
+        const int64_t floor_tri[6] = {0, 1, 2, 0, 2, 3};
+        const float grey[3] = {0.6f, 0.6f, 0.6f};
+        fluidray_array v, t;
+        v.data = floor_xyz;
+        v.type = FLUIDRAY_TYPE_FLOAT64;
+        v.components = 3;
+        v.stride = 0;
+        t.data = floor_tri;
+        t.type = FLUIDRAY_TYPE_INT64;
+        t.components = 3;
+        t.stride = 0;
+        CALL(fluidray_add_triangles(ctx, &v, 4, &t, 2, grey));
+    }
     CALL(fluidray_get_info(ctx, &info));
     stub = info.is_stub;
 

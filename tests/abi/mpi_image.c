@@ -66,7 +66,7 @@ static int count_differences(const uint8_t* a, const uint8_t* b) {
 int main(int argc, char** argv) {
     int rank = 0, size = 1, pass, total_failures = 0;
     test_particle* p = (test_particle*)malloc(sizeof(test_particle) * 14 * 9 * 7);
-    static uint8_t many[2][4 * W * H], one[2][4 * W * H];
+    static uint8_t many[2][4 * W * H], one[2][4 * W * H], skewed[4 * W * H];
     fluidray_frame frame;
     fluidray_attribute pressure;
     fluidray_context ctx;
@@ -96,6 +96,18 @@ int main(int argc, char** argv) {
                info.preprocess_s, info.render_s, info.gather_s);
     fluidray_context_destroy(ctx);
 
+    /* All particles on the last rank, the others pass no arrays at all (an empty slab). */
+    ctx = make(MPI_COMM_WORLD);
+    if (rank == size - 1) {
+        test_frame(&frame, p, n, &pressure, 0);
+    } else {
+        fluidray_frame_init(&frame);
+        frame.attribute_count = 0;
+    }
+    frame.step = 2;
+    run(ctx, &frame, 0, rank == 0 ? skewed : NULL);
+    fluidray_context_destroy(ctx);
+
     /* Rank 0 alone. */
     if (rank == 0) {
         ctx = make(MPI_COMM_SELF);
@@ -107,6 +119,16 @@ int main(int argc, char** argv) {
             printf("%s: %d of %d pixels differ between %d ranks and 1 rank\n",
                    pass == 0 ? "frame" : "render_again (ao)", d, W * H, size);
             if (d != 0) ++failures;
+        }
+        {
+            const int d = count_differences(skewed, one[0]);
+            int i, lit = 0;
+            printf("all particles on rank %d: %d pixels differ\n", size - 1, d);
+            if (d != 0) ++failures;
+            for (i = 0; i < W * H; ++i)
+                if (memcmp(one[0] + 4 * i, one[0], 4) != 0) ++lit;
+            printf("%d of %d pixels differ from the background\n", lit, W * H);
+            if (lit < W * H / 10) ++failures;
         }
     }
     MPI_Allreduce(&failures, &total_failures, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
