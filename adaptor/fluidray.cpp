@@ -1,8 +1,8 @@
 // The extern "C" entry points of fluidray.h, shared by libfluidray and libfluidray_stub: handle
 // checks, argument checks and exception barriers; the work is done by the Backend.
+#include "fluidray/fluidray.h"
 #include "backend.hpp"
 #include "fluidray/error.hpp"
-#include "fluidray/fluidray.h"
 #include "settings.hpp"
 #include "views.hpp"
 #include <cstdint>
@@ -47,10 +47,14 @@ fluidray_status current_exception_status(std::string& message) noexcept {
                 if (message.compare(0, prefix.size(), prefix) == 0) message.erase(0, prefix.size());
                 return FLUIDRAY_ERROR_INVALID_ARGUMENT;
             }
-            case Stage::Render: return FLUIDRAY_ERROR_RENDER;
-            case Stage::IO: return FLUIDRAY_ERROR_IO;
-            case Stage::Parallel: return FLUIDRAY_ERROR_MPI;
-            default: return FLUIDRAY_ERROR_PREPROCESS;
+            case Stage::Render:
+                return FLUIDRAY_ERROR_RENDER;
+            case Stage::IO:
+                return FLUIDRAY_ERROR_IO;
+            case Stage::Parallel:
+                return FLUIDRAY_ERROR_MPI;
+            default:
+                return FLUIDRAY_ERROR_PREPROCESS;
             }
         } catch (const std::bad_alloc&) {
             message = "out of memory";
@@ -176,20 +180,32 @@ FLUIDRAY_API void fluidray_api_version(int32_t* major, int32_t* minor, int32_t* 
     if (patch != nullptr) *patch = FLUIDRAY_API_VERSION_PATCH;
 }
 
-FLUIDRAY_API int32_t fluidray_abi_version(void) { return FLUIDRAY_ABI_VERSION; }
+FLUIDRAY_API int32_t fluidray_abi_version(void) {
+    return FLUIDRAY_ABI_VERSION;
+}
 
 FLUIDRAY_API const char* fluidray_status_string(fluidray_status status) {
     switch (status) {
-    case FLUIDRAY_SUCCESS: return "FLUIDRAY_SUCCESS";
-    case FLUIDRAY_ERROR_INVALID_ARGUMENT: return "FLUIDRAY_ERROR_INVALID_ARGUMENT";
-    case FLUIDRAY_ERROR_INVALID_OPERATION: return "FLUIDRAY_ERROR_INVALID_OPERATION";
-    case FLUIDRAY_ERROR_OUT_OF_MEMORY: return "FLUIDRAY_ERROR_OUT_OF_MEMORY";
-    case FLUIDRAY_ERROR_PREPROCESS: return "FLUIDRAY_ERROR_PREPROCESS";
-    case FLUIDRAY_ERROR_RENDER: return "FLUIDRAY_ERROR_RENDER";
-    case FLUIDRAY_ERROR_IO: return "FLUIDRAY_ERROR_IO";
-    case FLUIDRAY_ERROR_MPI: return "FLUIDRAY_ERROR_MPI";
-    case FLUIDRAY_ERROR_UNSUPPORTED: return "FLUIDRAY_ERROR_UNSUPPORTED";
-    case FLUIDRAY_ERROR_UNKNOWN: return "FLUIDRAY_ERROR_UNKNOWN";
+    case FLUIDRAY_SUCCESS:
+        return "FLUIDRAY_SUCCESS";
+    case FLUIDRAY_ERROR_INVALID_ARGUMENT:
+        return "FLUIDRAY_ERROR_INVALID_ARGUMENT";
+    case FLUIDRAY_ERROR_INVALID_OPERATION:
+        return "FLUIDRAY_ERROR_INVALID_OPERATION";
+    case FLUIDRAY_ERROR_OUT_OF_MEMORY:
+        return "FLUIDRAY_ERROR_OUT_OF_MEMORY";
+    case FLUIDRAY_ERROR_PREPROCESS:
+        return "FLUIDRAY_ERROR_PREPROCESS";
+    case FLUIDRAY_ERROR_RENDER:
+        return "FLUIDRAY_ERROR_RENDER";
+    case FLUIDRAY_ERROR_IO:
+        return "FLUIDRAY_ERROR_IO";
+    case FLUIDRAY_ERROR_MPI:
+        return "FLUIDRAY_ERROR_MPI";
+    case FLUIDRAY_ERROR_UNSUPPORTED:
+        return "FLUIDRAY_ERROR_UNSUPPORTED";
+    case FLUIDRAY_ERROR_UNKNOWN:
+        return "FLUIDRAY_ERROR_UNKNOWN";
     }
     return "FLUIDRAY_STATUS_INVALID";
 }
@@ -340,7 +356,8 @@ FLUIDRAY_API fluidray_status fluidray_set_color_map(fluidray_context ctx, const 
         const auto map =
             fluidray::detail::checked_colormap(static_cast<int32_t>(colormap), "colormap");
         const bool automatic = fluidray::detail::checked_flag(auto_range, "auto_range");
-        if (!automatic) fluidray::detail::check_range(range_min, range_max, "range_min", "range_max");
+        if (!automatic)
+            fluidray::detail::check_range(range_min, range_max, "range_min", "range_max");
         c.settings.color_by = name != nullptr ? name : "";
         c.settings.colormap = map;
         c.settings.auto_range = automatic;

@@ -67,7 +67,8 @@ template <class F> void InSituBackend::collective(F&& fn) {
         ok = false;
         code = current_exception_status(message);
     }
-    if (!agree(comm_, ok, code, message)) throw ApiError(static_cast<fluidray_status>(code), message);
+    if (!agree(comm_, ok, code, message))
+        throw ApiError(static_cast<fluidray_status>(code), message);
 }
 
 void InSituBackend::build_scene() {
@@ -95,10 +96,9 @@ DistributedRenderStats InSituBackend::render_now() {
     if (settings_.camera_auto) {
         const AABB b = model_->bounds_all();
         if (!b.empty())
-            camera = Camera::frame(model_->origin + b.lo.cast<double>(),
-                                   model_->origin + b.hi.cast<double>(),
-                                   static_cast<double>(rc.width) / rc.height,
-                                   settings_.camera.fov_deg);
+            camera = Camera::frame(
+                model_->origin + b.lo.cast<double>(), model_->origin + b.hi.cast<double>(),
+                static_cast<double>(rc.width) / rc.height, settings_.camera.fov_deg);
     }
     // render_distributed agrees on render failures itself before its gathers.
     Image img;
@@ -128,7 +128,8 @@ void InSituBackend::execute(const fluidray_frame* frame) {
         if (!settings_.color_by.empty() && local.count > 0 &&
             local.find_attribute(settings_.color_by) == nullptr) {
             std::string names;
-            for (const NamedArray& a : local.attributes) names += (names.empty() ? "'" : ", '") + a.name + "'";
+            for (const NamedArray& a : local.attributes)
+                names += (names.empty() ? "'" : ", '") + a.name + "'";
             throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT,
                            "color_by attribute '" + settings_.color_by +
                                "' is not among frame->attributes (" +
@@ -263,6 +264,8 @@ std::unique_ptr<Backend> make_backend(const Settings& settings) {
     return std::make_unique<InSituBackend>(settings);
 }
 
-bool is_stub_backend() { return false; }
+bool is_stub_backend() {
+    return false;
+}
 
 } // namespace fluidray::detail

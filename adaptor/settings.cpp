@@ -9,7 +9,9 @@ namespace fluidray::detail {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& message) { throw Error(Stage::Adaptor, message); }
+[[noreturn]] void fail(const std::string& message) {
+    throw Error(Stage::Adaptor, message);
+}
 
 // Largest image side accepted, in pixels: 16K, so that width * height * 4 stays far below 2^31.
 constexpr int32_t max_image_side = 16384;
@@ -131,7 +133,8 @@ Settings settings_from_config(const fluidray_config& c) {
     if (c.out_dir != nullptr) s.out_dir = c.out_dir;
     if (c.color_by != nullptr) s.color_by = c.color_by;
     s.auto_range = checked_flag(c.auto_range, "config->auto_range");
-    if (!s.auto_range) check_range(c.range_min, c.range_max, "config->range_min", "config->range_max");
+    if (!s.auto_range)
+        check_range(c.range_min, c.range_max, "config->range_min", "config->range_max");
     s.range_min = c.range_min;
     s.range_max = c.range_max;
     s.camera_auto = checked_flag(c.camera_auto, "config->camera_auto");

@@ -14,20 +14,20 @@ struct Settings {
     int width = 1920;                  // pixels
     int height = 1080;                 // pixels
     RenderMode mode = RenderMode::Opaque;
-    int threads = 0;                   // OpenMP threads, 0 = default
-    int every = 1;                     // work on steps with step % every == 0
-    bool write_images = true;          // frame_%06d.png into out_dir (rank 0)
-    bool write_stats = true;           // stats.jsonl into out_dir (rank 0)
-    bool keep_image = false;           // render for fluidray_get_image without output
-    std::string out_dir;               // "" = write nothing
-    std::string color_by;              // "" = no colour mapping
+    int threads = 0;          // OpenMP threads, 0 = default
+    int every = 1;            // work on steps with step % every == 0
+    bool write_images = true; // frame_%06d.png into out_dir (rank 0)
+    bool write_stats = true;  // stats.jsonl into out_dir (rank 0)
+    bool keep_image = false;  // render for fluidray_get_image without output
+    std::string out_dir;      // "" = write nothing
+    std::string color_by;     // "" = no colour mapping
     Colormap colormap = Colormap::Viridis;
     double range_min = 0.0, range_max = 1.0; // attribute units
     bool auto_range = true;
     bool camera_auto = true;
-    Camera camera;                     // used when camera_auto is false
-    std::vector<TriangleMesh> meshes;  // static geometry, copied
-    uint64_t meshes_revision = 0;      // bumped on every change, so the scene is rebuilt
+    Camera camera;                    // used when camera_auto is false
+    std::vector<TriangleMesh> meshes; // static geometry, copied
+    uint64_t meshes_revision = 0;     // bumped on every change, so the scene is rebuilt
 
     // Whether a frame must be preprocessed and rendered at all.
     bool writes_images() const { return !out_dir.empty() && write_images; }

@@ -10,10 +10,14 @@ namespace {
 
 const char* mode_name(RenderMode m) {
     switch (m) {
-    case RenderMode::Opaque: return "opaque";
-    case RenderMode::Shadows: return "shadows";
-    case RenderMode::AO: return "ao";
-    case RenderMode::Transparent: return "transparent";
+    case RenderMode::Opaque:
+        return "opaque";
+    case RenderMode::Shadows:
+        return "shadows";
+    case RenderMode::AO:
+        return "ao";
+    case RenderMode::Transparent:
+        return "transparent";
     }
     return "unknown";
 }
@@ -30,7 +34,8 @@ std::string stats_line(const FrameStats& s) {
         j["thick_particles"] = p.thick_particles;
         j["inner_particles"] = p.inner_particles;
         nlohmann::json stages = nlohmann::json::object();
-        for (const StageTime& t : p.stage_s) stages[t.name] = t.seconds;
+        for (const StageTime& t : p.stage_s)
+            stages[t.name] = t.seconds;
         stages["total"] = p.total_s;
         j["preprocess_s"] = stages;
         j["scaling_fit"] = scaling_fit_name(p.scaling_fit);

@@ -11,12 +11,12 @@ namespace fluidray::detail {
 // Everything one line reports.
 struct FrameStats {
     int64_t step = 0;
-    double time = 0.0;              // simulation time
-    double solver_step_s = -1.0;    // seconds; < 0 unknown (written as null)
+    double time = 0.0;           // simulation time
+    double solver_step_s = -1.0; // seconds; < 0 unknown (written as null)
     int ranks = 1;
-    int width = 0, height = 0;      // pixels
+    int width = 0, height = 0; // pixels
     RenderMode mode = RenderMode::Opaque;
-    std::string image;              // file name of the frame, "" when none was written
+    std::string image; // file name of the frame, "" when none was written
     const PreprocessStats* preprocess = nullptr;
     RenderStats render;
     double gather_particles_s = 0.0; // allgather of the owned particles

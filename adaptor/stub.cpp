@@ -33,9 +33,9 @@ class StubBackend final : public Backend {
             int rank = 0, size = 1;
             if (comm == MPI_COMM_NULL || MPI_Comm_rank(comm, &rank) != MPI_SUCCESS ||
                 MPI_Comm_size(comm, &size) != MPI_SUCCESS)
-                throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT,
-                               "config->comm " + std::to_string(settings.comm) +
-                                   " is not a valid communicator");
+                throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT, "config->comm " +
+                                                                    std::to_string(settings.comm) +
+                                                                    " is not a valid communicator");
             info_.rank = rank;
             info_.size = size;
         }
@@ -83,6 +83,8 @@ std::unique_ptr<Backend> make_backend(const Settings& settings) {
     return std::make_unique<StubBackend>(settings);
 }
 
-bool is_stub_backend() { return true; }
+bool is_stub_backend() {
+    return true;
+}
 
 } // namespace fluidray::detail

@@ -10,17 +10,23 @@ namespace fluidray::detail {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& message) { throw Error(Stage::Adaptor, message); }
+[[noreturn]] void fail(const std::string& message) {
+    throw Error(Stage::Adaptor, message);
+}
 
 // More particles than this cannot be indexed by the model's 32-bit source indices.
 constexpr int64_t max_particles = std::numeric_limits<int32_t>::max();
 
 const char* type_name(int32_t t) {
     switch (t) {
-    case FLUIDRAY_TYPE_FLOAT32: return "float32";
-    case FLUIDRAY_TYPE_FLOAT64: return "float64";
-    case FLUIDRAY_TYPE_INT32: return "int32";
-    case FLUIDRAY_TYPE_INT64: return "int64";
+    case FLUIDRAY_TYPE_FLOAT32:
+        return "float32";
+    case FLUIDRAY_TYPE_FLOAT64:
+        return "float64";
+    case FLUIDRAY_TYPE_INT32:
+        return "int32";
+    case FLUIDRAY_TYPE_INT64:
+        return "int64";
     }
     return "unknown";
 }
@@ -58,9 +64,9 @@ ArrayView array_view(const fluidray_array& a, const std::string& name, int64_t c
     const int64_t scalar = static_cast<int64_t>(scalar_size(static_cast<ScalarType>(a.type)));
     const int64_t element = scalar * comps;
     if (a.stride != 0 && a.stride < element)
-        fail(name + ".stride is " + std::to_string(a.stride) + " bytes, smaller than one element (" +
-             std::to_string(element) + " bytes = " + std::to_string(comps) + " x " +
-             type_name(a.type) + "); use 0 for packed");
+        fail(name + ".stride is " + std::to_string(a.stride) +
+             " bytes, smaller than one element (" + std::to_string(element) + " bytes = " +
+             std::to_string(comps) + " x " + type_name(a.type) + "); use 0 for packed");
     // Misaligned scalars would be undefined behaviour to read; solvers' arrays never are.
     if (a.stride % scalar != 0)
         fail(name + ".stride is " + std::to_string(a.stride) + " bytes, not a multiple of " +
@@ -87,9 +93,8 @@ ParticleFrame frame_views(const fluidray_frame* f) {
     if (f->ghost_count < 0)
         fail("frame->ghost_count is " + std::to_string(f->ghost_count) + ", must be >= 0");
     if (f->owned_count > max_particles || f->ghost_count > max_particles - f->owned_count)
-        fail("frame->owned_count + frame->ghost_count = " +
-             std::to_string(f->owned_count) + " + " + std::to_string(f->ghost_count) +
-             " exceeds " + std::to_string(max_particles));
+        fail("frame->owned_count + frame->ghost_count = " + std::to_string(f->owned_count) + " + " +
+             std::to_string(f->ghost_count) + " exceeds " + std::to_string(max_particles));
     if (!std::isfinite(f->time)) fail("frame->time is not finite");
     if (std::isnan(f->solver_step_s)) fail("frame->solver_step_s is NaN (use -1 for unknown)");
     const int64_t n = f->owned_count + f->ghost_count;
@@ -115,7 +120,8 @@ ParticleFrame frame_views(const fluidray_frame* f) {
         fail("frame->attributes is NULL but frame->attribute_count is " +
              std::to_string(f->attribute_count));
     if (f->attribute_count > 1024)
-        fail("frame->attribute_count is " + std::to_string(f->attribute_count) + ", more than 1024");
+        fail("frame->attribute_count is " + std::to_string(f->attribute_count) +
+             ", more than 1024");
     p.attributes.reserve(static_cast<std::size_t>(f->attribute_count));
     for (int64_t k = 0; k < f->attribute_count; ++k) {
         const fluidray_attribute& a = f->attributes[k];
@@ -123,7 +129,8 @@ ParticleFrame frame_views(const fluidray_frame* f) {
         if (a.name == nullptr || a.name[0] == '\0') fail(slot + ".name is NULL or empty");
         NamedArray na;
         na.name = a.name;
-        na.view = array_view(a.array, slot + ".array ('" + na.name + "')", n, 0, Allowed::Any, true);
+        na.view =
+            array_view(a.array, slot + ".array ('" + na.name + "')", n, 0, Allowed::Any, true);
         if (na.view.empty() && n > 0) fail(slot + ".array.data is NULL");
         p.attributes.push_back(std::move(na));
     }
@@ -138,8 +145,8 @@ ParticleFrame frame_views(const fluidray_frame* f) {
         p.neighbour_offsets = array_view(f->neighbour_offsets, "frame->neighbour_offsets",
                                          f->owned_count + 1, 1, Allowed::Ints, true);
         // The number of indices is only known from the last offset; check the view shape here.
-        p.neighbour_indices = array_view(f->neighbour_indices, "frame->neighbour_indices", 1, 1,
-                                         Allowed::Ints, true);
+        p.neighbour_indices =
+            array_view(f->neighbour_indices, "frame->neighbour_indices", 1, 1, Allowed::Ints, true);
     }
     return p;
 }
@@ -192,8 +199,7 @@ TriangleMesh triangles_from_arrays(const fluidray_array* vertices, int64_t verte
     mesh.vertices.reserve(static_cast<std::size_t>(vertex_count));
     for (int64_t i = 0; i < vertex_count; ++i) {
         const Eigen::Vector3d p = v.vec3(static_cast<std::size_t>(i));
-        if (!p.allFinite())
-            fail("vertices has a non-finite value at vertex " + std::to_string(i));
+        if (!p.allFinite()) fail("vertices has a non-finite value at vertex " + std::to_string(i));
         mesh.vertices.push_back(p.cast<float>());
     }
     mesh.indices.reserve(static_cast<std::size_t>(triangle_count) * 3);

@@ -23,8 +23,8 @@ Communicator Communicator::from_fortran(int handle) {
                     "communicator handle " + std::to_string(handle) + " is MPI_COMM_NULL");
     MPI_Comm dup = MPI_COMM_NULL;
     if (MPI_Comm_dup(solver, &dup) != MPI_SUCCESS || dup == MPI_COMM_NULL)
-        throw Error(Stage::Parallel, "MPI_Comm_dup of communicator handle " +
-                                         std::to_string(handle) + " failed");
+        throw Error(Stage::Parallel,
+                    "MPI_Comm_dup of communicator handle " + std::to_string(handle) + " failed");
     c.comm = dup;
     c.mpi = true;
     MPI_Comm_set_errhandler(c.comm, MPI_ERRORS_RETURN);

@@ -8,8 +8,8 @@
 #ifndef MPICH_SKIP_MPICXX
 #define MPICH_SKIP_MPICXX 1
 #endif
-#include <mpi.h>
 #include <functional>
+#include <mpi.h>
 #include <string>
 #include <utility>
 

@@ -1,7 +1,7 @@
 // Allgather of owned particles and the sort-first row-band render with an MPI_Gatherv of pixels.
 #include "distributed.hpp"
-#include "fluidray/error.hpp"
 #include "core/timing.hpp"
+#include "fluidray/error.hpp"
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -11,18 +11,31 @@ namespace fluidray {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& message) { throw Error(Stage::Parallel, message); }
+[[noreturn]] void fail(const std::string& message) {
+    throw Error(Stage::Parallel, message);
+}
 
 void check(int rc, const char* what) {
-    if (rc != MPI_SUCCESS) fail(std::string(what) + " failed (MPI error " + std::to_string(rc) + ")");
+    if (rc != MPI_SUCCESS)
+        fail(std::string(what) + " failed (MPI error " + std::to_string(rc) + ")");
 }
 
 // What one rank contributes, exchanged first so every rank can check consistency alike.
-enum Field { Count, HasVelocity, HasH, HasKind, HasAttribute, AttributeComponents, ConstantH, Fields };
+enum Field {
+    Count,
+    HasVelocity,
+    HasH,
+    HasKind,
+    HasAttribute,
+    AttributeComponents,
+    ConstantH,
+    Fields
+};
 
 std::vector<int> displacements(const std::vector<int>& counts) {
     std::vector<int> d(counts.size(), 0);
-    for (std::size_t r = 1; r < counts.size(); ++r) d[r] = d[r - 1] + counts[r - 1];
+    for (std::size_t r = 1; r < counts.size(); ++r)
+        d[r] = d[r - 1] + counts[r - 1];
     return d;
 }
 
@@ -62,7 +75,8 @@ ParticleFrame GatheredFrame::frame() const {
     f.constant_h = constant_h;
     if (!kind.empty()) f.kind = ArrayView::of(kind.data(), 1);
     if (!attribute_name.empty())
-        f.attributes.push_back({attribute_name, ArrayView::of(attribute.data(), attribute_components)});
+        f.attributes.push_back(
+            {attribute_name, ArrayView::of(attribute.data(), attribute_components)});
     return f;
 }
 
@@ -130,7 +144,8 @@ GatheredFrame gather_frame(const ParticleFrame& local, const std::string& attrib
     auto pack = [&](const ArrayView& v, int comps) {
         buf.resize(n * static_cast<std::size_t>(comps));
         for (std::size_t i = 0; i < n; ++i)
-            for (int c = 0; c < comps; ++c) buf[i * comps + c] = v.get(i, c);
+            for (int c = 0; c < comps; ++c)
+                buf[i * comps + c] = v.get(i, c);
     };
     auto gather = [&](std::vector<double>& out, int comps, const char* what) {
         if (!comm.mpi) {
@@ -156,7 +171,8 @@ GatheredFrame gather_frame(const ParticleFrame& local, const std::string& attrib
     }
     if (ref[HasKind] != 0) {
         std::vector<int32_t> kinds(n);
-        for (std::size_t i = 0; i < n; ++i) kinds[i] = static_cast<int32_t>(local.kind.get_int(i));
+        for (std::size_t i = 0; i < n; ++i)
+            kinds[i] = static_cast<int32_t>(local.kind.get_int(i));
         if (comm.mpi)
             allgatherv(kinds, g.kind, scaled_counts(table, size, 1), MPI_INT32_T, comm,
                        "MPI_Allgatherv of kinds");
@@ -197,24 +213,26 @@ Image render_distributed(const Scene& scene, const Camera& camera, const RenderC
     std::vector<uint8_t> rgba;
     std::vector<float> dep;
     all_or_none(comm, [&] {
-    for (const PixelRegion& r : rank_regions(w, h, comm.rank, comm.size)) {
-        RenderStats s;
-        const Image part = render(scene, camera, config, &s, &r);
-        local.render.render_s += s.render_s;
-        local.render.rays += s.rays;
-        local.render.secondary_rays += s.secondary_rays;
-        local.render.kernels_gathered += s.kernels_gathered;
-        local.render.samples += s.samples;
-        local.render.full_pass_rays += s.full_pass_rays;
-        const std::size_t row = static_cast<std::size_t>(w);
-        const std::size_t y0 = static_cast<std::size_t>(r.y0), y1 = static_cast<std::size_t>(r.y1);
-        rgba.insert(rgba.end(), part.rgba.begin() + y0 * row * 4, part.rgba.begin() + y1 * row * 4);
-        if (depth) {
-            if (part.depth.size() != row * static_cast<std::size_t>(h))
-                fail("render returned no depth channel to gather");
-            dep.insert(dep.end(), part.depth.begin() + y0 * row, part.depth.begin() + y1 * row);
+        for (const PixelRegion& r : rank_regions(w, h, comm.rank, comm.size)) {
+            RenderStats s;
+            const Image part = render(scene, camera, config, &s, &r);
+            local.render.render_s += s.render_s;
+            local.render.rays += s.rays;
+            local.render.secondary_rays += s.secondary_rays;
+            local.render.kernels_gathered += s.kernels_gathered;
+            local.render.samples += s.samples;
+            local.render.full_pass_rays += s.full_pass_rays;
+            const std::size_t row = static_cast<std::size_t>(w);
+            const std::size_t y0 = static_cast<std::size_t>(r.y0),
+                              y1 = static_cast<std::size_t>(r.y1);
+            rgba.insert(rgba.end(), part.rgba.begin() + y0 * row * 4,
+                        part.rgba.begin() + y1 * row * 4);
+            if (depth) {
+                if (part.depth.size() != row * static_cast<std::size_t>(h))
+                    fail("render returned no depth channel to gather");
+                dep.insert(dep.end(), part.depth.begin() + y0 * row, part.depth.begin() + y1 * row);
+            }
         }
-    }
     });
     // 2. Counters: sums, and the slowest rank's render time.
     uint64_t counts[5] = {local.render.rays, local.render.secondary_rays,
@@ -222,7 +240,8 @@ Image render_distributed(const Scene& scene, const Camera& camera, const RenderC
                           local.render.full_pass_rays};
     uint64_t sums[5] = {0, 0, 0, 0, 0};
     double slowest = 0.0;
-    check(MPI_Reduce(counts, sums, 5, MPI_UINT64_T, MPI_SUM, 0, comm.comm), "MPI_Reduce of counters");
+    check(MPI_Reduce(counts, sums, 5, MPI_UINT64_T, MPI_SUM, 0, comm.comm),
+          "MPI_Reduce of counters");
     check(MPI_Reduce(&local.render.render_s, &slowest, 1, MPI_DOUBLE, MPI_MAX, 0, comm.comm),
           "MPI_Reduce of render times");
 
@@ -235,7 +254,8 @@ Image render_distributed(const Scene& scene, const Camera& camera, const RenderC
         long long total = 0;
         for (int q = 0; q < comm.size; ++q) {
             long long rows = 0;
-            for (const PixelRegion& r : rank_regions(w, h, q, comm.size)) rows += r.y1 - r.y0;
+            for (const PixelRegion& r : rank_regions(w, h, q, comm.size))
+                rows += r.y1 - r.y0;
             byte_counts[static_cast<std::size_t>(q)] = static_cast<int>(rows * row_bytes);
             total += rows * row_bytes;
         }
@@ -249,7 +269,8 @@ Image render_distributed(const Scene& scene, const Camera& camera, const RenderC
     std::vector<float> all_depth;
     if (depth) {
         std::vector<int> dc, dd;
-        for (int c : byte_counts) dc.push_back(c / 4);
+        for (int c : byte_counts)
+            dc.push_back(c / 4);
         dd = displacements(dc.empty() ? std::vector<int>{0} : dc);
         all_depth.resize(comm.rank == 0 ? static_cast<std::size_t>(w) * h : 0);
         check(MPI_Gatherv(dep.data(), static_cast<int>(dep.size()), MPI_FLOAT, all_depth.data(),

@@ -24,8 +24,8 @@ struct GatheredFrame {
     std::vector<int32_t> kind;            // or empty
     std::string attribute_name;           // "" = none
     int attribute_components = 1;
-    std::vector<double> attribute;        // attribute_components per particle
-    double gather_s = 0.0;                // wall-clock seconds of the gathers
+    std::vector<double> attribute; // attribute_components per particle
+    double gather_s = 0.0;         // wall-clock seconds of the gathers
 
     // Zero-copy views of the arrays above.
     ParticleFrame frame() const;
@@ -44,7 +44,7 @@ std::vector<PixelRegion> rank_regions(int width, int height, int rank, int size)
 
 // Timings of a distributed render.
 struct DistributedRenderStats {
-    RenderStats render; // summed over ranks; render_s is the slowest rank's
+    RenderStats render;    // summed over ranks; render_s is the slowest rank's
     double gather_s = 0.0; // wall-clock seconds of the pixel gather at rank 0
 };
 

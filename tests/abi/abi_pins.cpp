@@ -77,8 +77,9 @@ PIN(fluidray_set_output, st (*)(ctx_t, const char*, int32_t, int32_t));
 PIN(fluidray_add_triangles,
     st (*)(ctx_t, const fluidray_array*, int64_t, const fluidray_array*, int64_t, const float*));
 PIN(fluidray_clear_triangles, st (*)(ctx_t));
-static_assert(std::is_same<fluidray_error_function,
-                           void (*)(void*, fluidray_status, const char*)>::value, "");
+static_assert(
+    std::is_same<fluidray_error_function, void (*)(void*, fluidray_status, const char*)>::value,
+    "");
 
 // --- struct layouts ---
 #define AT(type, field, offset) static_assert(offsetof(type, field) == offset, #type "." #field)
@@ -163,7 +164,8 @@ int main() {
         ++failures;
     }
     if (fluidray_abi_version() != FLUIDRAY_ABI_VERSION) {
-        std::printf("ABI version %d, header says %d\n", fluidray_abi_version(), FLUIDRAY_ABI_VERSION);
+        std::printf("ABI version %d, header says %d\n", fluidray_abi_version(),
+                    FLUIDRAY_ABI_VERSION);
         ++failures;
     }
     if (std::strncmp(fluidray_version_string(), FLUIDRAY_API_VERSION_STRING,
@@ -172,13 +174,19 @@ int main() {
         ++failures;
     }
     const int values[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9};
-    const char* names[] = {"FLUIDRAY_SUCCESS", "FLUIDRAY_ERROR_INVALID_ARGUMENT",
-                           "FLUIDRAY_ERROR_INVALID_OPERATION", "FLUIDRAY_ERROR_OUT_OF_MEMORY",
-                           "FLUIDRAY_ERROR_PREPROCESS", "FLUIDRAY_ERROR_RENDER",
-                           "FLUIDRAY_ERROR_IO", "FLUIDRAY_ERROR_MPI",
-                           "FLUIDRAY_ERROR_UNSUPPORTED", "FLUIDRAY_ERROR_UNKNOWN"};
+    const char* names[] = {"FLUIDRAY_SUCCESS",
+                           "FLUIDRAY_ERROR_INVALID_ARGUMENT",
+                           "FLUIDRAY_ERROR_INVALID_OPERATION",
+                           "FLUIDRAY_ERROR_OUT_OF_MEMORY",
+                           "FLUIDRAY_ERROR_PREPROCESS",
+                           "FLUIDRAY_ERROR_RENDER",
+                           "FLUIDRAY_ERROR_IO",
+                           "FLUIDRAY_ERROR_MPI",
+                           "FLUIDRAY_ERROR_UNSUPPORTED",
+                           "FLUIDRAY_ERROR_UNKNOWN"};
     for (int i = 0; i < 10; ++i)
-        if (std::strcmp(fluidray_status_string(static_cast<fluidray_status>(values[i])), names[i]) != 0) {
+        if (std::strcmp(fluidray_status_string(static_cast<fluidray_status>(values[i])),
+                        names[i]) != 0) {
             std::printf("status %d is named '%s'\n", values[i],
                         fluidray_status_string(static_cast<fluidray_status>(values[i])));
             ++failures;

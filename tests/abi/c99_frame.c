@@ -9,21 +9,21 @@
 #include <string.h>
 
 static int failures = 0;
-#define CHECK(cond)                                                                        \
-    do {                                                                                   \
-        if (!(cond)) {                                                                     \
-            printf("%s:%d: CHECK(%s) failed\n", __FILE__, __LINE__, #cond);                \
-            ++failures;                                                                    \
-        }                                                                                  \
+#define CHECK(cond)                                                                                \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            printf("%s:%d: CHECK(%s) failed\n", __FILE__, __LINE__, #cond);                        \
+            ++failures;                                                                            \
+        }                                                                                          \
     } while (0)
-#define CALL(expr)                                                                         \
-    do {                                                                                   \
-        fluidray_status st_ = (expr);                                                      \
-        if (st_ != FLUIDRAY_SUCCESS) {                                                     \
-            printf("%s:%d: %s returned %s: %s\n", __FILE__, __LINE__, #expr,               \
-                   fluidray_status_string(st_), fluidray_get_last_error(ctx));             \
-            ++failures;                                                                    \
-        }                                                                                  \
+#define CALL(expr)                                                                                 \
+    do {                                                                                           \
+        fluidray_status st_ = (expr);                                                              \
+        if (st_ != FLUIDRAY_SUCCESS) {                                                             \
+            printf("%s:%d: %s returned %s: %s\n", __FILE__, __LINE__, #expr,                       \
+                   fluidray_status_string(st_), fluidray_get_last_error(ctx));                     \
+            ++failures;                                                                            \
+        }                                                                                          \
     } while (0)
 
 /* Counts errors reported through the callback. */
@@ -140,7 +140,8 @@ int main(int argc, char** argv) {
             CALL(fluidray_get_image(ctx, &rgba, &w, &h));
             CHECK(rgba != NULL && w == 64 && h == 48);
             if (rgba != NULL)
-                for (i = 0; i < 4L * w * h; ++i) sum1 += rgba[i] * (unsigned long)(i % 251 + 1);
+                for (i = 0; i < 4L * w * h; ++i)
+                    sum1 += rgba[i] * (unsigned long)(i % 251 + 1);
         }
         /* Only the camera and the mode change: no preprocessing, the last model again. */
         {
@@ -155,7 +156,8 @@ int main(int argc, char** argv) {
         if (rank == 0) {
             CALL(fluidray_get_image(ctx, &rgba, &w, &h));
             if (rgba != NULL)
-                for (i = 0; i < 4L * w * h; ++i) sum2 += rgba[i] * (unsigned long)(i % 251 + 1);
+                for (i = 0; i < 4L * w * h; ++i)
+                    sum2 += rgba[i] * (unsigned long)(i % 251 + 1);
             CHECK(sum1 != sum2);
         }
         CHECK(errors == 0);

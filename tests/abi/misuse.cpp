@@ -34,8 +34,9 @@ struct Fixture {
     std::string error() { return fluidray_get_last_error(ctx); }
     // The frame must fail with `status` and a message containing `needle`; then, with the
     // frame restored, the next call must succeed.
-    void expect_failure(fluidray_status status, const std::string& needle,
-                        const std::function<void()>& restore = [] {}) {
+    void expect_failure(
+        fluidray_status status, const std::string& needle,
+        const std::function<void()>& restore = [] {}) {
         const fluidray_status got = fluidray_execute(ctx, &frame);
         const std::string message = error();
         INFO("message: " << message);
@@ -75,7 +76,8 @@ TEST_CASE("null context is rejected by every call, with a message", "[abi][misus
         fluidray_clear_triangles(nullptr),
         fluidray_set_error_callback(nullptr, nullptr, nullptr),
     };
-    for (fluidray_status s : statuses) CHECK(s == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    for (fluidray_status s : statuses)
+        CHECK(s == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     const std::string message = fluidray_get_last_error(nullptr);
     CHECK(message == "fluidray_set_error_callback: ctx is NULL");
     CHECK(std::string(fluidray_get_last_error(nullptr)).empty()); // read clears
@@ -85,7 +87,8 @@ TEST_CASE("creation checks config and out, naming the field", "[abi][misuse]") {
     fluidray_context ctx = reinterpret_cast<fluidray_context>(1);
     CHECK(fluidray_context_create(nullptr, &ctx) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(ctx == nullptr);
-    CHECK(std::string(fluidray_get_last_error(nullptr)).find("config is NULL") != std::string::npos);
+    CHECK(std::string(fluidray_get_last_error(nullptr)).find("config is NULL") !=
+          std::string::npos);
     fluidray_config config;
     REQUIRE(fluidray_config_init(&config) == FLUIDRAY_SUCCESS);
     CHECK(fluidray_context_create(&config, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
@@ -107,11 +110,13 @@ TEST_CASE("creation checks config and out, naming the field", "[abi][misuse]") {
         {"config->comm", [](fluidray_config& c) { c.comm = -7; }},
         {"config->write_images", [](fluidray_config& c) { c.write_images = 2; }},
         {"config->fov_deg", [](fluidray_config& c) { c.fov_deg = 180.0; }},
-        {"config->eye", [](fluidray_config& c) {
+        {"config->eye",
+         [](fluidray_config& c) {
              c.camera_auto = 0;
              c.eye[1] = std::numeric_limits<double>::quiet_NaN();
          }},
-        {"config->range_min", [](fluidray_config& c) {
+        {"config->range_min",
+         [](fluidray_config& c) {
              c.auto_range = 0;
              c.range_min = 2.0;
          }},
@@ -239,7 +244,8 @@ TEST_CASE("setters check their arguments", "[abi][misuse]") {
     CHECK(fluidray_set_camera(f.ctx, eye, target, up, 0) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("fov_deg") != std::string::npos);
     CHECK(fluidray_set_camera(f.ctx, eye, target, up, 45) == FLUIDRAY_SUCCESS);
-    CHECK(fluidray_set_mode(f.ctx, static_cast<fluidray_mode>(4)) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(fluidray_set_mode(f.ctx, static_cast<fluidray_mode>(4)) ==
+          FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("mode") != std::string::npos);
     CHECK(fluidray_set_image_size(f.ctx, 0, 10) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("width") != std::string::npos);
@@ -271,7 +277,8 @@ TEST_CASE("setters check their arguments", "[abi][misuse]") {
     fluidray_array t = {bad, FLUIDRAY_TYPE_INT32, 3, 0};
     CHECK(fluidray_add_triangles(f.ctx, &v, 3, &t, 1, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("indices of triangle 0") != std::string::npos);
-    CHECK(fluidray_add_triangles(f.ctx, nullptr, 3, &t, 1, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(fluidray_add_triangles(f.ctx, nullptr, 3, &t, 1, nullptr) ==
+          FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("vertices") != std::string::npos);
     CHECK(fluidray_add_triangles(f.ctx, &v, -1, &t, 1, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("vertex_count") != std::string::npos);
@@ -297,7 +304,8 @@ TEST_CASE("the last error stays until read; the callback sees every error", "[ab
         s->message = message;
     };
     REQUIRE(fluidray_set_error_callback(f.ctx, callback, &seen) == FLUIDRAY_SUCCESS);
-    CHECK(fluidray_set_mode(f.ctx, static_cast<fluidray_mode>(-1)) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(fluidray_set_mode(f.ctx, static_cast<fluidray_mode>(-1)) ==
+          FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS); // success keeps the message
     CHECK(fluidray_execute(f.ctx, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(seen.calls == 2);
@@ -325,7 +333,8 @@ TEST_CASE("calls after destroy are rejected; destroy then create works", "[abi][
         // The handle is dead now; the registry rejects it instead of touching freed memory.
         fluidray_context dead = ctx;
         CHECK(fluidray_execute(dead, &frame) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
-        CHECK(std::string(fluidray_get_last_error(dead)).find("not a live context") != std::string::npos);
+        CHECK(std::string(fluidray_get_last_error(dead)).find("not a live context") !=
+              std::string::npos);
         CHECK(fluidray_context_destroy(dead) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     }
 }

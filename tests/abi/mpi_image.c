@@ -84,7 +84,8 @@ int main(int argc, char** argv) {
     ctx = make(MPI_COMM_WORLD);
     test_frame(&frame, p + lo, hi - lo, &pressure, 0);
     frame.step = 1;
-    for (pass = 0; pass < 2; ++pass) run(ctx, &frame, pass, rank == 0 ? many[pass] : NULL);
+    for (pass = 0; pass < 2; ++pass)
+        run(ctx, &frame, pass, rank == 0 ? many[pass] : NULL);
     fluidray_get_info(ctx, &info);
     if (info.size != size || info.last_particles != n) {
         printf("rank %d: info size %d particles %ld, expected %d and %ld\n", rank, (int)info.size,
@@ -112,7 +113,8 @@ int main(int argc, char** argv) {
     if (rank == 0) {
         ctx = make(MPI_COMM_SELF);
         test_frame(&frame, p, n, &pressure, 0);
-        for (pass = 0; pass < 2; ++pass) run(ctx, &frame, pass, one[pass]);
+        for (pass = 0; pass < 2; ++pass)
+            run(ctx, &frame, pass, one[pass]);
         fluidray_context_destroy(ctx);
         for (pass = 0; pass < 2; ++pass) {
             const int d = count_differences(many[pass], one[pass]);

@@ -38,8 +38,7 @@ static int64_t test_block(test_particle* out, int nx, int ny, int nz, double h) 
                 p->v[1] = (float)(-0.2 * x);
                 p->v[2] = 0.0f;
                 p->h = h;
-                p->kind = (i == 0 || j == 0 || k == 0 || i == nx - 1 || k == nz - 1 ||
-                           y + dx > top)
+                p->kind = (i == 0 || j == 0 || k == 0 || i == nx - 1 || k == nz - 1 || y + dx > top)
                               ? FLUIDRAY_KIND_FREE_SURFACE
                               : FLUIDRAY_KIND_INNER;
                 p->pressure = (float)(top - y);
