@@ -2,6 +2,7 @@
 // vertex element become columns; other elements and list properties are skipped.
 #include "io/readers.hpp"
 #include "io/source.hpp"
+#include <algorithm>
 #include <charconv>
 #include <sstream>
 
@@ -101,7 +102,7 @@ RawParticles read_ply(const std::string& path) {
                     column_of[p] = static_cast<int>(names.size());
                     names.push_back(e.properties[p].name);
                     columns.emplace_back();
-                    columns.back().reserve(e.count);
+                    columns.back().reserve(std::min(e.count, s.remaining()));
                 }
         }
         const std::string what = "element '" + e.name + "'";
