@@ -50,13 +50,14 @@ struct GlobalStats {
     int64_t particles = 0;
     int64_t kinds[4] = {0, 0, 0, 0};
     double max_speed = 0, rho_min = 0, rho_max = 0;
+    double front = 0; // largest x of any particle: the surge front, m
     bool finite = true;
 };
 
 GlobalStats global_stats(const std::vector<Particle>& parts, std::size_t owned, MPI_Comm comm) {
     GlobalStats g;
     int64_t counts[5] = {static_cast<int64_t>(owned), 0, 0, 0, 0};
-    double mx[3] = {0.0, -1e300, -1e300}; // max speed, -rho_min, rho_max
+    double mx[4] = {0.0, -1e300, -1e300, 0.0}; // max speed, -rho_min, rho_max, front
     int bad = 0;
     for (std::size_t i = 0; i < owned; ++i) {
         const Particle& p = parts[i];
@@ -64,17 +65,19 @@ GlobalStats global_stats(const std::vector<Particle>& parts, std::size_t owned, 
         mx[0] = std::max(mx[0], p.speed);
         mx[1] = std::max(mx[1], -p.rho);
         mx[2] = std::max(mx[2], p.rho);
+        mx[3] = std::max(mx[3], p.x[0]);
         for (int a = 0; a < 3; ++a)
             if (!std::isfinite(p.x[a]) || !std::isfinite(p.v[a])) bad = 1;
     }
     MPI_Allreduce(MPI_IN_PLACE, counts, 5, MPI_INT64_T, MPI_SUM, comm);
-    MPI_Allreduce(MPI_IN_PLACE, mx, 3, MPI_DOUBLE, MPI_MAX, comm);
+    MPI_Allreduce(MPI_IN_PLACE, mx, 4, MPI_DOUBLE, MPI_MAX, comm);
     MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_INT, MPI_MAX, comm);
     g.particles = counts[0];
     for (int k = 0; k < 4; ++k) g.kinds[k] = counts[1 + k];
     g.max_speed = mx[0];
     g.rho_min = -mx[1];
     g.rho_max = mx[2];
+    g.front = mx[3];
     g.finite = bad == 0;
     return g;
 }
@@ -236,10 +239,10 @@ int run(int argc, char** argv, MPI_Comm comm) {
             int64_t pairs[2] = {static_cast<int64_t>(lists.indices.size()), static_cast<int64_t>(owned)};
             MPI_Allreduce(MPI_IN_PLACE, pairs, 2, MPI_INT64_T, MPI_SUM, comm);
             if (rank == 0 && !opt.quiet) {
-                std::printf("step %6d t %.5f s: %.1f neighbours/particle, max speed %.4g m/s, density %.6g..%.6g, kinds inner %" PRId64
+                std::printf("step %6d t %.5f s: front %.4g m, %.1f neighbours/particle, max speed %.4g m/s, density %.6g..%.6g, kinds inner %" PRId64
                             " isolated %" PRId64 " wall %" PRId64 " surface %" PRId64
                             ", solver %.4f s/step, fluidray %.3f s\n",
-                            n, time, pairs[1] ? static_cast<double>(pairs[0]) / pairs[1] : 0.0, g.max_speed, g.rho_min, g.rho_max, g.kinds[0], g.kinds[1], g.kinds[2],
+                            n, time, g.front, pairs[1] ? static_cast<double>(pairs[0]) / pairs[1] : 0.0, g.max_speed, g.rho_min, g.rho_max, g.kinds[0], g.kinds[1], g.kinds[2],
                             g.kinds[3], mean_step, vis_s);
             }
             if (rank == 0 && opt.checksum) std::printf("checksum step %d: %016" PRIx64 "\n", n, state);
