@@ -21,11 +21,13 @@ struct DamBreakOptions {
 // x = 0, z = 0 and z = depth: the remaining water column against the back wall, a sloped front
 // running along the floor that thins to a few layers, and isolated spray droplets flying ahead
 // of it with their own velocities. Particles sit on a jittered lattice of spacing 0.4 h.
-// Every length scales with approx_particles^(1/3); the proportions are chosen so that about
-// half of the particles lie in the thick boundary at 586 000 particles (the paper's 49 %):
-// column 0.30 L wide and 0.78 L tall, front 1.25 L long from 0.35 of the column height down to
-// 5 layers, depth 0.42 L (L = the tank's length scale in lattice steps); thinner scenes have
-// relatively more boundary. Kinds (when asked): Wall for particles next to the floor or a tank
+// Every length scales with approx_particles^(1/3) (L = the scale in lattice steps). The
+// proportions make about half of the particles thick at 586 000 particles (48.7 % measured
+// with kinds, the paper's Dam Break has 49 %): the thick layer is ~2.7 lattice steps deep
+// (0.8 h past the boundary layer), so most of the water sits in a sheet of 6–15 layers —
+// column 0.2 L wide and 0.5 L tall, front 4 L long falling from 0.25 of the column height
+// to 6 layers as (1 - t)^4, depth 0.4 L, 1 % spray. Smaller scenes have relatively more
+// boundary. Kinds (when asked): Wall for particles next to the floor or a tank
 // wall, FreeSurface next to air, Inner otherwise; droplets are FreeSurface (preprocess finds
 // them isolated). Arrays: position, velocity, smoothing_length, kind (optional) and the
 // attribute "speed" (|v|). Deterministic for a given seed.

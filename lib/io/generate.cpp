@@ -12,12 +12,13 @@ namespace {
 
 // Proportions of the scene in units of the length scale L (lattice steps); tuned so that the
 // thick boundary holds about half of the particles at 586 000 particles.
-constexpr double kColumnWidth = 0.30;  // column extent along x
-constexpr double kColumnHeight = 0.78; // column height
-constexpr double kFrontLength = 1.25;  // sloped front along x
-constexpr double kFrontHeight = 0.35;  // front height where it leaves the column, of the column's
-constexpr int kFrontMinLayers = 5;     // thinnest front, layers
-constexpr double kDepth = 0.42;        // tank depth along z
+constexpr double kColumnWidth = 0.20;  // column extent along x
+constexpr double kColumnHeight = 0.50; // column height
+constexpr double kFrontLength = 4.0;   // sloped front along x
+constexpr double kFrontHeight = 0.25;  // front height where it leaves the column, of the column's
+constexpr int kFrontMinLayers = 6;     // thinnest front, layers
+constexpr double kDepth = 0.40;        // tank depth along z
+constexpr double kFrontPower = 4.0;    // front height profile (1 - t)^p
 
 struct Layout {
     int cx = 0, cy = 0, fx = 0, nz = 0;
@@ -39,7 +40,7 @@ Layout layout(double L) {
     l.height.assign(static_cast<std::size_t>(l.cx + l.fx), l.cy);
     for (int i = 0; i < l.fx; ++i) {
         const double t = static_cast<double>(i) / l.fx;
-        const double hgt = kFrontMinLayers + (top - kFrontMinLayers) * std::pow(1.0 - t, 1.5);
+        const double hgt = kFrontMinLayers + (top - kFrontMinLayers) * std::pow(1.0 - t, kFrontPower);
         l.height[static_cast<std::size_t>(l.cx + i)] = std::max(1, static_cast<int>(std::lround(hgt)));
     }
     return l;

@@ -207,7 +207,22 @@ TEST_CASE("pipeline: ghosts are neighbours but not in the model", "[preprocess][
     alone.ghost_count = 0;
     const SurfaceModel m0 = preprocess(alone);
     REQUIRE(m0.thick_count() + m0.inner_count() == owned.size());
-    REQUIRE(m0.source_index != m.source_index);
+    // ... and the kernels at the cut: with ghosts they match the whole frame's, alone not.
+    std::vector<int64_t> k_whole(n, -1);
+    for (std::size_t k = 0; k < whole.thick_count(); ++k) k_whole[whole.source_index[k]] = k;
+    auto err_at_cut = [&](const SurfaceModel& mm) {
+        double e = 0.0;
+        for (std::size_t k = 0; k < mm.thick_count(); ++k) {
+            const std::size_t orig = owned[mm.source_index[k]];
+            if (d.position[3 * orig] < split - 0.5 || k_whole[orig] < 0) continue;
+            e += (mm.G[k] - whole.G[static_cast<std::size_t>(k_whole[orig])]).norm();
+        }
+        return e;
+    };
+    const double with_ghosts = err_at_cut(m), without = err_at_cut(m0);
+    INFO("G error at the cut: with ghosts " << with_ghosts << ", without " << without);
+    REQUIRE(without > 0.0);
+    REQUIRE(with_ghosts < 0.1 * without);
 }
 
 TEST_CASE("pipeline: bad input is rejected naming array and index", "[preprocess][pipeline]") {
