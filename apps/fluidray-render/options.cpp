@@ -2,6 +2,7 @@
 // the extra knobs (--obj, --iso, --step, ...) are listed under "Advanced" in --help.
 #include "options.hpp"
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <iostream>
@@ -139,6 +140,10 @@ bool parse_render_args(int argc, char** argv, RenderJob& job) {
         throw UsageError(m);
     }
 
+    // Names of modes, colormaps and the camera are matched in any case.
+    for (std::string* v : {&mode, &colormap, &camera})
+        for (char& c : *v) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+
     // Image and camera.
     if (width < 1 || height < 1 || width > 32768 || height > 32768)
         throw UsageError("--width and --height must be 1 to 32768 pixels, got " + std::to_string(width) +
@@ -200,6 +205,14 @@ bool parse_render_args(int argc, char** argv, RenderJob& job) {
         const std::size_t dot = stem.find_last_of('.');
         if (dot != std::string::npos && dot > 0) stem = stem.substr(0, dot);
         job.out = stem + ".png";
+    }
+    if (!job.depth_out.empty()) {
+        // Depth is float with +inf: an 8-bit format would clamp it.
+        const std::size_t dot = job.depth_out.find_last_of('.');
+        std::string ext = dot == std::string::npos ? "" : job.depth_out.substr(dot);
+        for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        if (ext != ".exr" && ext != ".tif" && ext != ".tiff")
+            throw UsageError("--depth-out needs a float image format (.exr, or .tif), got '" + job.depth_out + "'");
     }
     for (const std::string* o : {&job.out, &job.depth_out, &job.stats})
         if (!o->empty() && *o == job.input) throw UsageError("output '" + *o + "' would overwrite the input");

@@ -20,8 +20,8 @@ endfunction()
 # Good runs: the SPlisHSPlasH-like block (no h in the file), a CSV with h and colour mapping,
 # a manual camera with every mode-independent option, shadows/AO/transparent with an OBJ.
 cli_render(block_vtk ${_d}/block.vtk --particle-radius 0.008 --width 160 --height 90 ${_outs} --quiet)
-cli_render(csv_h_colour ${_d}/block_h.csv --width 160 --height 90 --color-by temperature
-           --colormap coolwarm --range 20,27 --mode shadows ${_outs} --quiet)
+cli_render(csv_h_colour ${_d}/block_h.csv --width 160 --height 90 --color-by TEMPERATURE
+           --colormap coolwarm --range 20,27 --mode Shadows ${_outs} --quiet)
 cli_render(manual_camera ${_d}/block.vtk --h 0.04 --width 120 --height 120 --eye 0.5,0.4,0.6
            --target 0.1,0.1,0.1 --up 0,1,0 --fov 30 --threads 1 --color-by velocity ${_outs})
 cli_render(ao_obj ${_d}/block.vtk --particle-radius 0.008 --width 96 --height 64 --mode ao
@@ -68,5 +68,6 @@ cli_error(unknown_option ${_d}/block.vtk --h 0.04 --frobnicate ${_outs})
 cli_error(no_input ${_outs})
 cli_error(out_folder_missing ${_d}/block.vtk --h 0.04 --out @OUT@/no/such/folder/image.png)
 cli_error(out_unknown_extension ${_d}/block.vtk --h 0.04 --out @OUT@/image.xyz)
+cli_error(depth_not_float ${_d}/block.vtk --h 0.04 --out @OUT@/image.png --depth-out @OUT@/depth.png)
 cli_error(bad_obj ${_d}/block.vtk --h 0.04 --obj ${_d}/bad_index.obj ${_outs})
 cli_error(compare_no_h_avg compare ${_d}/a.exr ${_d}/b.exr)
