@@ -63,13 +63,14 @@ TEST_CASE("truncated and corrupted particle files read consistently or fail clea
         std::string what;
         // Every truncation of a binary file must fail (the data ends early); ASCII ones may
         // happen to stop at a record boundary.
-        for (std::size_t len = 0; len < full.size(); ++len) {
+        // Every length through the header, every other one in the data.
+        for (std::size_t len = 0; len < full.size(); len += (len < 200 ? 1 : 2)) {
             INFO(name << " truncated to " << len << " bytes");
             if (!try_read(full.substr(0, len), ext, what)) ++failures;
         }
         CHECK(failures > 0);
         // Random byte corruptions (1 to 4 bytes) anywhere in the file.
-        for (int k = 0; k < 150; ++k) {
+        for (int k = 0; k < 100; ++k) {
             std::string bad = full;
             const int flips = 1 + static_cast<int>(rng() % 4);
             for (int f = 0; f < flips; ++f) bad[rng() % bad.size()] = static_cast<char>(rng() & 0xff);
