@@ -5,6 +5,8 @@
 #include "fluidray/io.hpp"
 #include <catch2/catch.hpp>
 #include <cstdio>
+#include <filesystem>
+#include <unistd.h>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -21,9 +23,17 @@ std::string slurp(const std::string& path) {
     return s.str();
 }
 
+// Probe files go to memory when the system has a tmpfs: thousands of them are written.
+std::string probe_path(const std::string& ext) {
+    std::error_code ec;
+    const bool shm = std::filesystem::is_directory("/dev/shm", ec);
+    return (shm ? std::string("/dev/shm/") : std::string()) + "fluidray_io_probe_" +
+           std::to_string(::getpid()) + ext;
+}
+
 // Reads `bytes` as a file with extension `ext`; returns false on a clean fluidray::Error.
 bool try_read(const std::string& bytes, const std::string& ext, std::string& what) {
-    const std::string path = "io_robustness_probe" + ext;
+    const std::string path = probe_path(ext);
     {
         std::ofstream out(path, std::ios::binary | std::ios::trunc);
         out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
@@ -78,9 +88,7 @@ TEST_CASE("truncated and corrupted particle files read consistently or fail clea
             try_read(bad, ext, what);
         }
     }
-    std::remove("io_robustness_probe.vtk");
-    std::remove("io_robustness_probe.ply");
-    std::remove("io_robustness_probe.csv");
+    for (const char* ext : {".vtk", ".ply", ".csv"}) std::remove(probe_path(ext).c_str());
 }
 
 TEST_CASE("huge announced counts fail without allocating", "[io][errors]") {
@@ -95,6 +103,5 @@ TEST_CASE("huge announced counts fail without allocating", "[io][errors]") {
     const std::string field = "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET POLYDATA\nPOINTS 1 float\n"
                               "\0\0\0\0\0\0\0\0\0\0\0\0\nPOINT_DATA 1\nFIELD f 1\nbig 1000000 1 float\n";
     CHECK_FALSE(try_read(field, ".vtk", what));
-    std::remove("io_robustness_probe.vtk");
-    std::remove("io_robustness_probe.ply");
+    for (const char* ext : {".vtk", ".ply"}) std::remove(probe_path(ext).c_str());
 }
