@@ -320,3 +320,11 @@ TEST_CASE("the shared SPlisHSPlasH dam-break frame reads fast and plausibly", "[
     CHECK(mean < 1100.0);
     REQUIRE_NOTHROW(validate(d.frame(0.04)));
 }
+
+TEST_CASE("VTK ASCII with CRLF line ends reads like LF", "[io][vtk]") {
+    const ParticleData d = read_particles(fixture("poly_ascii_crlf.vtk"));
+    check_positions(d);
+    check_velocity(d);
+    check_h(d);
+    check_kind(d);
+}

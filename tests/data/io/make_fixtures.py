@@ -255,6 +255,8 @@ def block_csv():
 def main():
     write("poly_ascii.vtk", poly_ascii())
     write("poly_binary.vtk", poly_binary())
+    with open(os.path.join(HERE, "poly_ascii_crlf.vtk"), "wb") as f:
+        f.write(poly_ascii().replace("\n", "\r\n").encode())
     write("ugrid_ascii.vtk", ugrid_ascii())
     write("ugrid_binary.vtk", ugrid_binary())
     write("ugrid_v51_binary.vtk", ugrid_v51_binary())
