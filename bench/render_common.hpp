@@ -57,7 +57,7 @@ bool read_vec(std::ifstream& f, std::vector<T>& v) {
 // dam_break_model, cached as a raw dump under /tmp so that repeated benchmark runs skip the
 // generator and preprocess(); preprocess_s is the time of the run that made the cache.
 inline fluidray::SurfaceModel cached_dam_break_model(std::size_t particles, double* preprocess_s = nullptr) {
-    const std::string path = "/tmp/fluidray_bench_dambreak_" + std::to_string(particles) + ".bin";
+    const std::string path = "/tmp/fluidray_bench_dambreak_v2_" + std::to_string(particles) + ".bin";
     fluidray::SurfaceModel m;
     {
         std::ifstream f(path, std::ios::binary);
@@ -67,7 +67,8 @@ inline fluidray::SurfaceModel cached_dam_break_model(std::size_t particles, doub
             f.read(reinterpret_cast<char*>(&m.h_avg), sizeof(float)) &&
             f.read(reinterpret_cast<char*>(&m.iso), sizeof(float)) && read_vec(f, m.centre) &&
             read_vec(f, m.G) && read_vec(f, m.bounds) && read_vec(f, m.coeff) &&
-            read_vec(f, m.attribute) && read_vec(f, m.inner_centre) && read_vec(f, m.inner_radius)) {
+            read_vec(f, m.attribute) && read_vec(f, m.inner_centre) && read_vec(f, m.inner_radius) &&
+            f.read(reinterpret_cast<char*>(&m.stats.particles), sizeof(m.stats.particles))) {
             m.attribute_name = "speed";
             if (preprocess_s) *preprocess_s = pre;
             return m;
@@ -88,6 +89,7 @@ inline fluidray::SurfaceModel cached_dam_break_model(std::size_t particles, doub
     write_vec(f, m.attribute);
     write_vec(f, m.inner_centre);
     write_vec(f, m.inner_radius);
+    f.write(reinterpret_cast<const char*>(&m.stats.particles), sizeof(m.stats.particles));
     return m;
 }
 

@@ -28,7 +28,8 @@ struct Camera {
     Eigen::Vector3d up{0, 1, 0};
     double fov_deg = 45.0;
 
-    // A camera that frames `bounds` (world coordinates) from a default oblique direction.
+    // A camera that frames `bounds` (world coordinates) from a default oblique direction
+    // (0.8, 0.55, 1) with y up: the nearest eye at which all eight corners fit, plus 5 %.
     static Camera frame(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double aspect,
                         double fov_deg = 45.0);
 };

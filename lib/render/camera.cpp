@@ -2,6 +2,7 @@
 #include "render/camera.hpp"
 #include "fluidray/error.hpp"
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 
 namespace fluidray {
@@ -44,15 +45,25 @@ Camera Camera::frame(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, doubl
     c.fov_deg = fov_deg;
     c.up = Eigen::Vector3d(0, 1, 0);
     c.target = 0.5 * (lo + hi);
-    // The bounding sphere fits when its angular radius is below half the smaller field of view.
-    double radius = 0.5 * (hi - lo).norm();
-    if (!(radius > 0.0)) radius = 1.0;
-    const double half_v = 0.5 * fov_deg * M_PI / 180.0;
-    const double half_h = std::atan(std::tan(half_v) * aspect);
-    const double dist = radius / std::sin(std::min(half_v, half_h));
     // Oblique: from the front right and above (y up), the way fluid scenes are usually shown.
     const Eigen::Vector3d dir = Eigen::Vector3d(0.8, 0.55, 1.0).normalized();
-    c.eye = c.target + dist * dir;
+    const Eigen::Vector3d forward = -dir;
+    const Eigen::Vector3d right = forward.cross(c.up).normalized();
+    const Eigen::Vector3d up = right.cross(forward);
+    const double tan_v = std::tan(0.5 * fov_deg * M_PI / 180.0), tan_h = tan_v * aspect;
+    // The nearest eye distance along `dir` at which all eight corners project inside the
+    // frustum (tighter than the bounding sphere for long, flat tanks), plus a 5 % margin.
+    double dist = 0.0, extent = (hi - lo).norm();
+    if (!(extent > 0.0)) extent = 1.0;
+    for (int k = 0; k < 8; ++k) {
+        const Eigen::Vector3d p((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(),
+                                (k & 4) ? hi.z() : lo.z());
+        const Eigen::Vector3d r = p - c.target;
+        const double x = r.dot(right), y = r.dot(up), z = r.dot(forward);
+        dist = std::max({dist, std::abs(x) / tan_h - z, std::abs(y) / tan_v - z,
+                         -z + 0.05 * extent});
+    }
+    c.eye = c.target + 1.05 * dist * dir;
     return c;
 }
 

@@ -87,8 +87,11 @@ void compare_golden(const Image& img, const std::string& name) {
 TEST_CASE("golden images of every mode", "[render][golden]") {
     const SurfaceModel m = golden_scene();
     Scene scene(m, {floor_quad(m)});
-    Camera cam = frame_model(m, 96.0 / 64.0, 35.0);
-    cam.eye = cam.target + 0.75 * (cam.eye - cam.target);
+    // A fixed camera: the golden images pin the renderer, not the auto-framing.
+    Camera cam;
+    cam.target = m.origin + Vector3d(0.32, 0.2, 0.22);
+    cam.eye = cam.target + Vector3d(0.75, 0.6, 0.95);
+    cam.fov_deg = 40.0;
     struct Case {
         const char* name;
         RenderMode mode;
