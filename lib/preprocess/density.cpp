@@ -1,11 +1,12 @@
 // Densities and the thick part of the SurfaceModel (paper §4.2 "Compute ellipsoid bounding
 // boxes" eq. 11 and "Compute weighted contributions per particle" eq. 2).
 #include "fluidray/error.hpp"
-#include "preprocess/grid.hpp"
 #include "preprocess/workspace.hpp"
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <utility>
 #include <string>
 
 namespace fluidray::detail {
@@ -36,6 +37,121 @@ double largest_semi_axis(const Eigen::Matrix3d& G) {
     return G.inverse().norm();
 }
 
+// The thick kernels sorted by cell (z, y, x) into one contiguous array, so that a gather
+// reads neighbouring kernels from consecutive memory. A dense table of (z, y) rows gives
+// each row's range; within a row a short binary search finds the first cell of the query.
+// Cells are half the query radius (a ~16 R^3 candidate volume instead of 27 R^3 with cells
+// of R), coarser when the row table would outgrow a few entries per kernel (sparse frames).
+class CellSorted {
+  public:
+    CellSorted(const Workspace& ws, const std::vector<double>& det, const std::vector<double>& semi,
+               double radius) {
+        const std::size_t n = ws.n_thick;
+        Eigen::Vector3d lo = ws.xs[0], hi = ws.xs[0];
+        for (std::size_t i = 1; i < n; ++i) {
+            lo = lo.cwiseMin(ws.xs[i]);
+            hi = hi.cwiseMax(ws.xs[i]);
+        }
+        // Pad by one query radius so that query cells of thick positions stay in range.
+        lo_ = lo - Eigen::Vector3d::Constant(radius);
+        const Eigen::Vector3d extent = (hi - lo) + Eigen::Vector3d::Constant(2.0 * radius);
+        cell_ = 0.5 * radius;
+        const double max_rows = 4.0 * static_cast<double>(n) + 1024.0;
+        for (;;) {
+            for (int k = 0; k < 3; ++k) dim_[k] = static_cast<int64_t>(std::floor(extent(k) / cell_)) + 1;
+            if (double(dim_[1]) * double(dim_[2]) <= max_rows && double(dim_[0]) * max_rows < 9e18)
+                break;
+            cell_ *= 1.5;
+        }
+        inv_ = 1.0 / cell_;
+        std::vector<std::pair<uint64_t, uint32_t>> order(n);
+#pragma omp parallel for schedule(static)
+        for (int64_t i = 0; i < static_cast<int64_t>(n); ++i)
+            order[i] = {key_of(ws.xs[i]), static_cast<uint32_t>(i)};
+        std::sort(order.begin(), order.end());
+        keys_.resize(n);
+        near_.resize(n);
+        far_.resize(n);
+        row_start_.assign(static_cast<std::size_t>(dim_[1] * dim_[2]) + 1, 0);
+        for (std::size_t k = 0; k < n; ++k) ++row_start_[order[k].first / dim_[0] + 1];
+        for (std::size_t r = 1; r < row_start_.size(); ++r) row_start_[r] += row_start_[r - 1];
+#pragma omp parallel for schedule(static)
+        for (int64_t kk = 0; kk < static_cast<int64_t>(n); ++kk) {
+            const std::size_t k = static_cast<std::size_t>(kk);
+            const uint32_t j = order[k].second;
+            keys_[k] = order[k].first;
+            near_[k] = {ws.xs[j], semi[j] * semi[j]};
+            far_[k] = {ws.G[j], det[j]};
+        }
+    }
+
+    double density(const Eigen::Vector3d& q, double r) const {
+        const int64_t y0 = coord(q.y() - r, 1), y1 = coord(q.y() + r, 1);
+        const int64_t z0 = coord(q.z() - r, 2), z1 = coord(q.z() + r, 2);
+        const double r2 = r * r;
+        double rho = 0.0;
+        for (int64_t z = z0; z <= z1; ++z) {
+            const double dz = gap(q.z(), z, 2);
+            for (int64_t y = y0; y <= y1; ++y) {
+                // Only the x-range of the ball's slice through this row of cells.
+                const double dy = gap(q.y(), y, 1);
+                const double rest = r2 - dy * dy - dz * dz;
+                if (rest < 0.0) continue;
+                const uint64_t row = static_cast<uint64_t>(z * dim_[1] + y);
+                const uint32_t b = row_start_[row], e = row_start_[row + 1];
+                if (b == e) continue;
+                const double half = std::sqrt(rest);
+                const uint64_t kb = row * dim_[0] + coord(q.x() - half, 0);
+                const uint64_t ke = row * dim_[0] + coord(q.x() + half, 0);
+                const auto first = keys_.begin() + b, last = keys_.begin() + e;
+                for (auto it = std::lower_bound(first, last, kb); it != last && *it <= ke; ++it) {
+                    const std::size_t k = static_cast<std::size_t>(it - keys_.begin());
+                    const Near& c = near_[k];
+                    const Eigen::Vector3d d = q - c.p;
+                    if (d.squaredNorm() > c.a2) continue;
+                    const Far& f = far_[k];
+                    const double q2 = (f.G * d).squaredNorm();
+                    if (q2 < 1.0) rho += f.det * kernel_profile(std::sqrt(q2));
+                }
+            }
+        }
+        return rho;
+    }
+
+  private:
+    // The semi-axis test reads only `near_` (32 bytes a kernel); G is read for the few
+    // candidates that pass it.
+    struct Near {
+        Eigen::Vector3d p;
+        double a2;
+    };
+    struct Far {
+        Eigen::Matrix3d G;
+        double det;
+    };
+    // Distance from v to the slab of cell c along an axis (0 inside it).
+    double gap(double v, int64_t c, int axis) const {
+        const double a = lo_(axis) + static_cast<double>(c) * cell_, b = a + cell_;
+        return v < a ? a - v : (v > b ? v - b : 0.0);
+    }
+    int64_t coord(double v, int axis) const {
+        const double c = std::floor((v - lo_(axis)) * inv_);
+        return static_cast<int64_t>(std::min(std::max(c, 0.0), double(dim_[axis] - 1)));
+    }
+    uint64_t key_of(const Eigen::Vector3d& p) const {
+        return static_cast<uint64_t>((coord(p.z(), 2) * dim_[1] + coord(p.y(), 1)) * dim_[0] +
+                                     coord(p.x(), 0));
+    }
+
+    Eigen::Vector3d lo_;
+    double cell_ = 1.0, inv_ = 1.0;
+    int64_t dim_[3] = {1, 1, 1};
+    std::vector<uint64_t> keys_;
+    std::vector<uint32_t> row_start_;
+    std::vector<Near> near_;
+    std::vector<Far> far_;
+};
+
 } // namespace
 
 AABB ellipsoid_bounds(const Eigen::Vector3d& c, const Eigen::Matrix3d& G) {
@@ -59,36 +175,29 @@ void compute_density_and_model(Workspace& ws, const PreprocessConfig& config, Su
         throw Error(Stage::Density, "workspace xs is shorter than n_thick");
 
     // Determinants and the largest semi-axis of the frame: the radius of the gather query.
-    std::vector<double> det(n);
+    std::vector<double> det(n), semi(n);
     double radius = 0.0;
 #pragma omp parallel for schedule(dynamic, 1024) reduction(max : radius)
     for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
         const std::size_t i = static_cast<std::size_t>(ii);
         det[i] = ws.G[i].determinant();
-        radius = std::max(radius, largest_semi_axis(ws.G[i]));
+        semi[i] = largest_semi_axis(ws.G[i]);
+        radius = std::max(radius, semi[i]);
     }
     for (std::size_t i = 0; i < n; ++i)
         if (!(det[i] > 0.0) || !std::isfinite(det[i]) || !ws.G[i].allFinite())
             throw Error(Stage::Density, "G[" + std::to_string(i) + "] is not positive definite");
 
     // rho_i (eq. 2) = sum over thick j whose ellipsoid contains x̄_i of det(G_j) P(||G_j r||),
-    // i included: a gather over a thick-only grid with the largest semi-axis as radius, then
-    // the exact ellipsoid test.
+    // i included: a gather with the frame's largest semi-axis as radius, a per-kernel
+    // semi-axis test, then the exact ellipsoid test.
     ws.rho.assign(n, 0.0);
     if (n > 0) {
-        const std::vector<Eigen::Vector3d>& pts = ws.xs;
-        // Cells of half the query radius: ~16 R^3 of candidates per query instead of 27 R^3.
-        const HashGrid grid(pts, 0.5 * radius, n);
+        const CellSorted cs(ws, det, semi, radius);
 #pragma omp parallel for schedule(dynamic, 256)
         for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
             const std::size_t i = static_cast<std::size_t>(ii);
-            const Eigen::Vector3d xi = pts[i];
-            double rho = 0.0;
-            grid.for_each_within(xi, radius, [&](uint32_t j, double) {
-                const double q2 = (ws.G[j] * (xi - pts[j])).squaredNorm();
-                if (q2 < 1.0) rho += det[j] * kernel_profile(std::sqrt(q2));
-            });
-            ws.rho[i] = rho;
+            ws.rho[i] = cs.density(ws.xs[i], radius);
         }
     }
 
