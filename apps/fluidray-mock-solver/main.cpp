@@ -115,6 +115,9 @@ int run(int argc, char** argv, MPI_Comm comm) {
         ->check(CLI::IsMember({"viridis", "coolwarm", "greyscale"}));
     app.add_option("--camera", camera, "tank: fixed view of the tank; auto: fluidray frames the fluid")
         ->check(CLI::IsMember({"tank", "auto"}));
+    app.add_option("--alpha", sph.alpha, "artificial viscosity coefficient")->check(CLI::Range(0.0, 10.0));
+    app.add_option("--delta", sph.delta, "delta-SPH density diffusion coefficient")->check(CLI::Range(0.0, 10.0));
+    app.add_option("--cfl", sph.cfl, "time step in units of h_min / c0")->check(CLI::Range(0.01, 1.0));
     app.add_flag("--no-refine", no_refine, "no refined region (one spacing, one h)");
     app.add_option("--rebalance", opt.rebalance, "re-balance the slabs every M steps")->check(CLI::Range(1, 100000000));
     app.add_option("--skin", opt.skin, "neighbour-list skin in units of h (0: rebuild every step)")

@@ -39,7 +39,8 @@ struct SphConfig {
     double gravity = 9.81;         // m/s^2, along -y; default 9.81
     double sound_speed_factor = 10.0; // c0 = factor * sqrt(2 g H); default 10 (Mach <= 0.1)
     double gamma = 7.0;            // Tait exponent; default 7
-    double alpha = 0.05;           // artificial viscosity coefficient; default 0.05
+    double alpha = 0.2;            // artificial viscosity coefficient; default 0.2 (0.05 lets the
+                                   // refined block go unstable within ~400 steps)
     double delta = 0.1;            // delta-SPH density diffusion coefficient; default 0.1
     double cfl = 0.2;              // dt = cfl * h_min / c0 (and <= 0.25 sqrt(h_min/g)); default 0.2
     double jitter = 0.01;          // initial random offset, in units of the local spacing; 0.01

@@ -14,7 +14,8 @@ set_target_properties(mock_compare PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT
 
 set(_out ${CMAKE_CURRENT_BINARY_DIR}/mock)
 # Small and quick: ~3400 particles (1600 refined), frames at steps 0, 20, 40, 160x90.
-set(_small --particles 4000 --steps 40 --every 20 --width 160 --height 90 --threads 1 --quiet)
+set(_small_any --particles 4000 --steps 40 --every 20 --width 160 --height 90 --quiet)
+set(_small ${_small_any} --threads 1)
 set(_mpirun ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS})
 
 function(mock_test name)
@@ -48,7 +49,7 @@ if(TARGET fluidray)
 
   # Neither thread count nor list skin (rebuild every step) may change the state or the image.
   add_test(NAME integration.mock.threads_skin
-    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --threads 2
+    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small_any} --checksum --threads 2
             --skin 0 --out ${_out}/np2_threads_skin)
   mock_test(integration.mock.threads_skin PROPERTIES FIXTURES_SETUP mock_ts REQUIRES mock_clean)
   add_test(NAME integration.mock.threads_skin_vs_np1
