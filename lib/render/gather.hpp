@@ -88,7 +88,7 @@ struct EventList {
             if (e[mid].t <= t) lo = mid + 1;
             else hi = mid;
         }
-        std::memmove(&e[lo + 1], &e[lo], (n - lo) * sizeof(Event<Real>));
+        std::memmove(e.data() + lo + 1, e.data() + lo, (n - lo) * sizeof(Event<Real>));
         e[lo] = {t, index};
         ++n;
     }
@@ -117,12 +117,12 @@ struct IntervalList {
         }
         if (hi == lo) { // no overlap: insert
             if (n == v.size()) v.resize(2 * v.size());
-            std::memmove(&v[lo + 1], &v[lo], (n - lo) * sizeof(Interval));
+            std::memmove(v.data() + lo + 1, v.data() + lo, (n - lo) * sizeof(Interval));
             v[lo] = {a, b};
             ++n;
         } else { // merge [lo, hi) into lo
             v[lo] = {a, b};
-            std::memmove(&v[lo + 1], &v[hi], (n - hi) * sizeof(Interval));
+            std::memmove(v.data() + lo + 1, v.data() + hi, (n - hi) * sizeof(Interval));
             n -= hi - lo - 1;
         }
     }
