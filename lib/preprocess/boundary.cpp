@@ -34,6 +34,22 @@ void classify_pass(Workspace& ws, const NeighbourSearch& search, const Preproces
             uint32_t count = 0;
             Eigen::Vector3d sum = Eigen::Vector3d::Zero();
             near.clear();
+            if (!kCentreOfMass && !is_boundary_kind(ws.kind[i]) && rb <= 1.0) {
+                // A solver-inner particle only needs to know whether N_i reaches the isolated
+                // threshold: stop counting there (N_i is then stored as that lower bound).
+                search.for_each_within_until(i, hi, [&](uint32_t j, double) {
+                    count += j != i;
+                    return count >= iso_n && iso_n > 0;
+                });
+                ws.neighbours_h[i] = count;
+                if (count < iso_n) {
+                    // Isolated after all: collect the particles it makes thick.
+                    search.for_each_within(i, rb * hi, [&](uint32_t j, double) { near.push_back(j); });
+                    ws.kind[i] = isolated;
+                    for (uint32_t j : near) __atomic_store_n(&flag[j], uint8_t(1), __ATOMIC_RELAXED);
+                }
+                continue;
+            }
             search.for_each_within(i, rq * hi, [&](uint32_t j, double d2) {
                 if (d2 <= rb2) near.push_back(j);
                 if (j == i || d2 > h2) return;

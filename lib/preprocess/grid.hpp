@@ -34,6 +34,13 @@ class HashGrid {
     // (z, y, x) order, inside a cell by ascending x coordinate, ties by ascending index.
     template <class F> void for_each_within(const Eigen::Vector3d& q, double r, F&& f) const;
 
+    // As for_each_within, but f returns true to stop the query early; returns whether it did.
+    template <class F> bool for_each_within_until(const Eigen::Vector3d& q, double r, F&& f) const;
+
+    // The general form: f(j, distance_squared, p_j) returns true to stop; p_j is the grid's
+    // copy of the point (contiguous in memory, cheaper than indexing the caller's array).
+    template <class F> bool visit(const Eigen::Vector3d& q, double r, F&& f) const;
+
     // Indices of the points within r of q (inclusive), ascending.
     std::vector<uint32_t> within(const Eigen::Vector3d& q, double r) const;
 
@@ -53,7 +60,8 @@ class HashGrid {
         h ^= static_cast<uint64_t>(cz) * 0x165667B19E3779F9ull + (h >> 32);
         return h ^ (h >> 31);
     }
-    template <class F> void scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2,
+    // Visits candidates [b, e) of one row; f returns true to stop.
+    template <class F> bool scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2,
                                  F& f) const;
 
     double cell_ = 1.0;
@@ -82,7 +90,7 @@ class HashGrid {
 };
 
 template <class F>
-inline void HashGrid::scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2,
+inline bool HashGrid::scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2,
                            F& f) const {
     // Float prefilter with a threshold widened by the float rounding bound, then the exact
     // double test: same result as a double-only scan, several times fewer cycles.
@@ -97,7 +105,7 @@ inline void HashGrid::scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, dou
     auto exact = [&](uint32_t k) {
         const double dx = P[k].x() - q.x(), dy = P[k].y() - q.y(), dz = P[k].z() - q.z();
         const double d2 = dx * dx + dy * dy + dz * dz;
-        if (d2 <= r2) f(order_[k], d2);
+        return d2 <= r2 && f(order_[k], d2, P[k]);
     };
     uint32_t k = b;
 #if defined(__SSE2__) && !defined(FLUIDRAY_NO_SIMD)
@@ -111,20 +119,33 @@ inline void HashGrid::scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, dou
             _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
         unsigned mask = static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(d2, vt)));
         while (mask) {
-            exact(k + static_cast<uint32_t>(__builtin_ctz(mask)));
+            if (exact(k + static_cast<uint32_t>(__builtin_ctz(mask)))) return true;
             mask &= mask - 1;
         }
     }
 #endif
     for (; k < e; ++k) {
         const float dx = X[k] - qx, dy = Y[k] - qy, dz = Z[k] - qz;
-        if (dx * dx + dy * dy + dz * dz <= thr) exact(k);
+        if (dx * dx + dy * dy + dz * dz <= thr && exact(k)) return true;
     }
+    return false;
 }
 
 template <class F>
 void HashGrid::for_each_within(const Eigen::Vector3d& q, double r, F&& f) const {
-    if (order_.empty() || !(r >= 0.0)) return;
+    for_each_within_until(q, r, [&f](uint32_t j, double d2) {
+        f(j, d2);
+        return false;
+    });
+}
+
+template <class F>
+bool HashGrid::for_each_within_until(const Eigen::Vector3d& q, double r, F&& f) const {
+    return visit(q, r, [&f](uint32_t j, double d2, const Eigen::Vector3d&) { return f(j, d2); });
+}
+
+template <class F> bool HashGrid::visit(const Eigen::Vector3d& q, double r, F&& f) const {
+    if (order_.empty() || !(r >= 0.0)) return false;
     const double r2 = r * r;
     // Rounding allowance of this query (see slack_), growing with |q| and r.
     const double sl = slack_ + 1e-12 * (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) + r);
@@ -139,15 +160,12 @@ void HashGrid::for_each_within(const Eigen::Vector3d& q, double r, F&& f) const 
     };
     const int64_t x0 = lo_cell(0), x1 = hi_cell(0), y0 = lo_cell(1), y1 = hi_cell(1),
                   z0 = lo_cell(2), z1 = hi_cell(2);
-    if (x0 > x1 || y0 > y1 || z0 > z1) return;
+    if (x0 > x1 || y0 > y1 || z0 > z1) return false;
     // A ball wider than the occupied cells: scanning everything in CSR order is cheaper and
     // visits points in the same order as the cell walk.
     const double box = static_cast<double>(x1 - x0 + 1) * static_cast<double>(y1 - y0 + 1) *
                        static_cast<double>(z1 - z0 + 1);
-    if (box > static_cast<double>(cells())) {
-        scan(0, static_cast<uint32_t>(order_.size()), q, r2, f);
-        return;
-    }
+    if (box > static_cast<double>(cells())) return scan(0, static_cast<uint32_t>(order_.size()), q, r2, f);
     for (int64_t cz = z0; cz <= z1; ++cz) {
         // Distance from q to the slab of this z row; skips rows the ball does not reach.
         const double zl = static_cast<double>(cz) * cell_ - sl, zh = zl + cell_ + 2 * sl;
@@ -188,9 +206,10 @@ void HashGrid::for_each_within(const Eigen::Vector3d& q, double r, F&& f) const 
                 std::upper_bound(P + std::max(fb, rb), P + re, xh,
                                  [](double v, const Eigen::Vector3d& p) { return v < p.x(); }) -
                 P);
-            if (rb < re) scan(rb, re, q, r2, f);
+            if (rb < re && scan(rb, re, q, r2, f)) return true;
         }
     }
+    return false;
 }
 
 inline bool HashGrid::cell_range(int64_t cx, int64_t cy, int64_t cz, uint32_t& begin,
@@ -225,13 +244,23 @@ class NeighbourSearch {
 
     // Calls f(j, d2) for every particle j with |x_j - x_i| <= r, i itself included once.
     template <class F> void for_each_within(uint32_t i, double r, F&& f) const {
-        if (!has_row(i)) {
-            grid_->for_each_within(x_[i], r, f);
-            return;
-        }
+        for_each_within_until(i, r, [&f](uint32_t j, double d2) {
+            f(j, d2);
+            return false;
+        });
+    }
+
+    // As for_each_within; f returns true to stop early. Returns whether it stopped.
+    template <class F> bool for_each_within_until(uint32_t i, double r, F&& f) const {
+        return visit(i, r, [&f](uint32_t j, double d2, const Eigen::Vector3d&) { return f(j, d2); });
+    }
+
+    // The general form: f(j, d2, x_j) returns true to stop.
+    template <class F> bool visit(uint32_t i, double r, F&& f) const {
+        if (!has_row(i)) return grid_->visit(x_[i], r, f);
         const Eigen::Vector3d& q = x_[i];
         const double r2 = r * r;
-        f(i, 0.0);
+        if (f(i, 0.0, q)) return true;
         const std::size_t fi = frame_index(i);
         const auto b = off_.get_int(fi), e = off_.get_int(fi + 1);
         for (auto k = b; k < e; ++k) {
@@ -241,8 +270,9 @@ class NeighbourSearch {
             const Eigen::Vector3d& p = x_[j];
             const double dx = p.x() - q.x(), dy = p.y() - q.y(), dz = p.z() - q.z();
             const double d2 = dx * dx + dy * dy + dz * dz;
-            if (d2 <= r2) f(j, d2);
+            if (d2 <= r2 && f(j, d2, p)) return true;
         }
+        return false;
     }
 
   private:

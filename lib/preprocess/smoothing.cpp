@@ -27,6 +27,9 @@ void smooth_positions(Workspace& ws, const NeighbourSearch& search, const Prepro
     std::vector<uint32_t> count(nt);
     const auto iso_n = static_cast<uint32_t>(std::max(0, config.isolated_neighbours));
     const double rs_units = config.r_smooth;
+    // Raw pointers: the neighbour buffer's writes must not force reloads of these.
+    const int32_t* comp = ws.component.data();
+    const Eigen::Vector3d* X = ws.x.data();
     (void)n;
 
 #pragma omp parallel num_threads(threads)
@@ -42,22 +45,23 @@ void smooth_positions(Workspace& ws, const NeighbourSearch& search, const Prepro
             for (std::size_t ii = b * B; ii < i_end; ++ii) {
                 const auto i = static_cast<uint32_t>(ii);
                 const double rs = rs_units * ws.h[i];
-                const double inv_rs = 1.0 / rs;
-                const int32_t ci = ws.component[i];
+                const double rs2 = rs * rs, inv_rs2 = 1.0 / rs2;
+                const int32_t ci = comp[i];
                 const std::size_t before = out.size();
                 double wsum = 0.0;
                 Eigen::Vector3d acc = Eigen::Vector3d::Zero();
-                const Eigen::Vector3d xi = ws.x[i];
-                search.for_each_within(i, rs, [&](uint32_t j, double d2) {
-                    if (j == i) return;
+                const Eigen::Vector3d xi = X[i];
+                search.visit(i, rs, [&](uint32_t j, double d2, const Eigen::Vector3d& p) {
+                    if (j == i) return false;
                     out.push_back(j);
-                    const int32_t cj = ws.component[j];
-                    if (cj != ci && cj != -1) return;
-                    const double q = std::sqrt(d2) * inv_rs;
-                    if (q >= 1.0) return;
-                    const double w = 1.0 - q * q * q;
+                    const int32_t cj = comp[j];
+                    // w_ij = 1 - (d / r_s)^3 for d < r_s, same component or j inner (eq. 5).
+                    if ((cj != ci && cj != -1) || !(d2 < rs2)) return false;
+                    const double q2 = d2 * inv_rs2;
+                    const double w = 1.0 - q2 * std::sqrt(q2);
                     wsum += w;
-                    acc += w * (ws.x[j] - xi);
+                    acc += w * (p - xi);
+                    return false;
                 });
                 count[i] = static_cast<uint32_t>(out.size() - before);
                 // w_ii = 1 with offset 0; offsets keep precision for huge coordinates.

@@ -25,7 +25,9 @@ struct Workspace {
     std::vector<Eigen::Vector3d> v;  // velocities (zero when the frame has none)
     std::vector<double> h;           // smoothing lengths
     std::vector<int32_t> kind;       // Kind codes after classification (isolated included)
-    std::vector<uint32_t> neighbours_h; // N_i: other particles within h_i
+    std::vector<uint32_t> neighbours_h; // N_i: other particles within h_i (for particles the
+                                        // solver calls inner, counting stops at
+                                        // isolated_neighbours: only N_i < that matters)
     std::vector<uint8_t> ghost;      // 1 for ghosts
     std::vector<uint32_t> source;    // regrouped index -> index in the input frame
     std::size_t n_thick = 0;         // thick boundary particles are [0, n_thick)

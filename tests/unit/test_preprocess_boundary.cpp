@@ -100,7 +100,11 @@ TEST_CASE("solver kinds are kept, sparse particles become isolated, thick = brut
         for (std::size_t j = 0; j < ws.size(); ++j)
             if (j != i && (ws.x[j] - ws.x[i]).squaredNorm() <= ws.h[i] * ws.h[i]) ++count;
         INFO("particle " << i);
-        REQUIRE(ws.neighbours_h[i] == count);
+        // Counting stops at the isolated threshold for particles the solver calls inner.
+        if (solver[i] == 0)
+            REQUIRE(ws.neighbours_h[i] == std::min<uint32_t>(count, 20));
+        else
+            REQUIRE(ws.neighbours_h[i] == count);
         if (count < 20)
             REQUIRE(ws.kind[i] == static_cast<int32_t>(Kind::Isolated));
         else
