@@ -66,8 +66,8 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
         // A fixed oblique view of the whole tank, so frames of one run line up as a movie.
         c.camera_auto = 0;
         const double* b = o.box;
-        const double target[3] = {0.5 * b[0], 0.3 * b[1], 0.5 * b[2]};
-        const double eye[3] = {0.5 * b[0] + 0.25 * b[0], target[1] + 0.9 * b[1], target[2] + 1.3 * b[0]};
+        const double target[3] = {0.45 * b[0], 0.25 * b[1], 0.5 * b[2]};
+        const double eye[3] = {target[0] + 0.2 * b[0], target[1] + 0.75 * b[1], target[2] + 1.1 * b[0]};
         for (int a = 0; a < 3; ++a) {
             c.eye[a] = eye[a];
             c.target[a] = target[a];
