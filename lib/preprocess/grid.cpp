@@ -24,6 +24,15 @@ struct CellKeyHash {
         return static_cast<std::size_t>(h ^ (h >> 31));
     }
 };
+// Point indices of one cell; constructed from the first run of points that lands in it.
+struct CellList {
+    std::vector<uint32_t> v;
+    CellList(uint32_t b, uint32_t e) { append(b, e); }
+    void append(uint32_t b, uint32_t e) {
+        for (uint32_t t = b; t < e; ++t) v.push_back(t);
+    }
+};
+
 bool zyx_less(const CellKey& a, const CellKey& b) {
     if (a.z != b.z) return a.z < b.z;
     if (a.y != b.y) return a.y < b.y;
@@ -87,14 +96,23 @@ void HashGrid::build(const std::vector<Eigen::Vector3d>& points, std::size_t n, 
     max_abs_ = max_abs;
 
     // Concurrent binning on libcuckoo: each cell collects its point indices.
-    libcuckoo::cuckoohash_map<CellKey, std::vector<uint32_t>, CellKeyHash> map;
+    libcuckoo::cuckoohash_map<CellKey, CellList, CellKeyHash> map;
     map.reserve(n / 8 + 16);
-#pragma omp parallel for schedule(dynamic, 8192)
-    for (int64_t i = 0; i < N; ++i) {
-        const auto idx = static_cast<uint32_t>(i);
-        map.upsert(
-            key[static_cast<std::size_t>(i)], [idx](std::vector<uint32_t>& v) { v.push_back(idx); },
-            std::size_t(1), idx);
+    // Solvers usually store particles in some spatial order, so consecutive points tend to
+    // share a cell: each run of equal keys costs one locked upsert instead of one per point.
+    constexpr int64_t kChunk = 8192;
+    const int64_t chunks = (N + kChunk - 1) / kChunk;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int64_t c = 0; c < chunks; ++c) {
+        const int64_t i_end = std::min(N, (c + 1) * kChunk);
+        for (int64_t i = c * kChunk; i < i_end;) {
+            const CellKey k = key[static_cast<std::size_t>(i)];
+            int64_t j = i + 1;
+            while (j < i_end && key[static_cast<std::size_t>(j)] == k) ++j;
+            const auto b = static_cast<uint32_t>(i), e = static_cast<uint32_t>(j);
+            map.upsert(k, [b, e](CellList& l) { l.append(b, e); }, b, e);
+            i = j;
+        }
     }
 
     // Compact: cells sorted in (z, y, x) order, points sorted inside a cell, so the layout
@@ -103,7 +121,7 @@ void HashGrid::build(const std::vector<Eigen::Vector3d>& points, std::size_t n, 
     {
         auto lt = map.lock_table();
         cells.reserve(lt.size());
-        for (auto& kv : lt) cells.emplace_back(kv.first, std::move(kv.second));
+        for (auto& kv : lt) cells.emplace_back(kv.first, std::move(kv.second.v));
     }
     std::sort(cells.begin(), cells.end(),
               [](const auto& a, const auto& b) { return zyx_less(a.first, b.first); });
