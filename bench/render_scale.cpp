@@ -117,8 +117,12 @@ int main(int argc, char** argv) {
         {"transparent", {{"960x540", 2.7}, {"3840x2160", 28.2}}},
     };
     nlohmann::json runs = nlohmann::json::array();
+    // Two views: the auto camera (what `--camera auto` gives; the long tank covers ~8 % of
+    // the pixels) and a close one (eye at 0.4 of that distance; the fluid fills ~45 %).
+    for (auto view : {std::pair<const char*, double>{"auto", 1.0}, std::pair<const char*, double>{"close", 0.4}})
     for (auto res : {std::pair<int, int>{960, 540}, std::pair<int, int>{3840, 2160}}) {
-        const fluidray::Camera cam = bench::auto_camera(m, double(res.first) / res.second);
+        fluidray::Camera cam = bench::auto_camera(m, double(res.first) / res.second);
+        cam.eye = cam.target + view.second * (cam.eye - cam.target);
         for (auto mode : {fluidray::RenderMode::Opaque, fluidray::RenderMode::Shadows,
                           fluidray::RenderMode::AO, fluidray::RenderMode::Transparent}) {
             fluidray::RenderConfig cfg;
@@ -131,15 +135,15 @@ int main(int argc, char** argv) {
             if (!big && mode == fluidray::RenderMode::Opaque) timed(scene, cam, cfg, 1.0); // warm-up
             const Timing t = timed(scene, cam, cfg, fraction);
             const std::string key = std::to_string(res.first) + "x" + std::to_string(res.second);
-            nlohmann::json r = {{"mode", mode_name(mode)}, {"resolution", key},
+            nlohmann::json r = {{"view", view.first}, {"mode", mode_name(mode)}, {"resolution", key},
                                 {"render_s", t.wall}, {"render_cpu_s", t.cpu},
                                 {"est_idle_2core_s", t.cpu / 2.0},
                                 {"rendered_fraction", t.fraction},
                                 {"extrapolated", t.fraction < 1.0},
                                 {"kernels_per_ray", t.st.kernels_per_ray_mean},
-                                {"secondary_rays", t.st.secondary_rays}};
+                                {"secondary_rays_rendered", t.st.secondary_rays}};
             if (paper.contains(mode_name(mode))) r["paper_desktop_s"] = paper[mode_name(mode)][key];
-            std::cerr << mode_name(mode) << " " << key << " wall " << t.wall << " cpu " << t.cpu
+            std::cerr << view.first << " " << mode_name(mode) << " " << key << " wall " << t.wall << " cpu " << t.cpu
                       << (t.fraction < 1 ? " (extrapolated)" : "") << "\n";
             runs.push_back(r);
         }
@@ -170,7 +174,7 @@ int main(int argc, char** argv) {
 
     nlohmann::json j;
     j["benchmark"] = "render_scale";
-    j["scene"] = "dam_break (generate_dam_break, seed 1), auto camera";
+    j["scene"] = "dam_break (generate_dam_break, seed 1)";
     j["particles"] = m.stats.particles;
     j["thick_particles"] = m.thick_count();
     j["inner_particles"] = m.inner_count();
