@@ -136,37 +136,50 @@ void compute_rates(const SphConfig& c, const SphConstants& k, const std::vector<
     rates.accel.assign(3 * owned, 0.0);
     rates.drho.assign(owned, 0.0);
     const double hydro = c.rho0 * c.gravity / (k.c0 * k.c0); // d(rho)/dy of the hydrostatic state
+    // Per-particle quotients, once instead of once per pair: p / rho^2 and the volume m / rho.
+    std::vector<double>& pr = rates.scratch_pr;
+    std::vector<double>& vol = rates.scratch_vol;
+    pr.resize(parts.size());
+    vol.resize(parts.size());
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t j = 0; j < static_cast<std::ptrdiff_t>(parts.size()); ++j) {
+        const Particle& p = parts[static_cast<std::size_t>(j)];
+        pr[static_cast<std::size_t>(j)] = p.p / (p.rho * p.rho);
+        vol[static_cast<std::size_t>(j)] = p.mass / p.rho;
+    }
+    const double wendland = 21.0 / (16.0 * kPi);
 #pragma omp parallel for schedule(dynamic, 256)
     for (std::ptrdiff_t ii = 0; ii < static_cast<std::ptrdiff_t>(owned); ++ii) {
         const std::size_t i = static_cast<std::size_t>(ii);
         const Particle& pi = parts[i];
-        const double pr_i = pi.p / (pi.rho * pi.rho);
+        const double pr_i = pr[i];
         const double reach = pi.h + k.h_max; // the widest pair support 2 h_ij of particle i
         double acc[3] = {0, 0, 0};
         double drho = 0;
         // One pair term: continuity, delta-SPH diffusion (minus its hydrostatic part),
         // pressure and artificial viscosity, with the symmetric h_ij = (h_i + h_j) / 2.
-        auto pair = [&](const double* xj, const double* vj, const Particle& pj) {
+        auto pair = [&](const double* xj, const double* vj, const Particle& pj, std::size_t j) {
             const double r[3] = {pi.x[0] - xj[0], pi.x[1] - xj[1], pi.x[2] - xj[2]};
             const double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
             const double hij = 0.5 * (pi.h + pj.h);
             if (r2 >= 4.0 * hij * hij || r2 == 0.0) return;
-            const double q = std::sqrt(r2) / hij;
+            const double inv_h = 1.0 / hij;
+            const double q = std::sqrt(r2) * inv_h;
             const double t = 1.0 - 0.5 * q;
-            const double alpha_d = 21.0 / (16.0 * kPi * hij * hij * hij);
-            const double f = -5.0 * alpha_d / (hij * hij) * t * t * t; // grad W = f * r
+            const double inv_h2 = inv_h * inv_h;
+            const double f = -5.0 * wendland * inv_h2 * inv_h2 * inv_h * t * t * t; // grad W = f * r
             const double vij[3] = {pi.v[0] - vj[0], pi.v[1] - vj[1], pi.v[2] - vj[2]};
             const double vr = vij[0] * r[0] + vij[1] * r[1] + vij[2] * r[2];
-            const double eps = 0.01 * hij * hij;
+            const double inv_r2 = 1.0 / (r2 + 0.01 * hij * hij);
             drho += pj.mass * vr * f;
             const double drho_dyn = (pj.rho - pi.rho) - hydro * (pi.x[1] - xj[1]);
-            drho += c.delta * hij * k.c0 * 2.0 * drho_dyn * (-f * r2) / (r2 + eps) * pj.mass / pj.rho;
+            drho += c.delta * hij * k.c0 * 2.0 * drho_dyn * (-f * r2) * inv_r2 * vol[j];
             double pi_visc = 0.0;
             if (vr < 0.0) {
-                const double mu = hij * vr / (r2 + eps);
-                pi_visc = -c.alpha * k.c0 * mu / (0.5 * (pi.rho + pj.rho));
+                const double mu = hij * vr * inv_r2;
+                pi_visc = -2.0 * c.alpha * k.c0 * mu / (pi.rho + pj.rho);
             }
-            const double s = -pj.mass * (pr_i + pj.p / (pj.rho * pj.rho) + pi_visc) * f;
+            const double s = -pj.mass * (pr_i + pr[j] + pi_visc) * f;
             acc[0] += s * r[0];
             acc[1] += s * r[1];
             acc[2] += s * r[2];
@@ -175,14 +188,15 @@ void compute_rates(const SphConfig& c, const SphConstants& k, const std::vector<
         double xm[3], vm[3];
         for (int s = 0; s < m.count; ++s) {
             mirror(m, m.axes[s], pi, xm, vm);
-            pair(xm, vm, pi);
+            pair(xm, vm, pi, i);
         }
         for (int32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
-            const Particle& pj = parts[static_cast<std::size_t>(nl.indices[e])];
-            pair(pj.x, pj.v, pj);
+            const std::size_t j = static_cast<std::size_t>(nl.indices[static_cast<std::size_t>(e)]);
+            const Particle& pj = parts[j];
+            pair(pj.x, pj.v, pj, j);
             for (int s = 0; s < m.count; ++s) {
                 mirror(m, m.axes[s], pj, xm, vm);
-                pair(xm, vm, pj);
+                pair(xm, vm, pj, j);
             }
         }
         rates.accel[3 * i + 0] = acc[0];

@@ -82,6 +82,7 @@ struct NeighbourLists {
 struct Rates {
     std::vector<double> accel; // 3 per owned particle, m/s^2
     std::vector<double> drho;  // per owned particle, kg/m^3/s
+    std::vector<double> scratch_pr, scratch_vol; // p / rho^2 and m / rho of owned + ghosts
 };
 
 // Accelerations and density rates of the first `owned` particles of `parts` (owned + ghosts).
