@@ -6,6 +6,7 @@
 #include "settings.hpp"
 #include "views.hpp"
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <new>
@@ -161,6 +162,15 @@ template <class Body> fluidray_status guarded_free(const char* function, Body&& 
     }
 }
 
+// The int a C caller passed for an enum parameter. C allows any int there, but loading an
+// out-of-range value as the C++ enum type would be undefined behaviour, so copy the bits.
+template <class Enum> int32_t raw_value(const Enum& e) noexcept {
+    static_assert(sizeof(Enum) == sizeof(int32_t), "C enums are 32-bit on the supported ABIs");
+    int32_t v;
+    std::memcpy(&v, &e, sizeof v);
+    return v;
+}
+
 [[noreturn]] void invalid(const std::string& message) {
     throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT, message);
 }
@@ -185,7 +195,7 @@ FLUIDRAY_API int32_t fluidray_abi_version(void) {
 }
 
 FLUIDRAY_API const char* fluidray_status_string(fluidray_status status) {
-    switch (status) {
+    switch (raw_value(status)) {
     case FLUIDRAY_SUCCESS:
         return "FLUIDRAY_SUCCESS";
     case FLUIDRAY_ERROR_INVALID_ARGUMENT:
@@ -336,7 +346,7 @@ FLUIDRAY_API fluidray_status fluidray_set_camera_auto(fluidray_context ctx) {
 
 FLUIDRAY_API fluidray_status fluidray_set_mode(fluidray_context ctx, fluidray_mode mode) {
     return guarded("fluidray_set_mode", ctx, [&](fluidray_context_impl& c) {
-        c.settings.mode = fluidray::detail::checked_mode(static_cast<int32_t>(mode), "mode");
+        c.settings.mode = fluidray::detail::checked_mode(raw_value(mode), "mode");
     });
 }
 
@@ -353,8 +363,7 @@ FLUIDRAY_API fluidray_status fluidray_set_color_map(fluidray_context ctx, const 
                                                     fluidray_colormap colormap, double range_min,
                                                     double range_max, int32_t auto_range) {
     return guarded("fluidray_set_color_map", ctx, [&](fluidray_context_impl& c) {
-        const auto map =
-            fluidray::detail::checked_colormap(static_cast<int32_t>(colormap), "colormap");
+        const auto map = fluidray::detail::checked_colormap(raw_value(colormap), "colormap");
         const bool automatic = fluidray::detail::checked_flag(auto_range, "auto_range");
         if (!automatic)
             fluidray::detail::check_range(range_min, range_max, "range_min", "range_max");

@@ -12,6 +12,18 @@
 
 namespace {
 
+// The enum parameters as a C caller passes them: any int. (In C++ an out-of-range enum value
+// is itself undefined, so the calls go through the ABI-identical int signature.)
+fluidray_status set_mode_int(fluidray_context ctx, int32_t mode) {
+    using Fn = fluidray_status (*)(fluidray_context, int32_t);
+    return reinterpret_cast<Fn>(&fluidray_set_mode)(ctx, mode);
+}
+fluidray_status set_color_map_int(fluidray_context ctx, const char* name, int32_t map, double lo,
+                                  double hi, int32_t automatic) {
+    using Fn = fluidray_status (*)(fluidray_context, const char*, int32_t, double, double, int32_t);
+    return reinterpret_cast<Fn>(&fluidray_set_color_map)(ctx, name, map, lo, hi, automatic);
+}
+
 // A context without MPI and without output, and a valid frame of a small block.
 struct Fixture {
     fluidray_context ctx = nullptr;
@@ -244,15 +256,13 @@ TEST_CASE("setters check their arguments", "[abi][misuse]") {
     CHECK(fluidray_set_camera(f.ctx, eye, target, up, 0) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("fov_deg") != std::string::npos);
     CHECK(fluidray_set_camera(f.ctx, eye, target, up, 45) == FLUIDRAY_SUCCESS);
-    CHECK(fluidray_set_mode(f.ctx, static_cast<fluidray_mode>(4)) ==
-          FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(set_mode_int(f.ctx, 4) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("mode") != std::string::npos);
     CHECK(fluidray_set_image_size(f.ctx, 0, 10) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("width") != std::string::npos);
     CHECK(fluidray_set_image_size(f.ctx, 10, 100000) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("height") != std::string::npos);
-    CHECK(fluidray_set_color_map(f.ctx, "p", static_cast<fluidray_colormap>(3), 0, 1, 1) ==
-          FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(set_color_map_int(f.ctx, "p", 3, 0, 1, 1) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("colormap") != std::string::npos);
     CHECK(fluidray_set_color_map(f.ctx, "p", FLUIDRAY_COLORMAP_VIRIDIS, 1, 1, 0) ==
           FLUIDRAY_ERROR_INVALID_ARGUMENT);
@@ -304,8 +314,7 @@ TEST_CASE("the last error stays until read; the callback sees every error", "[ab
         s->message = message;
     };
     REQUIRE(fluidray_set_error_callback(f.ctx, callback, &seen) == FLUIDRAY_SUCCESS);
-    CHECK(fluidray_set_mode(f.ctx, static_cast<fluidray_mode>(-1)) ==
-          FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(set_mode_int(f.ctx, -1) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS); // success keeps the message
     CHECK(fluidray_execute(f.ctx, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(seen.calls == 2);

@@ -61,6 +61,14 @@ int main(void) {
     particles[5].x[1] = saved;
     CHECK(fluidray_execute(ctx, &frame) == FLUIDRAY_SUCCESS);
 
+    /* C may pass any int for an enum; out-of-range values are rejected by name. */
+    CHECK(fluidray_set_mode(ctx, (fluidray_mode)7) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(fluidray_get_last_error(ctx), "mode is 7") != NULL);
+    CHECK(fluidray_set_color_map(ctx, "pressure", (fluidray_colormap)-2, 0, 1, 1) ==
+          FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(fluidray_get_last_error(ctx), "colormap is -2") != NULL);
+    CHECK(strcmp(fluidray_status_string((fluidray_status)42), "FLUIDRAY_STATUS_INVALID") == 0);
+
     CHECK(fluidray_render_again(ctx) == FLUIDRAY_SUCCESS);
     CHECK(fluidray_get_image(ctx, &rgba, &w, &h) == FLUIDRAY_ERROR_UNSUPPORTED);
     CHECK(rgba == NULL && w == 0 && h == 0);
