@@ -39,11 +39,17 @@ bool zyx_less(const CellKey& a, const CellKey& b) {
     return a.x < b.x;
 }
 
-// Order inside a cell: ascending x, ties by index — lets a query trim a row to its chord.
+// Order inside a cell: ascending (x, y, z), ties (coincident points) by index. Sorting by x
+// first lets a query trim a row to its chord; breaking ties by position makes the visiting
+// order depend on positions only, so neighbour sums do not depend on how the particles are
+// numbered (regrouping, rank decomposition).
 void sort_cell(uint32_t* b, uint32_t* e, const std::vector<Eigen::Vector3d>& p) {
     std::sort(b, e, [&](uint32_t i, uint32_t j) {
-        const double xi = p[i].x(), xj = p[j].x();
-        return xi < xj || (xi == xj && i < j);
+        const Eigen::Vector3d &a = p[i], &c = p[j];
+        if (a.x() != c.x()) return a.x() < c.x();
+        if (a.y() != c.y()) return a.y() < c.y();
+        if (a.z() != c.z()) return a.z() < c.z();
+        return i < j;
     });
 }
 
@@ -184,7 +190,7 @@ HashGrid::HashGrid(const HashGrid& other, const std::vector<Eigen::Vector3d>& po
                 max_abs = std::max({max_abs, std::abs(p.x()), std::abs(p.y()), std::abs(p.z())});
             }
         }
-        sort_cell(out, o, points); // ties in x are now ordered by the new index
+        sort_cell(out, o, points); // coincident points are now ordered by the new index
         for (int a = 0; a < 3; ++a) keys[3 * c + a] = other.cell_key_[3 * oc + a];
     }
     slack_ = cell_ * 1e-9 + max_abs * 1e-13;

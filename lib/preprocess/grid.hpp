@@ -31,7 +31,7 @@ class HashGrid {
 
     // Calls f(j, distance_squared) for every point j with |p_j - q| <= r (inclusive),
     // q itself included if it is one of the points. Order is deterministic: cells in
-    // (z, y, x) order, inside a cell by ascending x coordinate, ties by ascending index.
+    // (z, y, x) order, inside a cell by ascending (x, y, z), coincident points by index.
     template <class F> void for_each_within(const Eigen::Vector3d& q, double r, F&& f) const;
 
     // As for_each_within, but f returns true to stop the query early; returns whether it did.
@@ -79,7 +79,7 @@ class HashGrid {
     std::vector<Slot> table_;
     uint64_t mask_ = 0;
     std::vector<uint32_t> cell_begin_;     // CSR over cells in (z, y, x) order
-    std::vector<uint32_t> order_;          // point indices, cell by cell, ascending in a cell
+    std::vector<uint32_t> order_;          // point indices, cell by cell
     std::vector<Eigen::Vector3d> sorted_;  // points in order_ order: queries stream memory
     std::vector<float> fx_, fy_, fz_;      // the same as float, for the prefilter
     double max_abs_ = 0.0;                 // largest |coordinate| of the points
