@@ -105,12 +105,18 @@ if(FLUIDRAY_SANITIZE AND TARGET fluidray)
   # 200 steps rendered every 20 under AddressSanitizer: no leak (LeakSanitizer at exit) and a
   # resident set that grows by at most 24 MiB after the 60-step warm-up (sampled every 20 steps
   # from /proc/self/statm by the solver itself). The quarantine is kept small so that freed
-  # memory ASan holds back does not look like growth.
+  # memory ASan holds back does not look like growth. OpenMPI unloads its plugins before the leak
+  # check, which leaves their leaks unnamed: a preloaded no-op dlclose keeps them mapped so that
+  # lsan_mpi.supp can suppress them by name (and nothing else).
+  add_library(mock_nodlclose SHARED nodlclose.c)
+  target_compile_options(mock_nodlclose PRIVATE -fno-sanitize=all)
+  target_link_options(mock_nodlclose PRIVATE -fno-sanitize=all)
   add_test(NAME integration.mock.asan_long_run
-    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> --particles 4000 --steps 200
+    COMMAND ${_mpirun} -x LD_PRELOAD=$<TARGET_FILE:mock_nodlclose> -np 2
+            $<TARGET_FILE:fluidray-mock-solver> --particles 4000 --steps 200
             --every 20 --width 160 --height 90 --threads 1 --checksum --rss-check --rss-margin 24
             --rss-warmup 60 --out ${_out}/asan)
   set_tests_properties(integration.mock.asan_long_run PROPERTIES LABELS "asan;integration" TIMEOUT 1800
     FIXTURES_REQUIRED mock_clean
-    ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:quarantine_size_mb=16:abort_on_error=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0")
+    ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:quarantine_size_mb=16:abort_on_error=1:verify_asan_link_order=0;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_mpi.supp:print_suppressions=0:fast_unwind_on_malloc=0")
 endif()
