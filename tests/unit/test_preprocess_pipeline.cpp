@@ -270,3 +270,46 @@ TEST_CASE("pipeline: empty frame and single particle", "[preprocess][pipeline]")
     REQUIRE(m.G[0].determinant() > 0.0f);
     REQUIRE((m.origin + m.centre[0].cast<double>() - Eigen::Vector3d(1e6, -2e6, 3.5)).norm() < 1e-9);
 }
+
+TEST_CASE("pipeline: renumbering the particles permutes the model", "[preprocess][pipeline]") {
+    // Neighbour visiting order depends on positions only, so a shuffled frame gives the same
+    // classification, components and smoothed centres (what a different rank decomposition
+    // needs).
+    const uint64_t seed = 31;
+    INFO("seed " << seed);
+    DamBreakOptions opt;
+    opt.h_variation = 0.1;
+    const ParticleData d = generate_dam_break(15000, seed, opt);
+    const std::size_t n = d.count();
+    std::vector<uint32_t> perm(n); // new index -> old index
+    for (std::size_t i = 0; i < n; ++i) perm[i] = static_cast<uint32_t>(i);
+    std::mt19937_64 rng(seed);
+    std::shuffle(perm.begin(), perm.end(), rng);
+    ParticleData s = d;
+    for (std::size_t i = 0; i < n; ++i) {
+        for (int c = 0; c < 3; ++c) {
+            s.position[3 * i + c] = d.position[3 * perm[i] + c];
+            s.velocity[3 * i + c] = d.velocity[3 * perm[i] + c];
+        }
+        s.smoothing_length[i] = d.smoothing_length[perm[i]];
+        s.kind[i] = d.kind[perm[i]];
+        s.attributes[0][i] = d.attributes[0][perm[i]];
+    }
+    PreprocessConfig config;
+    config.scaling_samples = 1 << 30; // every inner particle: the sample is numbering-free
+    const SurfaceModel a = preprocess(d.frame(), config), b = preprocess(s.frame(), config);
+    REQUIRE(a.thick_count() == b.thick_count());
+    REQUIRE(a.stats.components == b.stats.components);
+    std::vector<int64_t> ka(n, -1);
+    for (std::size_t k = 0; k < a.thick_count(); ++k) ka[a.source_index[k]] = static_cast<int64_t>(k);
+    for (std::size_t k = 0; k < b.thick_count(); ++k) {
+        const int64_t k0 = ka[perm[b.source_index[k]]];
+        REQUIRE(k0 >= 0);
+        REQUIRE(b.centre[k] == a.centre[static_cast<std::size_t>(k0)]);
+        // Classification and smoothing are bit-exact; the kernels agree to rounding (the
+        // degree-4 scaling fit is sensitive to the last digits of its sums).
+        const auto ka0 = static_cast<std::size_t>(k0);
+        REQUIRE((b.G[k] - a.G[ka0]).norm() <= 1e-5f * a.G[ka0].norm());
+        REQUIRE(std::abs(b.coeff[k] - a.coeff[ka0]) <= 1e-4f * a.coeff[ka0]);
+    }
+}
