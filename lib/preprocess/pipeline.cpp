@@ -6,10 +6,12 @@
 #include "preprocess/boundary.hpp"
 #include "preprocess/components.hpp"
 #include "preprocess/grid.hpp"
+#include "preprocess/hooks.hpp"
 #include "preprocess/smoothing.hpp"
 #include "preprocess/workspace.hpp"
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <omp.h>
@@ -169,25 +171,27 @@ void regroup(Workspace& ws, const std::vector<uint8_t>& thick, std::vector<uint3
     for (std::size_t k = 0; k < n; ++k) to_ws[ws.source[k]] = static_cast<uint32_t>(k);
 }
 
-// Up to scaling_samples owned inner particles, chosen by a partial Fisher–Yates shuffle with
-// mt19937_64(seed) (plain modulo, so the choice is the same on every standard library), and
-// their neighbours j != i within h_i as CSR.
+// Up to scaling_samples owned inner particles: those with the smallest sample_key (a hash of
+// the position and the seed), so that the choice does not depend on the particles' order or
+// on how they are distributed over MPI ranks; in key order (ties by index), with their keys
+// and their neighbours j != i within h_i as CSR.
 void scaling_sample(const Workspace& ws, const NeighbourSearch& search,
                     const PreprocessConfig& config, std::vector<uint32_t>& sample,
-                    std::vector<uint32_t>& offset, std::vector<uint32_t>& index) {
-    std::vector<uint32_t> pool;
+                    std::vector<uint64_t>& keys, std::vector<uint32_t>& offset,
+                    std::vector<uint32_t>& index) {
+    std::vector<std::pair<uint64_t, uint32_t>> pool;
     for (std::size_t i = ws.n_thick; i < ws.size(); ++i)
-        if (!ws.ghost[i]) pool.push_back(static_cast<uint32_t>(i));
+        if (!ws.ghost[i])
+            pool.push_back({detail::sample_key(ws.x[i], config.seed), static_cast<uint32_t>(i)});
     const std::size_t want =
         std::min(pool.size(), static_cast<std::size_t>(std::max(0, config.scaling_samples)));
-    std::mt19937_64 rng(config.seed);
-    for (std::size_t k = 0; k < want && want < pool.size(); ++k) {
-        const std::size_t r = k + static_cast<std::size_t>(rng() % (pool.size() - k));
-        std::swap(pool[k], pool[r]);
-    }
+    if (want < pool.size())
+        std::nth_element(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(want), pool.end());
     pool.resize(want);
     std::sort(pool.begin(), pool.end());
-    sample = std::move(pool);
+    sample.resize(want);
+    keys.resize(want);
+    for (std::size_t k = 0; k < want; ++k) keys[k] = pool[k].first, sample[k] = pool[k].second;
 
     const std::size_t m = sample.size();
     std::vector<std::vector<uint32_t>> lists(m);
@@ -209,7 +213,29 @@ void scaling_sample(const Workspace& ws, const NeighbourSearch& search,
 
 } // namespace
 
+uint64_t detail::sample_key(const Eigen::Vector3d& x, uint64_t seed) {
+    // splitmix64 over the bit patterns of the coordinates.
+    auto mix = [](uint64_t z) {
+        z += 0x9e3779b97f4a7c15ULL;
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+        return z ^ (z >> 31);
+    };
+    uint64_t h = mix(seed);
+    for (int c = 0; c < 3; ++c) {
+        uint64_t bits;
+        std::memcpy(&bits, &x[c], sizeof bits);
+        h = mix(h ^ bits);
+    }
+    return h;
+}
+
 SurfaceModel preprocess(const ParticleFrame& frame, const PreprocessConfig& config) {
+    return detail::preprocess_with(frame, config, nullptr);
+}
+
+SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const PreprocessConfig& config,
+                                     PreprocessHooks* hooks) {
     Stopwatch total;
     check_config(config);
     ThreadScope threads(config.threads);
@@ -255,6 +281,7 @@ SurfaceModel preprocess(const ParticleFrame& frame, const PreprocessConfig& conf
                                   nullptr, nullptr);
         detail::classify_boundary(ws, search, st.kinds_from_solver, config, thick);
     }
+    if (hooks) hooks->after_boundary(ws, thick);
     timer.stage("boundary");
 
     // --- Regroup and update search structures ---
@@ -271,23 +298,38 @@ SurfaceModel preprocess(const ParticleFrame& frame, const PreprocessConfig& conf
 
     // --- Connected components ---
     detail::connected_components(ws, thick_grid, config);
+    if (hooks) hooks->after_components(ws);
     timer.stage("components");
 
     // --- Smooth particle positions (and cache neighbourhoods) ---
     detail::smooth_positions(ws, search, config);
+    if (hooks) hooks->after_smoothing(ws);
     timer.stage("smoothing");
 
     // --- Kernel scaling factors ---
     std::vector<uint32_t> sample, sample_off, sample_idx;
-    scaling_sample(ws, search, config, sample, sample_off, sample_idx);
-    const detail::ScalingCurve curve =
-        detail::fit_scaling(ws, sample, sample_off, sample_idx, config);
+    std::vector<uint64_t> sample_keys;
+    scaling_sample(ws, search, config, sample, sample_keys, sample_off, sample_idx);
+    const std::vector<double> sample_ks =
+        detail::sample_scaling_factors(ws, sample, sample_off, sample_idx);
+    std::vector<double> sample_h(sample.size());
+    for (std::size_t k = 0; k < sample.size(); ++k) sample_h[k] = ws.h[sample[k]];
+    detail::ScalingCurve curve;
+    if (hooks) {
+        curve = hooks->fit_scaling(ws, sample_keys, sample_h, sample_ks, config);
+    } else {
+        double h_min = std::numeric_limits<double>::infinity(), h_max = 0.0;
+        for (std::size_t i = 0; i < n; ++i)
+            if (!ws.ghost[i]) h_min = std::min(h_min, ws.h[i]), h_max = std::max(h_max, ws.h[i]);
+        curve = detail::fit_scaling_pairs(sample_h, sample_ks, ws.h_avg, h_min, h_max, config);
+    }
     st.scaling_fit = curve.fit;
     st.scaling_coeffs = curve.coeffs;
     timer.stage("scaling");
 
     // --- Anisotropic kernels ---
     detail::compute_kernels(ws, curve, config);
+    if (hooks) hooks->after_kernels(ws);
     timer.stage("kernels");
 
     // --- Densities, bounds and the thick part of the model ---

@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace fluidray::detail {
@@ -32,18 +33,10 @@ ScalingCurve constant_curve(double value, double h_avg, ScalingFit fit, std::str
 
 } // namespace
 
-ScalingCurve fit_scaling(const Workspace& ws, const std::vector<uint32_t>& sample,
-                         const std::vector<uint32_t>& sample_nb_offset,
-                         const std::vector<uint32_t>& sample_nb_index,
-                         const PreprocessConfig& config) {
+std::vector<double> sample_scaling_factors(const Workspace& ws, const std::vector<uint32_t>& sample,
+                                           const std::vector<uint32_t>& sample_nb_offset,
+                                           const std::vector<uint32_t>& sample_nb_index) {
     const std::size_t total = ws.size();
-    double h_avg = ws.h_avg;
-    if (!(h_avg > 0.0) || !std::isfinite(h_avg)) {
-        double s = 0.0;
-        for (double h : ws.h) s += h;
-        h_avg = ws.h.empty() ? 1.0 : s / static_cast<double>(ws.h.size());
-        if (!(h_avg > 0.0) || !std::isfinite(h_avg)) h_avg = 1.0;
-    }
     if (sample_nb_offset.size() != sample.size() + 1 ||
         (!sample.empty() && sample_nb_offset.back() != sample_nb_index.size()))
         throw Error(Stage::Scaling, "sample_nb_offset must have sample.size() + 1 entries ending "
@@ -88,12 +81,34 @@ ScalingCurve fit_scaling(const Workspace& ws, const std::vector<uint32_t>& sampl
     if (bad_index.load() >= 0)
         throw Error(Stage::Scaling, "sample_nb_index[" + std::to_string(bad_index.load()) +
                                         "] is out of range");
+    return ksv;
+}
 
+ScalingCurve fit_scaling(const Workspace& ws, const std::vector<uint32_t>& sample,
+                         const std::vector<uint32_t>& sample_nb_offset,
+                         const std::vector<uint32_t>& sample_nb_index,
+                         const PreprocessConfig& config) {
+    const std::vector<double> ksv =
+        sample_scaling_factors(ws, sample, sample_nb_offset, sample_nb_index);
+    std::vector<double> hs(sample.size());
+    for (std::size_t s = 0; s < sample.size(); ++s) hs[s] = ws.h[sample[s]];
+    double h_min = std::numeric_limits<double>::infinity(), h_max = 0.0;
+    for (double h : ws.h)
+        if (h > 0.0 && std::isfinite(h)) h_min = std::min(h_min, h), h_max = std::max(h_max, h);
+    return fit_scaling_pairs(hs, ksv, ws.h_avg, h_min, h_max, config);
+}
+
+ScalingCurve fit_scaling_pairs(const std::vector<double>& hs, const std::vector<double>& ksv,
+                               double h_avg, double h_min, double h_max,
+                               const PreprocessConfig& config) {
+    if (!(h_avg > 0.0) || !std::isfinite(h_avg)) h_avg = 1.0;
+    const std::size_t m = hs.size();
+    if (ksv.size() != m) throw Error(Stage::Scaling, "one k_s per sampled h is needed");
     // Usable (t, k_s) pairs; t = h / h_avg.
     std::vector<double> ts, kv;
     for (std::size_t s = 0; s < m; ++s)
-        if (usable(ksv[s])) {
-            ts.push_back(ws.h[sample[s]] / h_avg);
+        if (usable(ksv[s]) && hs[s] > 0.0 && std::isfinite(hs[s])) {
+            ts.push_back(hs[s] / h_avg);
             kv.push_back(ksv[s]);
         }
     if (ts.empty())
@@ -168,8 +183,8 @@ ScalingCurve fit_scaling(const Workspace& ws, const std::vector<uint32_t>& sampl
     bool ok = a.allFinite();
     const auto plausible = [&](double k) { return usable(k) && k >= 0.5 * kmin && k <= 2.0 * kmax; };
     for (int s = 0; ok && s <= 256; ++s) ok = plausible(curve(h_avg * (t_lo + span * s / 256.0)));
-    for (std::size_t i = 0; ok && i < ws.h.size(); ++i)
-        if (ws.h[i] > 0.0 && std::isfinite(ws.h[i])) ok = plausible(curve(ws.h[i]));
+    if (ok && h_min > 0.0 && std::isfinite(h_min)) ok = plausible(curve(h_min));
+    if (ok && h_max > 0.0 && std::isfinite(h_max)) ok = plausible(curve(h_max));
     if (!ok)
         return constant_curve(kmean, h_avg, ScalingFit::Constant,
                               "polynomial fit not positive/plausible over the frame's h: "

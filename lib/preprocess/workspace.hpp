@@ -86,6 +86,17 @@ ScalingCurve fit_scaling(const Workspace& ws, const std::vector<uint32_t>& sampl
                          const std::vector<uint32_t>& sample_nb_index,
                          const PreprocessConfig& config);
 
+// The two halves of fit_scaling: k_s of each sampled particle (0 where its covariance is
+// not full rank), and the bucketed polynomial fit of (h, k_s) pairs; h_min/h_max bound the h
+// of the whole frame for the plausibility guard. Distributed preprocessing fits the pairs
+// gathered from every rank.
+std::vector<double> sample_scaling_factors(const Workspace& ws, const std::vector<uint32_t>& sample,
+                                           const std::vector<uint32_t>& sample_nb_offset,
+                                           const std::vector<uint32_t>& sample_nb_index);
+ScalingCurve fit_scaling_pairs(const std::vector<double>& h, const std::vector<double>& ks,
+                               double h_avg, double h_min, double h_max,
+                               const PreprocessConfig& config);
+
 // Anisotropic kernels (eq. 6–9) of all thick particles, isolated ones by eq. 10; fills
 // ws.G and ws.degenerate.
 void compute_kernels(Workspace& ws, const ScalingCurve& ks, const PreprocessConfig& config);

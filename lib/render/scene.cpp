@@ -137,7 +137,16 @@ std::vector<uint32_t> morton_order(const std::vector<Eigen::Vector3f>& pts) {
     std::vector<std::pair<uint32_t, uint32_t>> keyed(pts.size());
     for (std::size_t i = 0; i < pts.size(); ++i)
         keyed[i] = {morton(pts[i], b.lo, inv), static_cast<uint32_t>(i)};
-    std::sort(keyed.begin(), keyed.end());
+    // Ties (points in one Morton cell) by position, not by index: the same kernels in another
+    // order (a model gathered from MPI ranks) give the same scene, hence the same image.
+    std::sort(keyed.begin(), keyed.end(), [&](const auto& a, const auto& b) {
+        if (a.first != b.first) return a.first < b.first;
+        const Eigen::Vector3f &p = pts[a.second], &q = pts[b.second];
+        if (p.x() != q.x()) return p.x() < q.x();
+        if (p.y() != q.y()) return p.y() < q.y();
+        if (p.z() != q.z()) return p.z() < q.z();
+        return a.second < b.second;
+    });
     for (std::size_t i = 0; i < pts.size(); ++i) order[i] = keyed[i].second;
     return order;
 }

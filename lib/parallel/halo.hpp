@@ -1,0 +1,66 @@
+// Halo exchange for distributed preprocessing: each rank receives copies of the particles that
+// other ranks own within a halo width of its own particles' bounds, and can later refresh
+// per-particle values of those copies from their owners (the owners' values are exact).
+#pragma once
+#include "communicator.hpp"
+#include "fluidray/frame.hpp"
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace fluidray {
+
+// This rank's owned particles followed by its halo copies, in its own arrays (double).
+struct HaloFrame {
+    std::size_t owned = 0;                // owned particles, frame indices [0, owned)
+    std::size_t halo = 0;                 // halo copies, frame indices [owned, owned + halo)
+    std::vector<double> position;         // 3 per particle
+    std::vector<double> velocity;         // 3 per particle, or empty
+    std::vector<double> smoothing_length; // 1 per particle, or empty (then constant_h)
+    double constant_h = 0.0;
+    std::vector<int32_t> kind;    // or empty
+    std::string attribute_name;   // "" = none
+    int attribute_components = 1;
+    std::vector<double> attribute; // attribute_components per particle
+    // send[q]: owned frame indices whose copies rank q holds, ascending; recv_begin[q]: where
+    // the copies from rank q start among this rank's halo (frame index owned + recv_begin[q]).
+    std::vector<std::vector<uint32_t>> send;
+    std::vector<std::size_t> recv_begin, recv_count;
+    double exchange_s = 0.0; // wall-clock seconds spent building the halo
+
+    // Zero-copy views of the arrays above: count = owned, ghost_count = halo.
+    ParticleFrame frame() const;
+};
+
+// What the distributed frame looks like over all ranks, agreed collectively.
+struct GlobalFrameInfo {
+    std::size_t particles = 0;         // owned particles over all ranks
+    double h_sum = 0.0, h_max = 0.0;   // over all owned particles
+    Eigen::Vector3d lo, hi;            // bounds of all owned positions
+    bool has_velocity = false, has_h = false, has_kind = false, has_attribute = false;
+    int attribute_components = 1;
+    double constant_h = 0.0;
+};
+
+// Collective. Checks that ranks with particles pass the same arrays and returns the global
+// counts, h sum/max and bounds. Throws Error(Stage::Parallel) on every rank when they do not.
+GlobalFrameInfo global_frame_info(const ParticleFrame& local, const std::string& attribute,
+                                  const Communicator& comm);
+
+// Collective. Copies this rank's owned particles (the solver's ghosts are not used) and
+// receives from every other rank its owned particles lying within `width` (length units) of
+// this rank's owned bounds.
+HaloFrame build_halo(const ParticleFrame& local, const std::string& attribute,
+                     const GlobalFrameInfo& info, double width, const Communicator& comm);
+
+// Collective. Refreshes the halo copies from their owners: for every owned frame index f that
+// rank q holds a copy of, pack(f, out) writes `bytes` bytes; on rank q, unpack(h, in) receives
+// them for its halo frame index h (owned + k). Bytes are sent as they are (same machine type).
+void halo_update(const HaloFrame& halo, std::size_t bytes,
+                 const std::function<void(std::size_t, unsigned char*)>& pack,
+                 const std::function<void(std::size_t, const unsigned char*)>& unpack,
+                 const Communicator& comm);
+
+} // namespace fluidray
