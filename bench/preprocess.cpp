@@ -8,6 +8,23 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <omp.h>
+#include <sys/resource.h>
+
+namespace {
+// CPU seconds (user + system) of this process: with other jobs on the machine, wall time
+// over-states our cost, CPU time divided by the thread count does much less.
+double cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+double load_average() {
+    std::ifstream f("/proc/loadavg");
+    double l = -1.0;
+    f >> l;
+    return l;
+}
+} // namespace
 
 int main(int argc, char** argv) {
     CLI::App app{"bench_preprocess: preprocess() on a generated dam break"};
@@ -36,18 +53,21 @@ int main(int argc, char** argv) {
     config.threads = threads;
 
     fluidray::SurfaceModel best;
-    double best_s = 1e300;
+    double best_s = 1e300, best_cpu = 1e300;
     std::vector<double> totals;
-    for (int r = 0; r <= runs; ++r) {
+    const double load_before = load_average();
+    for (int r = 0; r <= std::max(runs, 0); ++r) {
+        const double c0 = cpu_seconds();
         fluidray::SurfaceModel m = fluidray::preprocess(frame, config);
-        if (r == 0) continue; // warm-up: page faults, allocator, thread pool
+        const double cpu = cpu_seconds() - c0;
+        if (r == 0 && runs > 0) continue; // warm-up: page faults, allocator, thread pool
         totals.push_back(m.stats.total_s);
+        best_cpu = std::min(best_cpu, cpu);
         if (m.stats.total_s < best_s) {
             best_s = m.stats.total_s;
             best = std::move(m);
         }
     }
-    if (runs <= 0) best = fluidray::preprocess(frame, config);
 
     const auto& st = best.stats;
     nlohmann::json j;
@@ -64,6 +84,8 @@ int main(int argc, char** argv) {
     j["threads"] = threads > 0 ? threads : omp_get_max_threads();
     j["scaling_fit"] = fluidray::scaling_fit_name(st.scaling_fit);
     j["total_s"] = st.total_s;
+    j["cpu_s"] = best_cpu; // least CPU time of one run, all threads together
+    j["load_average"] = load_before; // 1-minute load when the runs started (2 cores)
     j["runs_total_s"] = totals;
     nlohmann::json stages = nlohmann::json::object();
     for (const auto& s : st.stage_s) stages[s.name] = s.seconds;
