@@ -56,14 +56,19 @@ if(TARGET fluidray)
     COMMAND mock_compare ${_out}/np1 ${_out}/np2_threads_skin 1 3)
   mock_test(integration.mock.threads_skin_vs_np1 REQUIRES mock_np1 mock_ts)
 
-  # fluidray's own neighbour search must give the image the solver's lists give.
+  # fluidray's own neighbour search must give the image the solver's lists give. At one rank,
+  # where fluidray uses the lists (with ghosts it builds its own halo and searches itself), and
+  # the stats must say the lists were used.
   add_test(NAME integration.mock.no_neighbours
-    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --no-neighbours
-            --out ${_out}/np2_no_neighbours)
+    COMMAND ${_mpirun} -np 1 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --no-neighbours
+            --out ${_out}/np1_no_neighbours)
   mock_test(integration.mock.no_neighbours PROPERTIES FIXTURES_SETUP mock_nonb REQUIRES mock_clean)
   add_test(NAME integration.mock.no_neighbours_vs_lists
-    COMMAND mock_compare ${_out}/np2 ${_out}/np2_no_neighbours 1 3)
-  mock_test(integration.mock.no_neighbours_vs_lists REQUIRES mock_np2 mock_nonb)
+    COMMAND mock_compare ${_out}/np1 ${_out}/np1_no_neighbours 1 3)
+  mock_test(integration.mock.no_neighbours_vs_lists REQUIRES mock_np1 mock_nonb)
+  add_test(NAME integration.mock.lists_used
+    COMMAND sh -c "grep -q '\"neighbours_from_solver\":true' '${_out}/np1/stats.jsonl' && grep -q '\"neighbours_from_solver\":false' '${_out}/np1_no_neighbours/stats.jsonl'")
+  mock_test(integration.mock.lists_used REQUIRES mock_np1 mock_nonb)
 
   # Other modes and colour mapping run through the same path (frames written, memory untouched).
   add_test(NAME integration.mock.shadows_pressure
