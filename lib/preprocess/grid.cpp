@@ -29,7 +29,8 @@ struct CellList {
     std::vector<uint32_t> v;
     CellList(uint32_t b, uint32_t e) { append(b, e); }
     void append(uint32_t b, uint32_t e) {
-        for (uint32_t t = b; t < e; ++t) v.push_back(t);
+        for (uint32_t t = b; t < e; ++t)
+            v.push_back(t);
     }
 };
 
@@ -114,9 +115,11 @@ void HashGrid::build(const std::vector<Eigen::Vector3d>& points, std::size_t n, 
         for (int64_t i = c * kChunk; i < i_end;) {
             const CellKey k = key[static_cast<std::size_t>(i)];
             int64_t j = i + 1;
-            while (j < i_end && key[static_cast<std::size_t>(j)] == k) ++j;
+            while (j < i_end && key[static_cast<std::size_t>(j)] == k)
+                ++j;
             const auto b = static_cast<uint32_t>(i), e = static_cast<uint32_t>(j);
-            map.upsert(k, [b, e](CellList& l) { l.append(b, e); }, b, e);
+            map.upsert(
+                k, [b, e](CellList& l) { l.append(b, e); }, b, e);
             i = j;
         }
     }
@@ -127,7 +130,8 @@ void HashGrid::build(const std::vector<Eigen::Vector3d>& points, std::size_t n, 
     {
         auto lt = map.lock_table();
         cells.reserve(lt.size());
-        for (auto& kv : lt) cells.emplace_back(kv.first, std::move(kv.second.v));
+        for (auto& kv : lt)
+            cells.emplace_back(kv.first, std::move(kv.second.v));
     }
     std::sort(cells.begin(), cells.end(),
               [](const auto& a, const auto& b) { return zyx_less(a.first, b.first); });
@@ -147,7 +151,7 @@ void HashGrid::build(const std::vector<Eigen::Vector3d>& points, std::size_t n, 
         keys[3 * c + 1] = cc.first.y;
         keys[3 * c + 2] = cc.first.z;
     }
-    finish(points, keys);
+    finish(points, keys, true);
 }
 
 HashGrid::HashGrid(const HashGrid& other, const std::vector<Eigen::Vector3d>& points,
@@ -174,44 +178,67 @@ HashGrid::HashGrid(const HashGrid& other, const std::vector<Eigen::Vector3d>& po
             cell_begin_.push_back(cell_begin_.back() + kept[c]);
         }
     const std::size_t m = src_cell.size();
-    order_.resize(cell_begin_.back());
-    std::vector<int64_t> keys(3 * m);
-    double max_abs = 0.0;
-#pragma omp parallel for schedule(dynamic, 256) reduction(max : max_abs)
-    for (int64_t c = 0; c < static_cast<int64_t>(m); ++c) {
-        const uint32_t oc = src_cell[static_cast<std::size_t>(c)];
-        uint32_t* out = order_.data() + cell_begin_[static_cast<std::size_t>(c)];
-        uint32_t* o = out;
-        for (uint32_t s = other.cell_begin_[oc]; s < other.cell_begin_[oc + 1]; ++s) {
-            const uint32_t j = to_new[other.order_[s]];
-            if (j < keep) {
-                *o++ = j;
-                const Eigen::Vector3d& p = points[j];
-                max_abs = std::max({max_abs, std::abs(p.x()), std::abs(p.y()), std::abs(p.z())});
-            }
-        }
-        sort_cell(out, o, points); // coincident points are now ordered by the new index
-        for (int a = 0; a < 3; ++a) keys[3 * c + a] = other.cell_key_[3 * oc + a];
-    }
-    slack_ = cell_ * 1e-9 + max_abs * 1e-13;
-    max_abs_ = max_abs;
-    finish(points, keys);
-}
-
-void HashGrid::finish(const std::vector<Eigen::Vector3d>& points, const std::vector<int64_t>& keys) {
-    const std::size_t n = order_.size(), nc = cell_begin_.size() - 1;
-    cell_key_ = keys;
+    const std::size_t n = cell_begin_.back();
+    order_.resize(n);
     sorted_.resize(n);
     fx_.resize(n);
     fy_.resize(n);
     fz_.resize(n);
+    std::vector<int64_t> keys(3 * m);
+    double max_abs = 0.0;
+    // Positions do not change, so the order inside a cell stays sorted by position and the
+    // point copies are taken over sequentially; only runs of coincident points need their
+    // ties re-ordered by the new index.
+#pragma omp parallel for schedule(dynamic, 256) reduction(max : max_abs)
+    for (int64_t c = 0; c < static_cast<int64_t>(m); ++c) {
+        const uint32_t oc = src_cell[static_cast<std::size_t>(c)];
+        uint32_t o = cell_begin_[static_cast<std::size_t>(c)];
+        const uint32_t first = o;
+        for (uint32_t s = other.cell_begin_[oc]; s < other.cell_begin_[oc + 1]; ++s) {
+            const uint32_t j = to_new[other.order_[s]];
+            if (j >= keep) continue;
+            const Eigen::Vector3d& p = other.sorted_[s];
+            order_[o] = j;
+            sorted_[o] = p;
+            fx_[o] = other.fx_[s];
+            fy_[o] = other.fy_[s];
+            fz_[o] = other.fz_[s];
+            ++o;
+            max_abs = std::max({max_abs, std::abs(p.x()), std::abs(p.y()), std::abs(p.z())});
+        }
+        for (uint32_t a = first; a < o;) {
+            uint32_t b = a + 1;
+            while (b < o && sorted_[b] == sorted_[a])
+                ++b;
+            if (b - a > 1) std::sort(order_.begin() + a, order_.begin() + b);
+            a = b;
+        }
+        for (int a = 0; a < 3; ++a)
+            keys[3 * c + a] = other.cell_key_[3 * oc + a];
+    }
+    (void)points;
+    slack_ = cell_ * 1e-9 + max_abs * 1e-13;
+    max_abs_ = max_abs;
+    finish(points, keys, false);
+}
+
+void HashGrid::finish(const std::vector<Eigen::Vector3d>& points, const std::vector<int64_t>& keys,
+                      bool gather) {
+    const std::size_t n = order_.size(), nc = cell_begin_.size() - 1;
+    cell_key_ = keys;
+    if (gather) {
+        sorted_.resize(n);
+        fx_.resize(n);
+        fy_.resize(n);
+        fz_.resize(n);
 #pragma omp parallel for schedule(dynamic, 8192)
-    for (int64_t k = 0; k < static_cast<int64_t>(n); ++k) {
-        const Eigen::Vector3d& p = points[order_[static_cast<std::size_t>(k)]];
-        sorted_[k] = p;
-        fx_[k] = static_cast<float>(p.x());
-        fy_[k] = static_cast<float>(p.y());
-        fz_[k] = static_cast<float>(p.z());
+        for (int64_t k = 0; k < static_cast<int64_t>(n); ++k) {
+            const Eigen::Vector3d& p = points[order_[static_cast<std::size_t>(k)]];
+            sorted_[k] = p;
+            fx_[k] = static_cast<float>(p.x());
+            fy_[k] = static_cast<float>(p.y());
+            fz_[k] = static_cast<float>(p.z());
+        }
     }
     lo_[0] = lo_[1] = lo_[2] = std::numeric_limits<int64_t>::max();
     hi_[0] = hi_[1] = hi_[2] = std::numeric_limits<int64_t>::min();
@@ -226,13 +253,15 @@ void HashGrid::finish(const std::vector<Eigen::Vector3d>& points, const std::vec
     }
     // Open addressing with linear probing at load <= 1/2.
     std::size_t cap = 16;
-    while (cap < 2 * nc) cap *= 2;
+    while (cap < 2 * nc)
+        cap *= 2;
     table_.assign(cap, Slot{0, 0, 0, 0, 0});
     mask_ = cap - 1;
     for (std::size_t c = 0; c < nc; ++c) {
         const int64_t* k = &keys[3 * c];
         uint64_t s = hash(k[0], k[1], k[2]) & mask_;
-        while (table_[s].end != 0) s = (s + 1) & mask_;
+        while (table_[s].end != 0)
+            s = (s + 1) & mask_;
         table_[s] = Slot{k[0], k[1], k[2], cell_begin_[c], cell_begin_[c + 1]};
     }
 }

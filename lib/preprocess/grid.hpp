@@ -50,8 +50,10 @@ class HashGrid {
 
   private:
     void build(const std::vector<Eigen::Vector3d>& points, std::size_t count, double cell);
-    // Fills sorted_/fx_.. from order_ and the hash table from the cell keys (CSR order).
-    void finish(const std::vector<Eigen::Vector3d>& points, const std::vector<int64_t>& keys);
+    // Fills sorted_/fx_.. from order_ (when gather) and the hash table from the cell keys
+    // (CSR order).
+    void finish(const std::vector<Eigen::Vector3d>& points, const std::vector<int64_t>& keys,
+                bool gather);
     // Cell range [begin, end) into order_ for cell (cx, cy, cz); false when absent.
     bool cell_range(int64_t cx, int64_t cy, int64_t cz, uint32_t& begin, uint32_t& end) const;
     static uint64_t hash(int64_t cx, int64_t cy, int64_t cz) {
