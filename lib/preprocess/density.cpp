@@ -40,22 +40,27 @@ double largest_semi_axis(const Eigen::Matrix3d& G) {
 // The thick kernels sorted by cell (z, y, x) into one contiguous array, so that a gather
 // reads neighbouring kernels from consecutive memory. A dense table of (z, y) rows gives
 // each row's range; within a row a short binary search finds the first cell of the query.
-// Cells are half the query radius (a ~16 R^3 candidate volume instead of 27 R^3 with cells
-// of R), coarser when the row table would outgrow a few entries per kernel (sparse frames).
+// Cells are the query radius: finer cells cut candidates but cost more rows, and on the real
+// SPlisHSPlasH frame cells of R beat R/2 and R/3 (measured); coarser when the row table
+// would outgrow a few entries per kernel (sparse frames).
 class CellSorted {
   public:
+    // Over the kernels `members` (non-empty), whose semi-axes are all <= radius.
     CellSorted(const Workspace& ws, const std::vector<double>& det, const std::vector<double>& semi,
-               double radius) {
-        const std::size_t n = ws.n_thick;
-        Eigen::Vector3d lo = ws.xs[0], hi = ws.xs[0];
-        for (std::size_t i = 1; i < n; ++i) {
+               const std::vector<uint32_t>& members, double radius)
+        : radius_(radius) {
+        const std::size_t n = members.size();
+        Eigen::Vector3d lo = ws.xs[members[0]], hi = lo;
+        for (uint32_t i : members) {
             lo = lo.cwiseMin(ws.xs[i]);
             hi = hi.cwiseMax(ws.xs[i]);
         }
-        // Pad by one query radius so that query cells of thick positions stay in range.
+        // Padded by one query radius. Queries from farther away are clamped to the border
+        // cells, which is still exact: a member within r of the query lies in a cell between
+        // the clamped ends.
         lo_ = lo - Eigen::Vector3d::Constant(radius);
         const Eigen::Vector3d extent = (hi - lo) + Eigen::Vector3d::Constant(2.0 * radius);
-        cell_ = 0.5 * radius;
+        cell_ = radius;
         const double max_rows = 4.0 * static_cast<double>(n) + 1024.0;
         for (;;) {
             for (int k = 0; k < 3; ++k) dim_[k] = static_cast<int64_t>(std::floor(extent(k) / cell_)) + 1;
@@ -67,7 +72,7 @@ class CellSorted {
         std::vector<std::pair<uint64_t, uint32_t>> order(n);
 #pragma omp parallel for schedule(static)
         for (int64_t i = 0; i < static_cast<int64_t>(n); ++i)
-            order[i] = {key_of(ws.xs[i]), static_cast<uint32_t>(i)};
+            order[i] = {key_of(ws.xs[members[i]]), members[i]};
         std::sort(order.begin(), order.end());
         keys_.resize(n);
         near_.resize(n);
@@ -85,7 +90,9 @@ class CellSorted {
         }
     }
 
-    double density(const Eigen::Vector3d& q, double r) const {
+    // Sum of det(G_j) P(||G_j (q - x_j)||) over the members whose support contains q.
+    double density(const Eigen::Vector3d& q) const {
+        const double r = radius_;
         const int64_t y0 = coord(q.y() - r, 1), y1 = coord(q.y() + r, 1);
         const int64_t z0 = coord(q.z() - r, 2), z1 = coord(q.z() + r, 2);
         const double r2 = r * r;
@@ -144,7 +151,7 @@ class CellSorted {
     }
 
     Eigen::Vector3d lo_;
-    double cell_ = 1.0, inv_ = 1.0;
+    double radius_ = 0.0, cell_ = 1.0, inv_ = 1.0;
     int64_t dim_[3] = {1, 1, 1};
     std::vector<uint64_t> keys_;
     std::vector<uint32_t> row_start_;
@@ -174,30 +181,51 @@ void compute_density_and_model(Workspace& ws, const PreprocessConfig& config, Su
     if (ws.xs.size() < n)
         throw Error(Stage::Density, "workspace xs is shorter than n_thick");
 
-    // Determinants and the largest semi-axis of the frame: the radius of the gather query.
+    // Determinants and semi-axes: the radii of the gather queries.
     std::vector<double> det(n), semi(n);
-    double radius = 0.0;
-#pragma omp parallel for schedule(dynamic, 1024) reduction(max : radius)
+#pragma omp parallel for schedule(dynamic, 1024)
     for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
         const std::size_t i = static_cast<std::size_t>(ii);
         det[i] = ws.G[i].determinant();
         semi[i] = largest_semi_axis(ws.G[i]);
-        radius = std::max(radius, semi[i]);
     }
     for (std::size_t i = 0; i < n; ++i)
         if (!(det[i] > 0.0) || !std::isfinite(det[i]) || !ws.G[i].allFinite())
             throw Error(Stage::Density, "G[" + std::to_string(i) + "] is not positive definite");
 
     // rho_i (eq. 2) = sum over thick j whose ellipsoid contains x̄_i of det(G_j) P(||G_j r||),
-    // i included: a gather with the frame's largest semi-axis as radius, a per-kernel
+    // i included: gathers per level of semi-axis (below), a per-kernel
     // semi-axis test, then the exact ellipsoid test.
     ws.rho.assign(n, 0.0);
     if (n > 0) {
-        const CellSorted cs(ws, det, semi, radius);
+        // Levels of kernels by semi-axis, each queried with its own largest semi-axis, so that
+        // a few long kernels of thin sheets (semi-axes up to ~2.5 h) or a wide spread of h do
+        // not inflate the query of all the others. A level spans a factor 2 in semi-axis and
+        // holds at least 2 % of the kernels (each level costs every query its rows); both
+        // measured best of {1.5, 2, 3} x {0, 2 %, 5 %} on the real frame.
+        std::vector<uint32_t> by_size(n);
+        for (std::size_t i = 0; i < n; ++i) by_size[i] = static_cast<uint32_t>(i);
+        std::sort(by_size.begin(), by_size.end(), [&](uint32_t a, uint32_t b) {
+            return semi[a] > semi[b] || (semi[a] == semi[b] && a < b);
+        });
+        const std::size_t min_members = n / 50;
+        std::vector<CellSorted> levels;
+        for (std::size_t k = 0; k < n;) {
+            const double top = semi[by_size[k]];
+            std::size_t e = k;
+            while (e < n && (semi[by_size[e]] > 0.5 * top || e - k < min_members)) ++e;
+            std::vector<uint32_t> members(by_size.begin() + static_cast<std::ptrdiff_t>(k),
+                                          by_size.begin() + static_cast<std::ptrdiff_t>(e));
+            std::sort(members.begin(), members.end());
+            levels.emplace_back(ws, det, semi, members, top);
+            k = e;
+        }
 #pragma omp parallel for schedule(dynamic, 256)
         for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
             const std::size_t i = static_cast<std::size_t>(ii);
-            ws.rho[i] = cs.density(ws.xs[i], radius);
+            double rho = 0.0;
+            for (const CellSorted& level : levels) rho += level.density(ws.xs[i]);
+            ws.rho[i] = rho;
         }
     }
 
