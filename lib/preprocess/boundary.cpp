@@ -37,7 +37,7 @@ void classify_pass(Workspace& ws, const NeighbourSearch& search, const Preproces
             if (!kCentreOfMass && !is_boundary_kind(ws.kind[i]) && rb <= 1.0) {
                 // A solver-inner particle only needs to know whether N_i reaches the isolated
                 // threshold: stop counting there (N_i is then stored as that lower bound).
-                search.for_each_within_until(i, hi, [&](uint32_t j, double) {
+                search.for_each_within_until_centre_first(i, hi, [&](uint32_t j, double) {
                     count += j != i;
                     return count >= iso_n && iso_n > 0;
                 });

@@ -40,6 +40,10 @@ class HashGrid {
     // The general form: f(j, distance_squared, p_j) returns true to stop; p_j is the grid's
     // copy of the point (contiguous in memory, cheaper than indexing the caller's array).
     template <class F> bool visit(const Eigen::Vector3d& q, double r, F&& f) const;
+    // As visit, but the row of cells through q first (a different, still deterministic
+    // order): for queries that stop early, such as counting up to a threshold.
+    template <class F>
+    bool visit_centre_first(const Eigen::Vector3d& q, double r, F&& f) const;
 
     // Indices of the points within r of q (inclusive), ascending.
     std::vector<uint32_t> within(const Eigen::Vector3d& q, double r) const;
@@ -62,6 +66,12 @@ class HashGrid {
         h ^= static_cast<uint64_t>(cz) * 0x165667B19E3779F9ull + (h >> 32);
         return h ^ (h >> 31);
     }
+    // One row of cells (cy, cz) of a query, x clamped to [x0, x1]; f returns true to stop.
+    template <class F>
+    bool row(int64_t cy, int64_t cz, int64_t x0, int64_t x1, const Eigen::Vector3d& q, double r2,
+             double sl, F& f) const;
+    template <class F>
+    bool walk(const Eigen::Vector3d& q, double r, bool centre_first, F& f) const;
     // Visits candidates [b, e) of one row; f returns true to stop.
     template <class F> bool scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2,
                                  F& f) const;
@@ -146,7 +156,50 @@ bool HashGrid::for_each_within_until(const Eigen::Vector3d& q, double r, F&& f) 
     return visit(q, r, [&f](uint32_t j, double d2, const Eigen::Vector3d&) { return f(j, d2); });
 }
 
-template <class F> bool HashGrid::visit(const Eigen::Vector3d& q, double r, F&& f) const {
+template <class F>
+bool HashGrid::row(int64_t cy, int64_t cz, int64_t x0, int64_t x1, const Eigen::Vector3d& q,
+                   double r2, double sl, F& f) const {
+    // Distance from q to the slab of this row; skips rows the ball does not reach.
+    const double zl = static_cast<double>(cz) * cell_ - sl, zh = zl + cell_ + 2 * sl;
+    const double dz = q.z() < zl ? zl - q.z() : (q.z() > zh ? q.z() - zh : 0.0);
+    const double yl = static_cast<double>(cy) * cell_ - sl, yh = yl + cell_ + 2 * sl;
+    const double dy = q.y() < yl ? yl - q.y() : (q.y() > yh ? q.y() - yh : 0.0);
+    const double rest = r2 - dz * dz - dy * dy;
+    if (rest < 0.0) return false;
+    // Narrow the x range to the chord of the ball in this row.
+    const double rx = std::sqrt(rest) + sl;
+    int64_t a0 = static_cast<int64_t>(std::floor((q.x() - rx) * inv_cell_));
+    int64_t a1 = static_cast<int64_t>(std::floor((q.x() + rx) * inv_cell_));
+    a0 = std::max(a0, x0);
+    a1 = std::min(a1, x1);
+    // Cells of one row are contiguous in CSR order and sorted by x inside: one scan over the
+    // chord, trimmed by binary search in the first and last cell.
+    uint32_t rb = 0, re = 0, fb = 0, fe = 0;
+    bool any = false;
+    for (int64_t cx = a0; cx <= a1; ++cx) {
+        uint32_t b, e;
+        if (!cell_range(cx, cy, cz, b, e)) continue;
+        if (!any) rb = b, fe = e;
+        fb = b;
+        re = e;
+        any = true;
+    }
+    if (!any) return false;
+    const double xl = q.x() - rx, xh = q.x() + rx;
+    const Eigen::Vector3d* P = sorted_.data();
+    rb = static_cast<uint32_t>(
+        std::lower_bound(P + rb, P + fe, xl,
+                         [](const Eigen::Vector3d& p, double v) { return p.x() < v; }) -
+        P);
+    re = static_cast<uint32_t>(
+        std::upper_bound(P + std::max(fb, rb), P + re, xh,
+                         [](double v, const Eigen::Vector3d& p) { return v < p.x(); }) -
+        P);
+    return rb < re && scan(rb, re, q, r2, f);
+}
+
+template <class F>
+bool HashGrid::walk(const Eigen::Vector3d& q, double r, bool centre_first, F& f) const {
     if (order_.empty() || !(r >= 0.0)) return false;
     const double r2 = r * r;
     // Rounding allowance of this query (see slack_), growing with |q| and r.
@@ -167,51 +220,35 @@ template <class F> bool HashGrid::visit(const Eigen::Vector3d& q, double r, F&& 
     // visits points in the same order as the cell walk.
     const double box = static_cast<double>(x1 - x0 + 1) * static_cast<double>(y1 - y0 + 1) *
                        static_cast<double>(z1 - z0 + 1);
-    if (box > static_cast<double>(cells())) return scan(0, static_cast<uint32_t>(order_.size()), q, r2, f);
-    for (int64_t cz = z0; cz <= z1; ++cz) {
-        // Distance from q to the slab of this z row; skips rows the ball does not reach.
-        const double zl = static_cast<double>(cz) * cell_ - sl, zh = zl + cell_ + 2 * sl;
-        const double dz = q.z() < zl ? zl - q.z() : (q.z() > zh ? q.z() - zh : 0.0);
-        if (dz * dz > r2) continue;
-        for (int64_t cy = y0; cy <= y1; ++cy) {
-            const double yl = static_cast<double>(cy) * cell_ - sl,
-                         yh = yl + cell_ + 2 * sl;
-            const double dy = q.y() < yl ? yl - q.y() : (q.y() > yh ? q.y() - yh : 0.0);
-            const double rest = r2 - dz * dz - dy * dy;
-            if (rest < 0.0) continue;
-            // Narrow the x range to the chord of the ball in this row.
-            const double rx = std::sqrt(rest) + sl;
-            int64_t a0 = static_cast<int64_t>(std::floor((q.x() - rx) * inv_cell_));
-            int64_t a1 = static_cast<int64_t>(std::floor((q.x() + rx) * inv_cell_));
-            a0 = std::max(a0, x0);
-            a1 = std::min(a1, x1);
-            // Cells of one row are contiguous in CSR order and sorted by x inside: one scan
-            // over the chord, trimmed by binary search in the first and last cell.
-            uint32_t rb = 0, re = 0, fb = 0, fe = 0;
-            bool any = false;
-            for (int64_t cx = a0; cx <= a1; ++cx) {
-                uint32_t b, e;
-                if (!cell_range(cx, cy, cz, b, e)) continue;
-                if (!any) rb = b, fe = e;
-                fb = b;
-                re = e;
-                any = true;
-            }
-            if (!any) continue;
-            const double xl = q.x() - rx, xh = q.x() + rx;
-            const Eigen::Vector3d* P = sorted_.data();
-            rb = static_cast<uint32_t>(
-                std::lower_bound(P + rb, P + fe, xl,
-                                 [](const Eigen::Vector3d& p, double v) { return p.x() < v; }) -
-                P);
-            re = static_cast<uint32_t>(
-                std::upper_bound(P + std::max(fb, rb), P + re, xh,
-                                 [](double v, const Eigen::Vector3d& p) { return v < p.x(); }) -
-                P);
-            if (rb < re && scan(rb, re, q, r2, f)) return true;
+    if (box > static_cast<double>(cells()))
+        return scan(0, static_cast<uint32_t>(order_.size()), q, r2, f);
+    // The row through q holds the most points within r: visited first when asked (queries
+    // that stop early stop sooner), then skipped in the regular order.
+    int64_t cy_q = y0 - 1, cz_q = z0 - 1;
+    if (centre_first) {
+        cy_q = static_cast<int64_t>(std::floor(q.y() * inv_cell_));
+        cz_q = static_cast<int64_t>(std::floor(q.z() * inv_cell_));
+        if (cy_q >= y0 && cy_q <= y1 && cz_q >= z0 && cz_q <= z1) {
+            if (row(cy_q, cz_q, x0, x1, q, r2, sl, f)) return true;
+        } else {
+            cy_q = y0 - 1;
         }
     }
+    for (int64_t cz = z0; cz <= z1; ++cz)
+        for (int64_t cy = y0; cy <= y1; ++cy) {
+            if (cy == cy_q && cz == cz_q) continue;
+            if (row(cy, cz, x0, x1, q, r2, sl, f)) return true;
+        }
     return false;
+}
+
+template <class F> bool HashGrid::visit(const Eigen::Vector3d& q, double r, F&& f) const {
+    return walk(q, r, false, f);
+}
+
+template <class F>
+bool HashGrid::visit_centre_first(const Eigen::Vector3d& q, double r, F&& f) const {
+    return walk(q, r, true, f);
 }
 
 inline bool HashGrid::cell_range(int64_t cx, int64_t cy, int64_t cz, uint32_t& begin,
@@ -255,6 +292,14 @@ class NeighbourSearch {
     // As for_each_within; f returns true to stop early. Returns whether it stopped.
     template <class F> bool for_each_within_until(uint32_t i, double r, F&& f) const {
         return visit(i, r, [&f](uint32_t j, double d2, const Eigen::Vector3d&) { return f(j, d2); });
+    }
+
+    // As for_each_within_until, in an order that finds close particles first.
+    template <class F> bool for_each_within_until_centre_first(uint32_t i, double r, F&& f) const {
+        if (!has_row(i))
+            return grid_->visit_centre_first(
+                x_[i], r, [&f](uint32_t j, double d2, const Eigen::Vector3d&) { return f(j, d2); });
+        return for_each_within_until(i, r, f);
     }
 
     // The general form: f(j, d2, x_j) returns true to stop.

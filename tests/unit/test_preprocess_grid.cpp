@@ -148,3 +148,28 @@ TEST_CASE("grid on an exact lattice: ties at the radius are inclusive", "[prepro
             REQUIRE(g.within(p[i], r) == brute(p, p.size(), p[i], r));
         }
 }
+
+TEST_CASE("grid: centre-first visiting finds the same points, and stops when asked",
+          "[preprocess][grid]") {
+    const uint64_t seed = 13;
+    INFO("seed " << seed);
+    const Cloud c = make_cloud(seed, 3000, 1e6);
+    const HashGrid g(c.p, c.h_avg);
+    for (std::size_t i = 0; i < c.p.size(); i += 11) {
+        const double r = 1.25 * c.h[i];
+        std::vector<uint32_t> got;
+        g.visit_centre_first(c.p[i], r, [&](uint32_t j, double, const Eigen::Vector3d& p) {
+            REQUIRE(p == c.p[j]);
+            got.push_back(j);
+            return false;
+        });
+        std::sort(got.begin(), got.end());
+        REQUIRE(got == g.within(c.p[i], r));
+        std::size_t seen = 0;
+        const bool stopped = g.visit_centre_first(c.p[i], r, [&](uint32_t, double, const Eigen::Vector3d&) {
+            return ++seen == 3;
+        });
+        REQUIRE(stopped == (got.size() >= 3));
+        REQUIRE(seen == std::min<std::size_t>(3, got.size()));
+    }
+}
