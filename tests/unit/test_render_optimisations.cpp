@@ -2,6 +2,8 @@
 // seeded random scenes (clusters of random ellipsoids with inner spheres): offset culling,
 // interval skipping, the occlusion fast path; and default vs reference accuracy.
 #include "test_render_models.hpp"
+#include "fluidray/generate.hpp"
+#include "fluidray/preprocess.hpp"
 #include "fluidray/render.hpp"
 #include "render/intersect.hpp"
 #include "render/scene.hpp"
@@ -250,4 +252,36 @@ TEST_CASE("region renders only its pixels, identical to the full image there", "
     CHECK(outside_hit == 0);
     const PixelRegion bad{0, 0, 200, 10};
     CHECK_THROWS(render(scene, cam, cfg, nullptr, &bad));
+}
+
+TEST_CASE("default settings against the reference on a preprocessed dam break", "[render][accuracy]") {
+    const uint64_t seed = 3;
+    const ParticleData data = generate_dam_break(20000, seed);
+    const ParticleFrame frame = data.frame();
+    PreprocessConfig pc;
+    const SurfaceModel m = preprocess(frame, pc);
+    REQUIRE(m.thick_count() > 1000);
+    Scene scene(m);
+    Camera cam = frame_model(m, 4.0 / 3.0);
+    cam.eye = cam.target + 0.5 * (cam.eye - cam.target);
+    RenderConfig def;
+    def.width = 96;
+    def.height = 72;
+    RenderConfig ref = def;
+    ref.reference = true;
+    RenderConfig off = def;
+    off.offset_culling = 0.0;
+    off.interval_skipping = false;
+    const Image a = render(scene, cam, def), b = render(scene, cam, ref), c = render(scene, cam, off);
+    const DepthError e = compare_depth(a, b, m.h_avg);
+    const DepthError p = compare_depth(a, c, m.h_avg);
+    INFO("seed " << seed << " thick " << m.thick_count() << " vs reference: median " << e.median
+                 << " p99 " << e.p99 << " mismatch " << e.mismatch_fraction << " both " << e.both_hit
+                 << "; vs plain path: max " << p.max << " mismatch " << p.mismatch_fraction);
+    CHECK(e.both_hit > 1000);
+    CHECK(e.median <= 0.01);
+    CHECK(e.p99 <= 0.05);
+    CHECK(e.mismatch_fraction <= 0.01);
+    CHECK(p.max <= 1e-3);
+    CHECK(p.mismatch_fraction <= 0.001);
 }
