@@ -8,8 +8,19 @@ if(TARGET fluidray)
   list(APPEND _abi_libs fluidray)
 endif()
 
+# fluidray_abi_test(name [UNIT] [property value ...]); UNIT also labels the test unit, so that
+# scripts/test's sanitizer pass (ctest -L unit) runs it.
 function(fluidray_abi_test name)
-  set_tests_properties(${name} PROPERTIES LABELS abi TIMEOUT 300 ${ARGN})
+  set(labels abi)
+  set(props ${ARGN})
+  if(props)
+    list(GET props 0 first)
+    if(first STREQUAL "UNIT")
+      list(APPEND labels unit)
+      list(REMOVE_AT props 0)
+    endif()
+  endif()
+  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT 300 ${props})
 endfunction()
 
 # Strict C99: the header (and the tests' helper) must be plain, warning-free C.
@@ -43,7 +54,7 @@ foreach(lib ${_abi_libs})
     target_compile_definitions(abi_misuse_${lib} PRIVATE FLUIDRAY_TEST_STUB)
   endif()
   add_test(NAME abi.misuse.${lib} COMMAND abi_misuse_${lib})
-  fluidray_abi_test(abi.misuse.${lib})
+  fluidray_abi_test(abi.misuse.${lib} UNIT)
 endforeach()
 
 add_executable(abi_stub stub.c)
@@ -51,7 +62,7 @@ target_compile_options(abi_stub PRIVATE ${_c99_flags})
 set_target_properties(abi_stub PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
 target_link_libraries(abi_stub PRIVATE fluidray_stub m)
 add_test(NAME abi.stub COMMAND abi_stub)
-fluidray_abi_test(abi.stub)
+fluidray_abi_test(abi.stub UNIT)
 
 # Fortran: the shipped module and a program compiled with mpifort at test time.
 find_program(FLUIDRAY_MPIFORT NAMES mpifort mpif90)
