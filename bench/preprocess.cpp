@@ -1,7 +1,7 @@
 // Preprocessing benchmark: the paper's Dam Break size (586 000 particles, ~49 % thick) through
 // preprocess(), a warm-up then the best of several runs, per-stage seconds as JSON.
-#include "fluidray/generate.hpp"
 #include "fluidray/preprocess.hpp"
+#include "fluidray/generate.hpp"
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <fstream>
@@ -84,11 +84,12 @@ int main(int argc, char** argv) {
     j["threads"] = threads > 0 ? threads : omp_get_max_threads();
     j["scaling_fit"] = fluidray::scaling_fit_name(st.scaling_fit);
     j["total_s"] = st.total_s;
-    j["cpu_s"] = best_cpu; // least CPU time of one run, all threads together
+    j["cpu_s"] = best_cpu;           // least CPU time of one run, all threads together
     j["load_average"] = load_before; // 1-minute load when the runs started (2 cores)
     j["runs_total_s"] = totals;
     nlohmann::json stages = nlohmann::json::object();
-    for (const auto& s : st.stage_s) stages[s.name] = s.seconds;
+    for (const auto& s : st.stage_s)
+        stages[s.name] = s.seconds;
     j["preprocess_s"] = stages;
     j["target_s"] = 2.0;
     const std::string text = j.dump(2);

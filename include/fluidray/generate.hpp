@@ -9,11 +9,11 @@ namespace fluidray {
 
 // Knobs of generate_dam_break; lengths in units of h unless stated.
 struct DamBreakOptions {
-    double h = 1.0;           // smoothing length h0, length units; lattice spacing is 0.4 h0
-    bool kinds = true;        // store Kind codes (wall/free surface from the lattice geometry);
-                              // false: no kind array (preprocess classifies)
-    double h_variation = 0.0; // relative amplitude of a smooth variation of h (0 = constant)
-    double jitter = 0.05;     // uniform random displacement per axis, units of the spacing
+    double h = 1.0;               // smoothing length h0, length units; lattice spacing is 0.4 h0
+    bool kinds = true;            // store Kind codes (wall/free surface from the lattice geometry);
+                                  // false: no kind array (preprocess classifies)
+    double h_variation = 0.0;     // relative amplitude of a smooth variation of h (0 = constant)
+    double jitter = 0.05;         // uniform random displacement per axis, units of the spacing
     double spray_fraction = 0.01; // fraction of the particles that are spray droplets
 };
 

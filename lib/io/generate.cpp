@@ -25,7 +25,8 @@ struct Layout {
     std::vector<int> height; // layers of water at each x column
     std::size_t count() const {
         std::size_t s = 0;
-        for (int hgt : height) s += static_cast<std::size_t>(hgt);
+        for (int hgt : height)
+            s += static_cast<std::size_t>(hgt);
         return s * static_cast<std::size_t>(nz);
     }
 };
@@ -40,8 +41,10 @@ Layout layout(double L) {
     l.height.assign(static_cast<std::size_t>(l.cx + l.fx), l.cy);
     for (int i = 0; i < l.fx; ++i) {
         const double t = static_cast<double>(i) / l.fx;
-        const double hgt = kFrontMinLayers + (top - kFrontMinLayers) * std::pow(1.0 - t, kFrontPower);
-        l.height[static_cast<std::size_t>(l.cx + i)] = std::max(1, static_cast<int>(std::lround(hgt)));
+        const double hgt =
+            kFrontMinLayers + (top - kFrontMinLayers) * std::pow(1.0 - t, kFrontPower);
+        l.height[static_cast<std::size_t>(l.cx + i)] =
+            std::max(1, static_cast<int>(std::lround(hgt)));
     }
     return l;
 }
@@ -140,7 +143,8 @@ ParticleData generate_dam_break(std::size_t approx_particles, uint64_t seed,
         const double x = xi * s, y = (lo + (hi - lo) * uni()) * s;
         const double z = (2.0 + (l.nz - 4.0) * uni()) * s;
         push3(d.position, x, y, z);
-        push3(d.velocity, U * (1.2 + 0.6 * uni()), U * (0.8 * uni() - 0.2), U * 0.3 * (uni() - 0.5));
+        push3(d.velocity, U * (1.2 + 0.6 * uni()), U * (0.8 * uni() - 0.2),
+              U * 0.3 * (uni() - 0.5));
         d.smoothing_length.push_back(h_at(x));
         if (o.kinds) d.kind.push_back(static_cast<int32_t>(Kind::FreeSurface));
     }
@@ -164,7 +168,8 @@ ParticleData generate_lattice_block(int nx, int ny, int nz, double spacing, doub
     d.position.reserve(3 * n);
     for (int k = 0; k < nz; ++k)
         for (int j = 0; j < ny; ++j)
-            for (int i = 0; i < nx; ++i) push3(d.position, i * spacing, j * spacing, k * spacing);
+            for (int i = 0; i < nx; ++i)
+                push3(d.position, i * spacing, j * spacing, k * spacing);
     d.velocity.assign(3 * n, 0.0);
     d.smoothing_length.assign(n, h);
     d.attribute_names = {"speed"};

@@ -44,9 +44,11 @@ void classify_pass(Workspace& ws, const NeighbourSearch& search, const Preproces
                 ws.neighbours_h[i] = count;
                 if (count < iso_n) {
                     // Isolated after all: collect the particles it makes thick.
-                    search.for_each_within(i, rb * hi, [&](uint32_t j, double) { near.push_back(j); });
+                    search.for_each_within(i, rb * hi,
+                                           [&](uint32_t j, double) { near.push_back(j); });
                     ws.kind[i] = isolated;
-                    for (uint32_t j : near) __atomic_store_n(&flag[j], uint8_t(1), __ATOMIC_RELAXED);
+                    for (uint32_t j : near)
+                        __atomic_store_n(&flag[j], uint8_t(1), __ATOMIC_RELAXED);
                 }
                 continue;
             }
@@ -67,7 +69,8 @@ void classify_pass(Workspace& ws, const NeighbourSearch& search, const Preproces
             }
             ws.kind[i] = k;
             if (is_boundary_kind(k))
-                for (uint32_t j : near) __atomic_store_n(&flag[j], uint8_t(1), __ATOMIC_RELAXED);
+                for (uint32_t j : near)
+                    __atomic_store_n(&flag[j], uint8_t(1), __ATOMIC_RELAXED);
         }
     }
 }

@@ -13,7 +13,8 @@ namespace {
 class UnionFind {
   public:
     explicit UnionFind(std::size_t n) : p_(new std::atomic<uint32_t>[n]) {
-        for (std::size_t i = 0; i < n; ++i) p_[i].store(static_cast<uint32_t>(i), relaxed);
+        for (std::size_t i = 0; i < n; ++i)
+            p_[i].store(static_cast<uint32_t>(i), relaxed);
     }
     uint32_t find(uint32_t x) const {
         for (;;) {

@@ -42,8 +42,7 @@ class HashGrid {
     template <class F> bool visit(const Eigen::Vector3d& q, double r, F&& f) const;
     // As visit, but the row of cells through q first (a different, still deterministic
     // order): for queries that stop early, such as counting up to a threshold.
-    template <class F>
-    bool visit_centre_first(const Eigen::Vector3d& q, double r, F&& f) const;
+    template <class F> bool visit_centre_first(const Eigen::Vector3d& q, double r, F&& f) const;
 
     // Indices of the points within r of q (inclusive), ascending.
     std::vector<uint32_t> within(const Eigen::Vector3d& q, double r) const;
@@ -70,11 +69,10 @@ class HashGrid {
     template <class F>
     bool row(int64_t cy, int64_t cz, int64_t x0, int64_t x1, const Eigen::Vector3d& q, double r2,
              double sl, F& f) const;
-    template <class F>
-    bool walk(const Eigen::Vector3d& q, double r, bool centre_first, F& f) const;
+    template <class F> bool walk(const Eigen::Vector3d& q, double r, bool centre_first, F& f) const;
     // Visits candidates [b, e) of one row; f returns true to stop.
-    template <class F> bool scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2,
-                                 F& f) const;
+    template <class F>
+    bool scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2, F& f) const;
 
     double cell_ = 1.0;
     double inv_cell_ = 1.0;
@@ -90,13 +88,13 @@ class HashGrid {
     };
     std::vector<Slot> table_;
     uint64_t mask_ = 0;
-    std::vector<uint32_t> cell_begin_;     // CSR over cells in (z, y, x) order
-    std::vector<uint32_t> order_;          // point indices, cell by cell
-    std::vector<Eigen::Vector3d> sorted_;  // points in order_ order: queries stream memory
-    std::vector<float> fx_, fy_, fz_;      // the same as float, for the prefilter
-    double max_abs_ = 0.0;                 // largest |coordinate| of the points
+    std::vector<uint32_t> cell_begin_;    // CSR over cells in (z, y, x) order
+    std::vector<uint32_t> order_;         // point indices, cell by cell
+    std::vector<Eigen::Vector3d> sorted_; // points in order_ order: queries stream memory
+    std::vector<float> fx_, fy_, fz_;     // the same as float, for the prefilter
+    double max_abs_ = 0.0;                // largest |coordinate| of the points
     int64_t lo_[3] = {0, 0, 0}, hi_[3] = {-1, -1, -1}; // occupied cell bounds
-    std::vector<int64_t> cell_key_; // 3 per cell (x, y, z), CSR order
+    std::vector<int64_t> cell_key_;                    // 3 per cell (x, y, z), CSR order
 
     friend struct GridTestAccess;
 };
@@ -143,8 +141,7 @@ inline bool HashGrid::scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, dou
     return false;
 }
 
-template <class F>
-void HashGrid::for_each_within(const Eigen::Vector3d& q, double r, F&& f) const {
+template <class F> void HashGrid::for_each_within(const Eigen::Vector3d& q, double r, F&& f) const {
     for_each_within_until(q, r, [&f](uint32_t j, double d2) {
         f(j, d2);
         return false;
@@ -291,7 +288,8 @@ class NeighbourSearch {
 
     // As for_each_within; f returns true to stop early. Returns whether it stopped.
     template <class F> bool for_each_within_until(uint32_t i, double r, F&& f) const {
-        return visit(i, r, [&f](uint32_t j, double d2, const Eigen::Vector3d&) { return f(j, d2); });
+        return visit(i, r,
+                     [&f](uint32_t j, double d2, const Eigen::Vector3d&) { return f(j, d2); });
     }
 
     // As for_each_within_until, in an order that finds close particles first.

@@ -5,7 +5,8 @@
 
 namespace fluidray::detail {
 
-void smooth_positions(Workspace& ws, const NeighbourSearch& search, const PreprocessConfig& config) {
+void smooth_positions(Workspace& ws, const NeighbourSearch& search,
+                      const PreprocessConfig& config) {
     const std::size_t n = ws.size(), nt = ws.n_thick;
     ws.xs = ws.x; // inner particles do not move
     ws.nb_offset.assign(nt + 1, 0);
@@ -73,7 +74,8 @@ void smooth_positions(Workspace& ws, const NeighbourSearch& search, const Prepro
         }
     }
 
-    for (std::size_t i = 0; i < nt; ++i) ws.nb_offset[i + 1] = ws.nb_offset[i] + count[i];
+    for (std::size_t i = 0; i < nt; ++i)
+        ws.nb_offset[i + 1] = ws.nb_offset[i] + count[i];
     ws.nb_index.resize(ws.nb_offset[nt]);
 #pragma omp parallel for schedule(dynamic, 16)
     for (int64_t bb = 0; bb < static_cast<int64_t>(nblocks); ++bb) {

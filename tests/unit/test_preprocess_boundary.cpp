@@ -88,7 +88,8 @@ TEST_CASE("solver kinds are kept, sparse particles become isolated, thick = brut
         ws.h.push_back(1.0);
     }
     ws.kind.resize(ws.size());
-    for (std::size_t i = 0; i < ws.size(); ++i) ws.kind[i] = static_cast<int32_t>(rng() % 4 == 0 ? 3 : (rng() % 7 == 0 ? 2 : 0));
+    for (std::size_t i = 0; i < ws.size(); ++i)
+        ws.kind[i] = static_cast<int32_t>(rng() % 4 == 0 ? 3 : (rng() % 7 == 0 ? 2 : 0));
     ws.ghost.assign(ws.size(), 0);
     const std::vector<int32_t> solver = ws.kind;
     const HashGrid g(ws.x, 1.0);

@@ -34,20 +34,26 @@ std::vector<int32_t> brute_labels(const Workspace& ws, double rc) {
     const std::size_t n = ws.n_thick;
     std::vector<uint32_t> p(n);
     std::iota(p.begin(), p.end(), 0u);
-    std::function<uint32_t(uint32_t)> find = [&](uint32_t a) { return p[a] == a ? a : p[a] = find(p[a]); };
+    std::function<uint32_t(uint32_t)> find = [&](uint32_t a) {
+        return p[a] == a ? a : p[a] = find(p[a]);
+    };
     for (std::size_t i = 0; i < n; ++i)
         for (std::size_t j = i + 1; j < n; ++j) {
             const Eigen::Vector3d d = ws.x[j] - ws.x[i];
             const double r = rc * std::max(ws.h[i], ws.h[j]);
             if (d.x() * d.x() + d.y() * d.y() + d.z() * d.z() <= r * r) {
-                const uint32_t a = find(static_cast<uint32_t>(i)), b = find(static_cast<uint32_t>(j));
+                const uint32_t a = find(static_cast<uint32_t>(i)),
+                               b = find(static_cast<uint32_t>(j));
                 p[std::max(a, b)] = std::min(a, b);
             }
         }
     std::vector<int32_t> out(ws.x.size(), -1);
     std::vector<uint32_t> smallest(n, UINT32_MAX);
-    for (std::size_t i = 0; i < n; ++i) smallest[find(static_cast<uint32_t>(i))] = std::min<uint32_t>(smallest[find(static_cast<uint32_t>(i))], static_cast<uint32_t>(i));
-    for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<int32_t>(smallest[find(static_cast<uint32_t>(i))]);
+    for (std::size_t i = 0; i < n; ++i)
+        smallest[find(static_cast<uint32_t>(i))] =
+            std::min<uint32_t>(smallest[find(static_cast<uint32_t>(i))], static_cast<uint32_t>(i));
+    for (std::size_t i = 0; i < n; ++i)
+        out[i] = static_cast<int32_t>(smallest[find(static_cast<uint32_t>(i))]);
     return out;
 }
 
@@ -63,7 +69,8 @@ TEST_CASE("components equal a brute-force labelling", "[preprocess][components]"
         const std::size_t count = detail::connected_components(ws, g, config);
         REQUIRE(ws.component == want);
         std::size_t roots = 0;
-        for (std::size_t i = 0; i < ws.n_thick; ++i) roots += want[i] == static_cast<int32_t>(i);
+        for (std::size_t i = 0; i < ws.n_thick; ++i)
+            roots += want[i] == static_cast<int32_t>(i);
         REQUIRE(count == roots);
         REQUIRE(count > 1);
         REQUIRE(count < ws.n_thick);

@@ -30,7 +30,8 @@ Cloud make_cloud(uint64_t seed, std::size_t n, double offset) {
         c.p.push_back(Eigen::Vector3d::Constant(offset) + 8.0 * x);
         c.h.push_back(0.1 * std::pow(10.0, u(rng)));
     }
-    for (double h : c.h) c.h_avg += h;
+    for (double h : c.h)
+        c.h_avg += h;
     c.h_avg /= static_cast<double>(n);
     return c;
 }
@@ -117,11 +118,13 @@ TEST_CASE("grid over a prefix, and renumbering equals a rebuild", "[preprocess][
     const HashGrid g(c.p, c.h_avg);
     // A permutation: new index of old point j.
     std::vector<uint32_t> to_new(c.p.size());
-    for (std::size_t j = 0; j < to_new.size(); ++j) to_new[j] = static_cast<uint32_t>(j);
+    for (std::size_t j = 0; j < to_new.size(); ++j)
+        to_new[j] = static_cast<uint32_t>(j);
     std::mt19937_64 rng(seed);
     std::shuffle(to_new.begin(), to_new.end(), rng);
     std::vector<Eigen::Vector3d> q(c.p.size());
-    for (std::size_t j = 0; j < q.size(); ++j) q[to_new[j]] = c.p[j];
+    for (std::size_t j = 0; j < q.size(); ++j)
+        q[to_new[j]] = c.p[j];
     for (std::size_t keep : {q.size(), q.size() / 3, std::size_t(0)}) {
         INFO("keep " << keep);
         const HashGrid fresh(q, c.h_avg, keep);
@@ -140,7 +143,8 @@ TEST_CASE("grid on an exact lattice: ties at the radius are inclusive", "[prepro
     std::vector<Eigen::Vector3d> p;
     for (int k = 0; k < 10; ++k)
         for (int j = 0; j < 10; ++j)
-            for (int i = 0; i < 10; ++i) p.emplace_back(0.5 * i, 0.5 * j, 0.5 * k);
+            for (int i = 0; i < 10; ++i)
+                p.emplace_back(0.5 * i, 0.5 * j, 0.5 * k);
     const HashGrid g(p, 1.0);
     for (std::size_t i = 0; i < p.size(); i += 13)
         for (double r : {0.5, 1.0, 1.25, 1.5}) {
@@ -166,9 +170,8 @@ TEST_CASE("grid: centre-first visiting finds the same points, and stops when ask
         std::sort(got.begin(), got.end());
         REQUIRE(got == g.within(c.p[i], r));
         std::size_t seen = 0;
-        const bool stopped = g.visit_centre_first(c.p[i], r, [&](uint32_t, double, const Eigen::Vector3d&) {
-            return ++seen == 3;
-        });
+        const bool stopped = g.visit_centre_first(
+            c.p[i], r, [&](uint32_t, double, const Eigen::Vector3d&) { return ++seen == 3; });
         REQUIRE(stopped == (got.size() >= 3));
         REQUIRE(seen == std::min<std::size_t>(3, got.size()));
     }

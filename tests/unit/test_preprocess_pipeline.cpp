@@ -42,7 +42,8 @@ void require_error(const ParticleFrame& f, Stage stage, const std::vector<std::s
     } catch (const Error& e) {
         INFO(e.what());
         REQUIRE(e.stage() == stage);
-        for (const auto& n : needles) REQUIRE(std::string(e.what()).find(n) != std::string::npos);
+        for (const auto& n : needles)
+            REQUIRE(std::string(e.what()).find(n) != std::string::npos);
     }
 }
 
@@ -57,7 +58,8 @@ TEST_CASE("pipeline: stages, counts and a plausible model", "[preprocess][pipeli
     const SurfaceModel m = preprocess(d.frame(), config);
     const auto& st = m.stats;
     std::vector<std::string> names;
-    for (const auto& s : st.stage_s) names.push_back(s.name);
+    for (const auto& s : st.stage_s)
+        names.push_back(s.name);
     REQUIRE(names == std::vector<std::string>{"grid", "boundary", "regroup", "components",
                                               "smoothing", "scaling", "kernels", "density"});
     REQUIRE(st.particles == d.count());
@@ -82,7 +84,8 @@ TEST_CASE("pipeline: stages, counts and a plausible model", "[preprocess][pipeli
                                    d.position[3 * m.source_index[k] + 2]);
         REQUIRE((m.origin + m.centre[k].cast<double>() - orig).norm() <= 1.25);
     }
-    for (float r : m.inner_radius) REQUIRE(r == 0.5f);
+    for (float r : m.inner_radius)
+        REQUIRE(r == 0.5f);
 
     SurfaceModel m2 = m;
     attach_attribute(m2, d.frame(), "");
@@ -167,12 +170,15 @@ TEST_CASE("pipeline: ghosts are neighbours but not in the model", "[preprocess][
     const std::size_t n = d.count();
     // Owned: x below the split; ghosts: the rest within 2 h of the split, stored after.
     double split = 0.0;
-    for (std::size_t i = 0; i < n; ++i) split += d.position[3 * i] / static_cast<double>(n);
+    for (std::size_t i = 0; i < n; ++i)
+        split += d.position[3 * i] / static_cast<double>(n);
     std::vector<std::size_t> owned, ghosts;
     for (std::size_t i = 0; i < n; ++i) {
         const double xx = d.position[3 * i];
-        if (xx < split) owned.push_back(i);
-        else if (xx < split + 2.0) ghosts.push_back(i);
+        if (xx < split)
+            owned.push_back(i);
+        else if (xx < split + 2.0)
+            ghosts.push_back(i);
     }
     ParticleData p;
     for (auto list : {&owned, &ghosts})
@@ -190,12 +196,14 @@ TEST_CASE("pipeline: ghosts are neighbours but not in the model", "[preprocess][
     const SurfaceModel m = preprocess(f);
     REQUIRE(m.stats.particles == owned.size());
     REQUIRE(m.thick_count() + m.inner_count() == owned.size());
-    for (uint32_t s : m.source_index) REQUIRE(s < owned.size());
+    for (uint32_t s : m.source_index)
+        REQUIRE(s < owned.size());
     // The ghost layer (2 h) covers every boundary particle within r_b of an owned one and
     // their neighbourhoods within h: the thick set is that of the whole frame.
     const SurfaceModel whole = preprocess(d.frame());
     std::vector<uint32_t> pos_of(n, UINT32_MAX), want;
-    for (std::size_t o = 0; o < owned.size(); ++o) pos_of[owned[o]] = static_cast<uint32_t>(o);
+    for (std::size_t o = 0; o < owned.size(); ++o)
+        pos_of[owned[o]] = static_cast<uint32_t>(o);
     for (uint32_t s : whole.source_index)
         if (pos_of[s] != UINT32_MAX) want.push_back(pos_of[s]);
     std::sort(want.begin(), want.end());
@@ -209,7 +217,8 @@ TEST_CASE("pipeline: ghosts are neighbours but not in the model", "[preprocess][
     REQUIRE(m0.thick_count() + m0.inner_count() == owned.size());
     // ... and the kernels at the cut: with ghosts they match the whole frame's, alone not.
     std::vector<int64_t> k_whole(n, -1);
-    for (std::size_t k = 0; k < whole.thick_count(); ++k) k_whole[whole.source_index[k]] = k;
+    for (std::size_t k = 0; k < whole.thick_count(); ++k)
+        k_whole[whole.source_index[k]] = k;
     auto err_at_cut = [&](const SurfaceModel& mm) {
         double e = 0.0;
         for (std::size_t k = 0; k < mm.thick_count(); ++k) {
@@ -268,7 +277,8 @@ TEST_CASE("pipeline: empty frame and single particle", "[preprocess][pipeline]")
     REQUIRE(m.stats.components == 1);
     REQUIRE(m.G[0].allFinite());
     REQUIRE(m.G[0].determinant() > 0.0f);
-    REQUIRE((m.origin + m.centre[0].cast<double>() - Eigen::Vector3d(1e6, -2e6, 3.5)).norm() < 1e-9);
+    REQUIRE((m.origin + m.centre[0].cast<double>() - Eigen::Vector3d(1e6, -2e6, 3.5)).norm() <
+            1e-9);
 }
 
 TEST_CASE("pipeline: renumbering the particles permutes the model", "[preprocess][pipeline]") {
@@ -282,7 +292,8 @@ TEST_CASE("pipeline: renumbering the particles permutes the model", "[preprocess
     const ParticleData d = generate_dam_break(15000, seed, opt);
     const std::size_t n = d.count();
     std::vector<uint32_t> perm(n); // new index -> old index
-    for (std::size_t i = 0; i < n; ++i) perm[i] = static_cast<uint32_t>(i);
+    for (std::size_t i = 0; i < n; ++i)
+        perm[i] = static_cast<uint32_t>(i);
     std::mt19937_64 rng(seed);
     std::shuffle(perm.begin(), perm.end(), rng);
     ParticleData s = d;
@@ -301,7 +312,8 @@ TEST_CASE("pipeline: renumbering the particles permutes the model", "[preprocess
     REQUIRE(a.thick_count() == b.thick_count());
     REQUIRE(a.stats.components == b.stats.components);
     std::vector<int64_t> ka(n, -1);
-    for (std::size_t k = 0; k < a.thick_count(); ++k) ka[a.source_index[k]] = static_cast<int64_t>(k);
+    for (std::size_t k = 0; k < a.thick_count(); ++k)
+        ka[a.source_index[k]] = static_cast<int64_t>(k);
     for (std::size_t k = 0; k < b.thick_count(); ++k) {
         const int64_t k0 = ka[perm[b.source_index[k]]];
         REQUIRE(k0 >= 0);

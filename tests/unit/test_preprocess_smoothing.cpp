@@ -85,7 +85,8 @@ TEST_CASE("smoothing moves a surface particle towards its neighbours", "[preproc
     // A flat 7x7 layer with one particle lifted: the pass pulls it most of the way back.
     Workspace ws;
     for (int j = 0; j < 7; ++j)
-        for (int i = 0; i < 7; ++i) ws.x.emplace_back(0.4 * i, 0.4 * j, 0.0);
+        for (int i = 0; i < 7; ++i)
+            ws.x.emplace_back(0.4 * i, 0.4 * j, 0.0);
     ws.x[24].z() = 0.2;
     const std::size_t n = ws.x.size();
     ws.h.assign(n, 1.0);
@@ -109,7 +110,8 @@ TEST_CASE("smoothing cache is identical for 1 and 2 threads", "[preprocess][smoo
     INFO("seed " << seed);
     Workspace a = make_ws(seed, 30000, 20000, 0.0);
     a.x.resize(30000);
-    for (auto& p : a.x) p *= 6.0;
+    for (auto& p : a.x)
+        p *= 6.0;
     Workspace b = a;
     const HashGrid g(a.x, a.h_avg);
     const int saved = omp_get_max_threads();
