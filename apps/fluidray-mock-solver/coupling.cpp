@@ -83,6 +83,20 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
                              "(running without visualisation)\n",
                      impl_->rank, fluidray_status_string(s), fluidray_get_last_error(nullptr));
         impl_->ctx = nullptr;
+        return;
+    }
+    if (o.tank_geometry) {
+        // The tank's floor (y = 0), back wall (z = 0) and left wall (x = 0): they catch the
+        // fluid's shadows and AO and never hide it from the fixed camera in front (+z).
+        const float X = static_cast<float>(o.box[0]), Y = static_cast<float>(o.box[1]),
+                    Z = static_cast<float>(o.box[2]);
+        const float v[7][3] = {{0, 0, 0}, {X, 0, 0}, {X, 0, Z}, {0, 0, Z}, {X, Y, 0}, {0, Y, 0}, {0, Y, Z}};
+        const int32_t tri[6][3] = {{0, 2, 1}, {0, 3, 2}, {0, 1, 4}, {0, 4, 5}, {0, 5, 6}, {0, 6, 3}};
+        const fluidray_array vertices = view(v, FLUIDRAY_TYPE_FLOAT32, 3, 0);
+        const fluidray_array indices = view(tri, FLUIDRAY_TYPE_INT32, 3, 0);
+        const float grey[3] = {0.75f, 0.75f, 0.72f};
+        const fluidray_status t = fluidray_add_triangles(impl_->ctx, &vertices, 7, &indices, 6, grey);
+        if (t != FLUIDRAY_SUCCESS) report(impl_->rank, "fluidray_add_triangles", t, impl_->ctx, 0);
     }
 }
 

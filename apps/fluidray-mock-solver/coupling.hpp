@@ -19,6 +19,7 @@ struct CouplingOptions {
     std::string colormap = "viridis"; // viridis | coolwarm | greyscale
     bool neighbours = true;     // pass the solver's neighbour lists (false: fluidray searches)
     bool camera_tank = true;    // fixed camera on the tank (false: fluidray frames the fluid)
+    bool tank_geometry = true;  // floor, back and left wall as static triangles (shadows, AO)
     double box[3] = {1, 1, 1};  // tank extent, m (for the fixed camera)
 };
 

@@ -91,7 +91,7 @@ int run(int argc, char** argv, MPI_Comm comm) {
     CouplingOptions vis;
     Options opt;
     std::string camera = "tank";
-    bool no_neighbours = false, no_refine = false;
+    bool no_neighbours = false, no_refine = false, no_tank = false;
     int threads = 0;
     CLI::App app{"fluidray-mock-solver: MPI weakly compressible SPH dam break rendered in situ by fluidray"};
     app.add_option("--particles", opt.particles, "approximate number of fluid particles")
@@ -118,6 +118,7 @@ int run(int argc, char** argv, MPI_Comm comm) {
     app.add_option("--alpha", sph.alpha, "artificial viscosity coefficient")->check(CLI::Range(0.0, 10.0));
     app.add_option("--delta", sph.delta, "delta-SPH density diffusion coefficient")->check(CLI::Range(0.0, 10.0));
     app.add_option("--cfl", sph.cfl, "time step in units of h_min / c0")->check(CLI::Range(0.01, 1.0));
+    app.add_flag("--no-tank", no_tank, "no tank triangles (floor, back and left wall) in the scene");
     app.add_flag("--no-refine", no_refine, "no refined region (one spacing, one h)");
     app.add_option("--rebalance", opt.rebalance, "re-balance the slabs every M steps")->check(CLI::Range(1, 100000000));
     app.add_option("--skin", opt.skin, "neighbour-list skin in units of h (0: rebuild every step)")
@@ -136,6 +137,7 @@ int run(int argc, char** argv, MPI_Comm comm) {
     sph.refine = !no_refine;
     vis.neighbours = !no_neighbours;
     vis.camera_tank = camera == "tank";
+    vis.tank_geometry = !no_tank;
     vis.threads = threads;
 #ifdef _OPENMP
     if (threads > 0) omp_set_num_threads(threads);
