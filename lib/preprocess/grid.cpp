@@ -40,10 +40,9 @@ bool zyx_less(const CellKey& a, const CellKey& b) {
     return a.x < b.x;
 }
 
-// Order inside a cell: ascending (x, y, z), ties (coincident points) by index. Sorting by x
-// first lets a query trim a row to its chord; breaking ties by position makes the visiting
-// order depend on positions only, so neighbour sums do not depend on how the particles are
-// numbered (regrouping, rank decomposition).
+// Order inside a cell: ascending (x, y, z), ties (coincident points) by index. The visiting
+// order then depends on positions only, so neighbour sums do not depend on how the particles
+// are numbered (regrouping, rank decomposition).
 void sort_cell(uint32_t* b, uint32_t* e, const std::vector<Eigen::Vector3d>& p) {
     std::sort(b, e, [&](uint32_t i, uint32_t j) {
         const Eigen::Vector3d &a = p[i], &c = p[j];

@@ -169,29 +169,19 @@ bool HashGrid::row(int64_t cy, int64_t cz, int64_t x0, int64_t x1, const Eigen::
     int64_t a1 = static_cast<int64_t>(std::floor((q.x() + rx) * inv_cell_));
     a0 = std::max(a0, x0);
     a1 = std::min(a1, x1);
-    // Cells of one row are contiguous in CSR order and sorted by x inside: one scan over the
-    // chord, trimmed by binary search in the first and last cell.
-    uint32_t rb = 0, re = 0, fb = 0, fe = 0;
+    // Cells of one row are contiguous in CSR order: one scan over them. (Trimming the end
+    // cells to the chord by binary search measured slower than letting the float
+    // prefilter reject those points.)
+    uint32_t rb = 0, re = 0;
     bool any = false;
     for (int64_t cx = a0; cx <= a1; ++cx) {
         uint32_t b, e;
         if (!cell_range(cx, cy, cz, b, e)) continue;
-        if (!any) rb = b, fe = e;
-        fb = b;
+        if (!any) rb = b;
         re = e;
         any = true;
     }
     if (!any) return false;
-    const double xl = q.x() - rx, xh = q.x() + rx;
-    const Eigen::Vector3d* P = sorted_.data();
-    rb = static_cast<uint32_t>(
-        std::lower_bound(P + rb, P + fe, xl,
-                         [](const Eigen::Vector3d& p, double v) { return p.x() < v; }) -
-        P);
-    re = static_cast<uint32_t>(
-        std::upper_bound(P + std::max(fb, rb), P + re, xh,
-                         [](double v, const Eigen::Vector3d& p) { return v < p.x(); }) -
-        P);
     return rb < re && scan(rb, re, q, r2, f);
 }
 
