@@ -40,14 +40,12 @@ inline fluidray::SurfaceModel dam_break_model(std::size_t particles, double* pre
     return m;
 }
 
-template <typename T>
-void write_vec(std::ofstream& f, const std::vector<T>& v) {
+template <typename T> void write_vec(std::ofstream& f, const std::vector<T>& v) {
     const uint64_t n = v.size();
     f.write(reinterpret_cast<const char*>(&n), sizeof n);
     f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(n * sizeof(T)));
 }
-template <typename T>
-bool read_vec(std::ifstream& f, std::vector<T>& v) {
+template <typename T> bool read_vec(std::ifstream& f, std::vector<T>& v) {
     uint64_t n = 0;
     if (!f.read(reinterpret_cast<char*>(&n), sizeof n) || n > (1ull << 32)) return false;
     v.resize(n);
@@ -56,8 +54,10 @@ bool read_vec(std::ifstream& f, std::vector<T>& v) {
 
 // dam_break_model, cached as a raw dump under /tmp so that repeated benchmark runs skip the
 // generator and preprocess(); preprocess_s is the time of the run that made the cache.
-inline fluidray::SurfaceModel cached_dam_break_model(std::size_t particles, double* preprocess_s = nullptr) {
-    const std::string path = "/tmp/fluidray_bench_dambreak_v2_" + std::to_string(particles) + ".bin";
+inline fluidray::SurfaceModel cached_dam_break_model(std::size_t particles,
+                                                     double* preprocess_s = nullptr) {
+    const std::string path =
+        "/tmp/fluidray_bench_dambreak_v2_" + std::to_string(particles) + ".bin";
     fluidray::SurfaceModel m;
     {
         std::ifstream f(path, std::ios::binary);
@@ -67,7 +67,8 @@ inline fluidray::SurfaceModel cached_dam_break_model(std::size_t particles, doub
             f.read(reinterpret_cast<char*>(&m.h_avg), sizeof(float)) &&
             f.read(reinterpret_cast<char*>(&m.iso), sizeof(float)) && read_vec(f, m.centre) &&
             read_vec(f, m.G) && read_vec(f, m.bounds) && read_vec(f, m.coeff) &&
-            read_vec(f, m.attribute) && read_vec(f, m.inner_centre) && read_vec(f, m.inner_radius) &&
+            read_vec(f, m.attribute) && read_vec(f, m.inner_centre) &&
+            read_vec(f, m.inner_radius) &&
             f.read(reinterpret_cast<char*>(&m.stats.particles), sizeof(m.stats.particles))) {
             m.attribute_name = "speed";
             if (preprocess_s) *preprocess_s = pre;
@@ -114,7 +115,8 @@ inline void emit(const nlohmann::json& j, const std::string& out) {
 }
 
 inline nlohmann::json machine() {
-    return {{"threads", omp_get_max_threads()}, {"cores", 2},
+    return {{"threads", omp_get_max_threads()},
+            {"cores", 2},
             {"cpu", "Intel Xeon (2 cores, ~2.6 GHz), shared"}};
 }
 

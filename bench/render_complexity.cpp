@@ -38,14 +38,20 @@ int main(int argc, char** argv) {
                 best_wall = std::min(best_wall, st.render_s);
             }
             modes[mode == fluidray::RenderMode::Opaque ? "opaque" : "transparent"] = {
-                {"render_s", best_wall}, {"render_cpu_s", best_cpu},
-                {"est_idle_2core_s", best_cpu / 2}, {"kernels_per_ray", st.kernels_per_ray_mean},
-                {"samples_per_ray", st.samples_per_ray_mean}, {"full_pass_rays", st.full_pass_rays}};
+                {"render_s", best_wall},
+                {"render_cpu_s", best_cpu},
+                {"est_idle_2core_s", best_cpu / 2},
+                {"kernels_per_ray", st.kernels_per_ray_mean},
+                {"samples_per_ray", st.samples_per_ray_mean},
+                {"full_pass_rays", st.full_pass_rays}};
             std::cerr << n << " " << int(mode) << " cpu " << best_cpu << "\n";
         }
-        points.push_back({{"particles", m.stats.particles}, {"thick_particles", m.thick_count()},
-                          {"inner_particles", m.inner_count()}, {"preprocess_s", pre},
-                          {"scene_build_s", build}, {"modes", modes}});
+        points.push_back({{"particles", m.stats.particles},
+                          {"thick_particles", m.thick_count()},
+                          {"inner_particles", m.inner_count()},
+                          {"preprocess_s", pre},
+                          {"scene_build_s", build},
+                          {"modes", modes}});
     }
     nlohmann::json j;
     j["benchmark"] = "render_complexity";

@@ -14,7 +14,8 @@ int main(int argc, char** argv) {
     app.add_option("--width", width);
     app.add_option("--height", height);
     app.add_option("--repeat", repeat, "timed renders per point (the fastest is kept)");
-    app.add_option("--zoom", zoom, "eye distance relative to the auto camera (0.5: fluid fills the frame)");
+    app.add_option("--zoom", zoom,
+                   "eye distance relative to the auto camera (0.5: fluid fills the frame)");
     app.add_option("--out", out, "JSON output file ('' = none)");
     CLI11_PARSE(app, argc, argv);
 
@@ -52,9 +53,14 @@ int main(int argc, char** argv) {
                     best_wall = std::min(best_wall, st.render_s);
                 }
                 const fluidray::DepthError e = fluidray::compare_depth(img, ref, m.h_avg);
-                points.push_back({{"step", step}, {"bisection", bis}, {"offset_culling", bool(culling)},
-                                  {"render_s", best_wall}, {"render_cpu_s", best_cpu},
-                                  {"median", e.median}, {"p99", e.p99}, {"max", e.max},
+                points.push_back({{"step", step},
+                                  {"bisection", bis},
+                                  {"offset_culling", bool(culling)},
+                                  {"render_s", best_wall},
+                                  {"render_cpu_s", best_cpu},
+                                  {"median", e.median},
+                                  {"p99", e.p99},
+                                  {"max", e.max},
                                   {"mismatch_fraction", e.mismatch_fraction},
                                   {"kernels_per_ray", st.kernels_per_ray_mean},
                                   {"samples_per_ray", st.samples_per_ray_mean}});
@@ -71,9 +77,10 @@ int main(int argc, char** argv) {
     j["height"] = height;
     j["camera"] = "auto camera, eye at " + std::to_string(zoom) + " of its distance";
     j["machine"] = bench::machine();
-    j["note"] = "time = fastest of `repeat` renders; render_cpu_s is process CPU time (all threads), "
-                "more stable than wall time on this shared machine; errors in units of h_avg over "
-                "pixels both hit, against the reference (all kernels, step 0.005, 40 bisections, double)";
+    j["note"] =
+        "time = fastest of `repeat` renders; render_cpu_s is process CPU time (all threads), "
+        "more stable than wall time on this shared machine; errors in units of h_avg over "
+        "pixels both hit, against the reference (all kernels, step 0.005, 40 bisections, double)";
     j["reference_cpu_s"] = ref_cpu;
     j["reference_s"] = rs.render_s;
     j["points"] = points;

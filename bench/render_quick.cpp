@@ -1,7 +1,7 @@
 // render_quick.cpp — one render of the dam break for profiling (not part of the bench suite's
 // figures): --particles, --mode, --width, --height, --repeat, --no-culling, --out-png.
-#include "render_common.hpp"
 #include "fluidray/io.hpp"
+#include "render_common.hpp"
 #include <CLI/CLI.hpp>
 
 int main(int argc, char** argv) {
@@ -35,8 +35,10 @@ int main(int argc, char** argv) {
     cfg.reference = reference;
     if (no_culling) cfg.offset_culling = 0;
     fluidray::Camera cam = bench::auto_camera(m, double(width) / height);
-    if (zoom < 0) cam.target = cam.eye + (cam.eye - cam.target);
-    else cam.eye = cam.target + zoom * (cam.eye - cam.target);
+    if (zoom < 0)
+        cam.target = cam.eye + (cam.eye - cam.target);
+    else
+        cam.eye = cam.target + zoom * (cam.eye - cam.target);
     nlohmann::json runs = nlohmann::json::array();
     fluidray::Image img;
     fluidray::RenderStats st;
@@ -47,12 +49,17 @@ int main(int argc, char** argv) {
         cpu.push_back(bench::process_cpu_s() - c0);
         runs.push_back(st.render_s);
     }
-    nlohmann::json j = {{"thick", m.thick_count()}, {"inner", m.inner_count()},
-                        {"generate_preprocess_s", gen}, {"preprocess_s", pre},
-                        {"scene_build_s", build}, {"render_s", runs}, {"render_cpu_s", cpu},
+    nlohmann::json j = {{"thick", m.thick_count()},
+                        {"inner", m.inner_count()},
+                        {"generate_preprocess_s", gen},
+                        {"preprocess_s", pre},
+                        {"scene_build_s", build},
+                        {"render_s", runs},
+                        {"render_cpu_s", cpu},
                         {"kernels_per_ray", st.kernels_per_ray_mean},
                         {"samples_per_ray", st.samples_per_ray_mean},
-                        {"full_pass_rays", st.full_pass_rays}, {"rays", st.rays},
+                        {"full_pass_rays", st.full_pass_rays},
+                        {"rays", st.rays},
                         {"secondary_rays", st.secondary_rays}};
     bench::emit(j, "");
     if (!png.empty()) fluidray::write_image(png, img);

@@ -1,9 +1,9 @@
 // render_scale.cpp — the 586 000-particle dam break at 960x540 and 3840x2160 in every mode,
 // beside the paper's desktop figures; kernels per ray with and without offset culling and the
 // Figure-4-style heat map of kernels gathered per primary ray.
-#include "render_common.hpp"
 #include "fluidray/io.hpp"
 #include "render/colormap.hpp"
+#include "render_common.hpp"
 #include <CLI/CLI.hpp>
 #include <algorithm>
 
@@ -44,7 +44,8 @@ Timing timed(const fluidray::Scene& scene, const fluidray::Camera& cam,
     int rows = 0;
     for (int s = 0; s < strips; ++s) {
         const int y0 = int((s + 0.5) * cfg.height / strips) - band / 2;
-        const fluidray::PixelRegion r{0, std::max(0, y0), cfg.width, std::min(cfg.height, y0 + band)};
+        const fluidray::PixelRegion r{0, std::max(0, y0), cfg.width,
+                                      std::min(cfg.height, y0 + band)};
         fluidray::RenderStats st;
         const double c0 = bench::process_cpu_s();
         fluidray::render(scene, cam, cfg, &st, &r);
@@ -64,10 +65,14 @@ Timing timed(const fluidray::Scene& scene, const fluidray::Camera& cam,
 
 const char* mode_name(fluidray::RenderMode m) {
     switch (m) {
-    case fluidray::RenderMode::Opaque: return "opaque";
-    case fluidray::RenderMode::Shadows: return "shadows";
-    case fluidray::RenderMode::AO: return "ao_shadows";
-    case fluidray::RenderMode::Transparent: return "transparent";
+    case fluidray::RenderMode::Opaque:
+        return "opaque";
+    case fluidray::RenderMode::Shadows:
+        return "shadows";
+    case fluidray::RenderMode::AO:
+        return "ao_shadows";
+    case fluidray::RenderMode::Transparent:
+        return "transparent";
     }
     return "?";
 }
@@ -83,9 +88,11 @@ fluidray::Image heat_map(const fluidray::Image& a, const fluidray::Image& b) {
             const fluidray::Image& src = x < a.width ? a : b;
             const int sx = x < a.width ? x : x - a.width;
             const float k = src.kernel_count[std::size_t(y) * src.width + sx];
-            const Eigen::Vector3f c = fluidray::detail::colormap(fluidray::Colormap::Coolwarm, k, 0.0f, 200.0f);
+            const Eigen::Vector3f c =
+                fluidray::detail::colormap(fluidray::Colormap::Coolwarm, k, 0.0f, 200.0f);
             const std::size_t i = 4 * (std::size_t(y) * out.width + x);
-            for (int ch = 0; ch < 3; ++ch) out.rgba[i + ch] = uint8_t(std::lround(255 * c[ch]));
+            for (int ch = 0; ch < 3; ++ch)
+                out.rgba[i + ch] = uint8_t(std::lround(255 * c[ch]));
             out.rgba[i + 3] = 255;
         }
     return out;
@@ -100,7 +107,8 @@ int main(int argc, char** argv) {
     bool full = false;
     std::string out = bench::results_path("render_scale.json");
     app.add_option("--particles", particles, "approximate particle count");
-    app.add_option("--fraction-4k", fraction_4k, "share of 4K rows rendered for the slow modes (AO, transparent, shadows)");
+    app.add_option("--fraction-4k", fraction_4k,
+                   "share of 4K rows rendered for the slow modes (AO, transparent, shadows)");
     app.add_flag("--full", full, "render every 4K image in full");
     app.add_option("--out", out, "JSON output file ('' = none)");
     CLI11_PARSE(app, argc, argv);
@@ -119,35 +127,43 @@ int main(int argc, char** argv) {
     nlohmann::json runs = nlohmann::json::array();
     // Two views: the auto camera (what `--camera auto` gives; the long tank covers ~8 % of
     // the pixels) and a close one (eye at 0.4 of that distance; the fluid fills ~45 %).
-    for (auto view : {std::pair<const char*, double>{"auto", 1.0}, std::pair<const char*, double>{"close", 0.4}})
-    for (auto res : {std::pair<int, int>{960, 540}, std::pair<int, int>{3840, 2160}}) {
-        fluidray::Camera cam = bench::auto_camera(m, double(res.first) / res.second);
-        cam.eye = cam.target + view.second * (cam.eye - cam.target);
-        for (auto mode : {fluidray::RenderMode::Opaque, fluidray::RenderMode::Shadows,
-                          fluidray::RenderMode::AO, fluidray::RenderMode::Transparent}) {
-            fluidray::RenderConfig cfg;
-            cfg.width = res.first;
-            cfg.height = res.second;
-            cfg.mode = mode;
-            const bool big = res.first > 1000;
-            double fraction = 1.0;
-            if (big && !full && mode != fluidray::RenderMode::Opaque) fraction = fraction_4k;
-            if (!big && mode == fluidray::RenderMode::Opaque) timed(scene, cam, cfg, 1.0); // warm-up
-            const Timing t = timed(scene, cam, cfg, fraction);
-            const std::string key = std::to_string(res.first) + "x" + std::to_string(res.second);
-            nlohmann::json r = {{"view", view.first}, {"mode", mode_name(mode)}, {"resolution", key},
-                                {"render_s", t.wall}, {"render_cpu_s", t.cpu},
-                                {"est_idle_2core_s", t.cpu / 2.0},
-                                {"rendered_fraction", t.fraction},
-                                {"extrapolated", t.fraction < 1.0},
-                                {"kernels_per_ray", t.st.kernels_per_ray_mean},
-                                {"secondary_rays_rendered", t.st.secondary_rays}};
-            if (paper.contains(mode_name(mode))) r["paper_desktop_s"] = paper[mode_name(mode)][key];
-            std::cerr << view.first << " " << mode_name(mode) << " " << key << " wall " << t.wall << " cpu " << t.cpu
-                      << (t.fraction < 1 ? " (extrapolated)" : "") << "\n";
-            runs.push_back(r);
+    for (auto view : {std::pair<const char*, double>{"auto", 1.0},
+                      std::pair<const char*, double>{"close", 0.4}})
+        for (auto res : {std::pair<int, int>{960, 540}, std::pair<int, int>{3840, 2160}}) {
+            fluidray::Camera cam = bench::auto_camera(m, double(res.first) / res.second);
+            cam.eye = cam.target + view.second * (cam.eye - cam.target);
+            for (auto mode : {fluidray::RenderMode::Opaque, fluidray::RenderMode::Shadows,
+                              fluidray::RenderMode::AO, fluidray::RenderMode::Transparent}) {
+                fluidray::RenderConfig cfg;
+                cfg.width = res.first;
+                cfg.height = res.second;
+                cfg.mode = mode;
+                const bool big = res.first > 1000;
+                double fraction = 1.0;
+                if (big && !full && mode != fluidray::RenderMode::Opaque) fraction = fraction_4k;
+                if (!big && mode == fluidray::RenderMode::Opaque)
+                    timed(scene, cam, cfg, 1.0); // warm-up
+                const Timing t = timed(scene, cam, cfg, fraction);
+                const std::string key =
+                    std::to_string(res.first) + "x" + std::to_string(res.second);
+                nlohmann::json r = {{"view", view.first},
+                                    {"mode", mode_name(mode)},
+                                    {"resolution", key},
+                                    {"render_s", t.wall},
+                                    {"render_cpu_s", t.cpu},
+                                    {"est_idle_2core_s", t.cpu / 2.0},
+                                    {"rendered_fraction", t.fraction},
+                                    {"extrapolated", t.fraction < 1.0},
+                                    {"kernels_per_ray", t.st.kernels_per_ray_mean},
+                                    {"secondary_rays_rendered", t.st.secondary_rays}};
+                if (paper.contains(mode_name(mode)))
+                    r["paper_desktop_s"] = paper[mode_name(mode)][key];
+                std::cerr << view.first << " " << mode_name(mode) << " " << key << " wall "
+                          << t.wall << " cpu " << t.cpu << (t.fraction < 1 ? " (extrapolated)" : "")
+                          << "\n";
+                runs.push_back(r);
+            }
         }
-    }
 
     // Kernels per ray with and without offset culling, and the heat map (paper Fig. 4).
     const fluidray::Camera cam = bench::auto_camera(m, 960.0 / 540.0);
@@ -184,14 +200,17 @@ int main(int argc, char** argv) {
     j["note"] = "render_s: wall time on the shared machine; render_cpu_s: process CPU time; "
                 "est_idle_2core_s = cpu/2, the expected wall time on two idle cores. Modes marked "
                 "extrapolated were rendered on 16 evenly spaced row bands covering "
-                "rendered_fraction of the image and scaled up. paper_desktop_s: i7-6700K, 4 cores at 4 GHz.";
+                "rendered_fraction of the image and scaled up. paper_desktop_s: i7-6700K, 4 cores "
+                "at 4 GHz.";
     j["runs"] = runs;
     j["kernels_per_ray"] = {{"culling_all_rays", on.st.kernels_per_ray_mean},
                             {"no_culling_all_rays", off.st.kernels_per_ray_mean},
                             {"culling_rays_with_kernels", hit_mean(with)},
                             {"no_culling_rays_with_kernels", hit_mean(without)},
-                            {"culling_cpu_s", on.cpu}, {"no_culling_cpu_s", off.cpu},
-                            {"heat_map", "bench/results/render_kernels_heatmap.png (left: offset culling, right: naive all-hit; blue 0 .. red 200)"}};
+                            {"culling_cpu_s", on.cpu},
+                            {"no_culling_cpu_s", off.cpu},
+                            {"heat_map", "bench/results/render_kernels_heatmap.png (left: offset "
+                                         "culling, right: naive all-hit; blue 0 .. red 200)"}};
     bench::emit(j, out);
     return 0;
 }

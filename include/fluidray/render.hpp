@@ -52,24 +52,24 @@ struct RenderConfig {
     float range_min = 0.0f, range_max = 1.0f; // value range of the transfer function
     bool auto_range = true;                   // range from the attribute's min/max
     // Intersection.
-    double step = 0.1;             // uniform sampling step, units of h_avg
-    int bisection_iterations = 8;  // value-weighted bisection steps
-    double offset_culling = 0.5;   // offset culling distance, units of h_avg; <= 0 off
-    bool interval_skipping = true; // skip merged inner-sphere intervals
+    double step = 0.1;               // uniform sampling step, units of h_avg
+    int bisection_iterations = 8;    // value-weighted bisection steps
+    double offset_culling = 0.5;     // offset culling distance, units of h_avg; <= 0 off
+    bool interval_skipping = true;   // skip merged inner-sphere intervals
     bool occlusion_fast_path = true; // secondary rays: spheres first, no bisection
     bool reference = false; // all kernels, no culling/skipping, step 0.005, 40 bisections, double
     // Shading.
     int ao_samples = 16;
-    double ao_distance = 8.0;                  // AO ray length, units of h_avg
+    double ao_distance = 8.0;                       // AO ray length, units of h_avg
     Eigen::Vector3f light_dir{-0.4f, -1.0f, -0.3f}; // direction the light travels
     Eigen::Vector3f surface_colour{0.35f, 0.55f, 0.85f};
     Eigen::Vector3f background{1.0f, 1.0f, 1.0f};
-    double absorption = 0.5;   // transparent: Beer–Lambert coefficient, per h_avg
+    double absorption = 0.5; // transparent: Beer–Lambert coefficient, per h_avg
     int max_transparent_bounces = 8;
-    uint64_t seed = 7;         // AO sample sequence
-    int threads = 0;           // 0 = default
-    int tile_size = 32;        // pixels
-    bool progress = false;     // progress bar on stderr (only when the render takes > 1 s)
+    uint64_t seed = 7;     // AO sample sequence
+    int threads = 0;       // 0 = default
+    int tile_size = 32;    // pixels
+    bool progress = false; // progress bar on stderr (only when the render takes > 1 s)
     // Extra outputs.
     bool normals = false;       // fill Image::normal (world-space unit normals; 0 for misses)
     bool kernel_counts = false; // fill Image::kernel_count (kernels gathered per primary ray)
@@ -78,9 +78,9 @@ struct RenderConfig {
 // An RGBA8 image with optional float depth (ray distance, +inf for misses) and normals.
 struct Image {
     int width = 0, height = 0;
-    std::vector<uint8_t> rgba;  // 4 * width * height, row 0 at the top
-    std::vector<float> depth;   // width * height
-    std::vector<float> normal;  // 3 * width * height (empty unless RenderConfig::normals)
+    std::vector<uint8_t> rgba;          // 4 * width * height, row 0 at the top
+    std::vector<float> depth;           // width * height
+    std::vector<float> normal;          // 3 * width * height (empty unless RenderConfig::normals)
     std::vector<uint16_t> kernel_count; // width * height, kernels gathered per primary ray
                                         // (saturating; empty unless RenderConfig::kernel_counts)
 };
@@ -88,11 +88,11 @@ struct Image {
 // Counters of one render.
 struct RenderStats {
     double render_s = 0.0;
-    uint64_t rays = 0;              // primary rays
-    uint64_t secondary_rays = 0;    // shadow, AO and transparent continuation rays
-    uint64_t kernels_gathered = 0;  // candidate kernels collected over primary rays
-    uint64_t samples = 0;           // field evaluations over primary rays
-    uint64_t full_pass_rays = 0;    // primary rays that needed the second (full) pass
+    uint64_t rays = 0;             // primary rays
+    uint64_t secondary_rays = 0;   // shadow, AO and transparent continuation rays
+    uint64_t kernels_gathered = 0; // candidate kernels collected over primary rays
+    uint64_t samples = 0;          // field evaluations over primary rays
+    uint64_t full_pass_rays = 0;   // primary rays that needed the second (full) pass
     double kernels_per_ray_mean = 0.0;
     double samples_per_ray_mean = 0.0;
 };
@@ -125,8 +125,8 @@ Image render(const Scene& scene, const Camera& camera, const RenderConfig& confi
 
 // Error of one depth image against another (usually the reference).
 struct DepthError {
-    double median = 0.0;          // median |depth_a - depth_b| / h_avg over pixels both hit
-    double p99 = 0.0;             // 99th percentile of the same
+    double median = 0.0; // median |depth_a - depth_b| / h_avg over pixels both hit
+    double p99 = 0.0;    // 99th percentile of the same
     double max = 0.0;
     double mismatch_fraction = 0.0; // fraction of pixels where exactly one image hits
     std::size_t both_hit = 0;

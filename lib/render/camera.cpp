@@ -12,8 +12,8 @@ PinholeRays::PinholeRays(const Camera& camera, int w, int h) : width(w), height(
     if (!camera.eye.allFinite() || !camera.target.allFinite() || !camera.up.allFinite())
         throw Error(Stage::Render, "Camera: eye, target and up must be finite");
     if (!(camera.fov_deg > 0.0 && camera.fov_deg < 180.0))
-        throw Error(Stage::Render, "Camera: fov_deg must be in (0, 180), got " +
-                                       std::to_string(camera.fov_deg));
+        throw Error(Stage::Render,
+                    "Camera: fov_deg must be in (0, 180), got " + std::to_string(camera.fov_deg));
     eye = camera.eye;
     const Eigen::Vector3d f = camera.target - camera.eye;
     if (!(f.norm() > 0.0)) throw Error(Stage::Render, "Camera: eye and target coincide");
@@ -60,8 +60,8 @@ Camera Camera::frame(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, doubl
                                 (k & 4) ? hi.z() : lo.z());
         const Eigen::Vector3d r = p - c.target;
         const double x = r.dot(right), y = r.dot(up), z = r.dot(forward);
-        dist = std::max({dist, std::abs(x) / tan_h - z, std::abs(y) / tan_v - z,
-                         -z + 0.05 * extent});
+        dist =
+            std::max({dist, std::abs(x) / tan_h - z, std::abs(y) / tan_v - z, -z + 0.05 * extent});
     }
     c.eye = c.target + 1.05 * dist * dir;
     return c;

@@ -8,20 +8,24 @@ namespace fluidray {
 namespace detail {
 namespace {
 
-inline RayContext& context_of(RTCIntersectContext* c) { return *reinterpret_cast<RayContext*>(c); }
+inline RayContext& context_of(RTCIntersectContext* c) {
+    return *reinterpret_cast<RayContext*>(c);
+}
 
-template <typename Real>
-inline const Real* ray_org(const RayContext& rc);
-template <>
-inline const float* ray_org<float>(const RayContext& rc) { return rc.orgf; }
-template <>
-inline const double* ray_org<double>(const RayContext& rc) { return rc.org; }
-template <typename Real>
-inline const Real* ray_dir(const RayContext& rc);
-template <>
-inline const float* ray_dir<float>(const RayContext& rc) { return rc.dirf; }
-template <>
-inline const double* ray_dir<double>(const RayContext& rc) { return rc.dir; }
+template <typename Real> inline const Real* ray_org(const RayContext& rc);
+template <> inline const float* ray_org<float>(const RayContext& rc) {
+    return rc.orgf;
+}
+template <> inline const double* ray_org<double>(const RayContext& rc) {
+    return rc.org;
+}
+template <typename Real> inline const Real* ray_dir(const RayContext& rc);
+template <> inline const float* ray_dir<float>(const RayContext& rc) {
+    return rc.dirf;
+}
+template <> inline const double* ray_dir<double>(const RayContext& rc) {
+    return rc.dir;
+}
 
 // Ray–ellipsoid: transform the ray by G into the unit sphere, |a + t b| = 1 with
 // a = G (o - c), b = G d. Returns false when the ray misses.
@@ -105,8 +109,10 @@ void ellipsoid_intersect_cb(const RTCIntersectFunctionNArguments* args) {
     if (!args->valid[0]) return;
     RayContext& rc = context_of(args->context);
     RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit); // N == 1 (rtcIntersect1)
-    if (rc.precise) gather_ellipsoid<double>(rc, *rc.d, args->primID, rh->ray.tnear, rh->ray.tfar);
-    else gather_ellipsoid<float>(rc, *rc.f, args->primID, rh->ray.tnear, rh->ray.tfar);
+    if (rc.precise)
+        gather_ellipsoid<double>(rc, *rc.d, args->primID, rh->ray.tnear, rh->ray.tfar);
+    else
+        gather_ellipsoid<float>(rc, *rc.f, args->primID, rh->ray.tnear, rh->ray.tfar);
 }
 
 void ellipsoid_occluded_cb(const RTCOccludedFunctionNArguments* args) {

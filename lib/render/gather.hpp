@@ -14,8 +14,7 @@ namespace detail {
 // ray the kernel argument is q^2(t) = C + A (t - tm)^2 (tm = closest approach, C = q^2 there):
 // evaluating it near tm avoids the cancellation of the expanded quadratic in float.
 // Capacity only grows: after warm-up no ray allocates.
-template <typename Real>
-struct KernelList {
+template <typename Real> struct KernelList {
     std::vector<Real> tm, A, C, coeff, t_in, t_out;
     std::vector<uint32_t> id;
     uint32_t n = 0;
@@ -49,8 +48,7 @@ struct KernelList {
         id[i] = id_;
     }
     void copy(uint32_t dst, const KernelList& src, uint32_t s) {
-        set(dst, src.tm[s], src.A[s], src.C[s], src.coeff[s], src.t_in[s], src.t_out[s],
-            src.id[s]);
+        set(dst, src.tm[s], src.A[s], src.C[s], src.coeff[s], src.t_in[s], src.t_out[s], src.id[s]);
     }
     void swap_entries(uint32_t i, uint32_t j) {
         std::swap(tm[i], tm[j]);
@@ -64,16 +62,14 @@ struct KernelList {
 };
 
 // An entry event: where kernel `index` of the KernelList starts along the ray.
-template <typename Real>
-struct Event {
+template <typename Real> struct Event {
     Real t;
     uint32_t index;
 };
 
 // Entry events kept sorted by insertion as they arrive (Listing 1, no culling); the exit
 // lives with the kernel (t_out), which is all the active-list update needs.
-template <typename Real>
-struct EventList {
+template <typename Real> struct EventList {
     std::vector<Event<Real>> e;
     uint32_t n = 0;
     EventList() { e.resize(256); }
@@ -85,8 +81,10 @@ struct EventList {
         uint32_t lo = 0, hi = n;
         while (lo < hi) {
             const uint32_t mid = (lo + hi) / 2;
-            if (e[mid].t <= t) lo = mid + 1;
-            else hi = mid;
+            if (e[mid].t <= t)
+                lo = mid + 1;
+            else
+                hi = mid;
         }
         std::memmove(e.data() + lo + 1, e.data() + lo, (n - lo) * sizeof(Event<Real>));
         e[lo] = {t, index};
@@ -95,8 +93,7 @@ struct EventList {
 };
 
 // Merged, sorted, disjoint inner-sphere intervals along a ray (Listing 2).
-template <typename Real>
-struct IntervalList {
+template <typename Real> struct IntervalList {
     struct Interval {
         Real a, b;
     };
@@ -108,7 +105,8 @@ struct IntervalList {
         // First interval that ends at or after a, last one that starts at or before b: all of
         // those overlap [a, b] and collapse into one.
         uint32_t lo = 0;
-        while (lo < n && v[lo].b < a) ++lo;
+        while (lo < n && v[lo].b < a)
+            ++lo;
         uint32_t hi = lo;
         while (hi < n && v[hi].a <= b) {
             a = std::min(a, v[hi].a);
@@ -130,8 +128,7 @@ struct IntervalList {
 
 // Per-thread scratch for one precision: gathered kernels, sorted events, intervals, and the
 // active list of the sampling walk.
-template <typename Real>
-struct GatherBuffers {
+template <typename Real> struct GatherBuffers {
     KernelList<Real> hits;
     EventList<Real> events;
     IntervalList<Real> intervals;
@@ -140,9 +137,9 @@ struct GatherBuffers {
 
 // What the callbacks do for the current query.
 enum class GatherMode : int {
-    Culling = 0,   // Listing 1 with offset culling: clamp tfar, store unsorted
-    Sorted = 1,    // Listing 1 without culling: store, insert entry event sorted
-    Spheres = 2,   // Listing 2: merge inner intervals
+    Culling = 0, // Listing 1 with offset culling: clamp tfar, store unsorted
+    Sorted = 1,  // Listing 1 without culling: store, insert entry event sorted
+    Spheres = 2, // Listing 2: merge inner intervals
 };
 
 // Extended Embree intersect context: Embree hands the pointer back to the callbacks.
@@ -150,7 +147,7 @@ struct RayContext {
     RTCIntersectContext ctx; // must stay first
     const Scene::Impl* scene = nullptr;
     GatherMode mode = GatherMode::Sorted;
-    bool precise = false; // double precision (reference mode)
+    bool precise = false;      // double precision (reference mode)
     double org[3] = {0, 0, 0}; // ray in model coordinates; dir is unit length
     double dir[3] = {0, 0, 1};
     float orgf[3] = {0, 0, 0};

@@ -13,8 +13,7 @@ namespace {
 
 // phi(t) over kernels [0, n) of L. q^2 clamped to 1 gives P = 0 without a branch, so the
 // loop vectorises; outside its [t_in, t_out] a kernel has q^2 >= 1 anyway.
-template <typename Real>
-inline Real field(const KernelList<Real>& L, uint32_t n, Real t) {
+template <typename Real> inline Real field(const KernelList<Real>& L, uint32_t n, Real t) {
     const Real* __restrict tm = L.tm.data();
     const Real* __restrict A = L.A.data();
     const Real* __restrict C = L.C.data();
@@ -63,8 +62,7 @@ inline Real refine(F&& f, Real a, Real fa, Real b, Real fb, int iters, uint64_t&
     return std::min(std::max(c, std::min(a, b)), std::max(a, b));
 }
 
-template <typename Real>
-struct Core {
+template <typename Real> struct Core {
     const Scene::Impl& s;
     const IntersectParams& p;
     RayContext& rc;
@@ -159,8 +157,10 @@ struct Core {
             }
         }
         const double gn = std::sqrt(double(g0) * g0 + double(g1) * g1 + double(g2) * g2);
-        if (gn > 0) normal = Eigen::Vector3d(-double(g0) / gn, -double(g1) / gn, -double(g2) / gn);
-        else normal = Eigen::Vector3d(-double(d[0]), -double(d[1]), -double(d[2]));
+        if (gn > 0)
+            normal = Eigen::Vector3d(-double(g0) / gn, -double(g1) / gn, -double(g2) / gn);
+        else
+            normal = Eigen::Vector3d(-double(d[0]), -double(d[1]), -double(d[2]));
         attr = wsum > 0 ? float(asum / wsum) : 0.0f;
     }
 
@@ -176,7 +176,8 @@ struct Core {
         qc.kernels += n;
         if (n == 0) return Pass1::NoKernels;
         Real t_first = B.hits.t_in[0];
-        for (uint32_t i = 1; i < n; ++i) t_first = std::min(t_first, B.hits.t_in[i]);
+        for (uint32_t i = 1; i < n; ++i)
+            t_first = std::min(t_first, B.hits.t_in[i]);
         const double span = (double(wend) - double(t_first)) / double(step);
         const int K = span > 0 ? int(std::floor(span + 1e-4)) : 0;
         Real t0 = t_first, f0 = field(B.hits, n, t0) - iso;
@@ -217,7 +218,8 @@ struct Core {
         // contribute to the bracket the bisection refines.
         auto step_to = [&](Real t) {
             n_recent = 0;
-            while (next < E.n && E.e[next].t <= t) L.copy(n_alive++, H, E.e[next++].index);
+            while (next < E.n && E.e[next].t <= t)
+                L.copy(n_alive++, H, E.e[next++].index);
             for (uint32_t i = 0; i < n_alive;) {
                 if (L.t_out[i] < t) {
                     --n_alive;
@@ -248,7 +250,8 @@ struct Core {
                 tn = t_end;
             }
             if (use_intervals) {
-                while (iv < I.n && I.v[iv].b < t) ++iv;
+                while (iv < I.n && I.v[iv].b < t)
+                    ++iv;
                 if (iv < I.n) {
                     const Real a = I.v[iv].a, b = I.v[iv].b;
                     if (inside) {
@@ -281,21 +284,25 @@ struct Core {
         qc.kernels += n;
         if (n == 0) return false;
         Real t_end = B.hits.t_out[0];
-        for (uint32_t i = 1; i < n; ++i) t_end = std::max(t_end, B.hits.t_out[i]);
+        for (uint32_t i = 1; i < n; ++i)
+            t_end = std::max(t_end, B.hits.t_out[i]);
         t_end = std::min(t_end, tfar);
         if (t_start < B.events.e[0].t) t_start = B.events.e[0].t;
-        if (use_intervals) gather_spheres(t_start, t_end);
-        else B.intervals.clear();
+        if (use_intervals)
+            gather_spheres(t_start, t_end);
+        else
+            B.intervals.clear();
         walk(t_start, t_end, use_intervals && B.intervals.n > 0, on_cross, qc);
         return true;
     }
 
-    SurfaceHit first_hit(Real tnear, Real tfar, bool want_normal, bool want_attr, QueryCounters& qc) {
+    SurfaceHit first_hit(Real tnear, Real tfar, bool want_normal, bool want_attr,
+                         QueryCounters& qc) {
         SurfaceHit hit;
         Real t_resume = -std::numeric_limits<Real>::infinity();
         if (p.offset > 0) {
-            const Pass1 r = culled_pass(tnear, tfar, p.bisection, want_normal, want_attr, hit,
-                                        t_resume, qc);
+            const Pass1 r =
+                culled_pass(tnear, tfar, p.bisection, want_normal, want_attr, hit, t_resume, qc);
             if (r != Pass1::NotFound) return hit;
         }
         ++qc.full_passes;
@@ -393,8 +400,8 @@ void Tracer::set_ray(const Eigen::Vector3d& org, const Eigen::Vector3d& dir) {
     }
 }
 
-SurfaceHit Tracer::first_hit(const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
-                             double tnear, double tfar, bool want_normal, bool want_attribute,
+SurfaceHit Tracer::first_hit(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
+                             double tfar, bool want_normal, bool want_attribute,
                              QueryCounters& qc) {
     set_ray(org, dir);
     if (p_.precise) {
@@ -405,8 +412,8 @@ SurfaceHit Tracer::first_hit(const Eigen::Vector3d& org, const Eigen::Vector3d& 
     return c.first_hit(float(tnear), clamp_far(tfar), want_normal, want_attribute, qc);
 }
 
-bool Tracer::surface_occluded(const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
-                              double tnear, double tfar, QueryCounters& qc) {
+bool Tracer::surface_occluded(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
+                              double tfar, QueryCounters& qc) {
     set_ray(org, dir);
     if (p_.precise) {
         Core<double> c(s_, p_, rc_, *d_);
@@ -431,8 +438,8 @@ void Tracer::crossings(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, d
     c.crossings(float(tnear), clamp_far(tfar), max_crossings, want_attribute, out, qc);
 }
 
-bool Tracer::spheres_occluded(const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
-                              double tnear, double tfar) {
+bool Tracer::spheres_occluded(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
+                              double tfar) {
     if (!s_.spheres) return false;
     set_ray(org, dir);
     RTCRay r;
@@ -441,8 +448,8 @@ bool Tracer::spheres_occluded(const Eigen::Vector3d& org, const Eigen::Vector3d&
     return r.tfar < 0.0f;
 }
 
-double Tracer::triangle_hit(const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
-                            double tnear, double tfar, Eigen::Vector3d& normal, unsigned& geom) {
+double Tracer::triangle_hit(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
+                            double tfar, Eigen::Vector3d& normal, unsigned& geom) {
     if (!s_.triangles) return std::numeric_limits<double>::infinity();
     set_ray(org, dir);
     RTCIntersectContext ctx;
@@ -478,8 +485,8 @@ bool transparent_entry_exit(const Scene& scene, const Eigen::Vector3d& world_org
     std::vector<Crossing> cs;
     QueryCounters qc;
     const Eigen::Vector3d org = world_org - scene.model().origin;
-    tracer.crossings(org, dir.normalized(), 0.0, std::numeric_limits<double>::infinity(), 64,
-                     false, cs, qc);
+    tracer.crossings(org, dir.normalized(), 0.0, std::numeric_limits<double>::infinity(), 64, false,
+                     cs, qc);
     for (std::size_t i = 0; i < cs.size(); ++i) {
         if (!cs[i].entering) continue;
         for (std::size_t j = i + 1; j < cs.size(); ++j) {

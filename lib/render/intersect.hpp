@@ -13,20 +13,20 @@ namespace detail {
 
 // Intersection knobs in model units (RenderConfig converts from units of h_avg).
 struct IntersectParams {
-    double step = 0.1;           // uniform sampling step
-    double offset = 0.5;         // offset culling distance; <= 0 disables the culled pass
-    int bisection = 8;           // value-weighted bisection iterations (field evaluations)
+    double step = 0.1;   // uniform sampling step
+    double offset = 0.5; // offset culling distance; <= 0 disables the culled pass
+    int bisection = 8;   // value-weighted bisection iterations (field evaluations)
     bool interval_skipping = true;
-    bool precise = false;        // double precision throughout (reference mode)
+    bool precise = false; // double precision throughout (reference mode)
     float iso = 0.2f;
 };
 
 // The first surface hit along a ray.
 struct SurfaceHit {
     bool hit = false;
-    double t = 0.0;                                 // distance along the unit direction
+    double t = 0.0;                                   // distance along the unit direction
     Eigen::Vector3d normal = Eigen::Vector3d::Zero(); // -grad(phi)/|grad(phi)|, outward
-    float attribute = 0.0f;                          // interpolated, when asked for
+    float attribute = 0.0f;                           // interpolated, when asked for
 };
 
 // A crossing of the iso surface (transparent mode): entering = from below iso to above.
@@ -39,8 +39,8 @@ struct Crossing {
 
 // Work done by the queries, for RenderStats.
 struct QueryCounters {
-    uint64_t kernels = 0;   // kernels gathered
-    uint64_t samples = 0;   // field evaluations (sampling + bisection)
+    uint64_t kernels = 0; // kernels gathered
+    uint64_t samples = 0; // field evaluations (sampling + bisection)
     uint64_t full_passes = 0;
 };
 
@@ -67,8 +67,8 @@ class Tracer {
     // Every crossing in [tnear, tfar] in order, up to max_crossings: one full pass (no
     // culling, sorted events, inner intervals skipped when inside).
     void crossings(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
-                   double tfar, int max_crossings, bool want_attribute,
-                   std::vector<Crossing>& out, QueryCounters& qc);
+                   double tfar, int max_crossings, bool want_attribute, std::vector<Crossing>& out,
+                   QueryCounters& qc);
 
     // Any inner sphere in [tnear, tfar] (rtcOccluded1 on the sphere scene).
     bool spheres_occluded(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
@@ -76,8 +76,8 @@ class Tracer {
     // Nearest triangle in [tnear, tfar]: returns t (or +inf), geometric normal and geometry.
     double triangle_hit(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
                         double tfar, Eigen::Vector3d& normal, unsigned& geom);
-    bool triangles_occluded(const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
-                            double tnear, double tfar);
+    bool triangles_occluded(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
+                            double tfar);
 
   private:
     void set_ray(const Eigen::Vector3d& org, const Eigen::Vector3d& dir);

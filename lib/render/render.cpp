@@ -3,13 +3,13 @@
 #include "fluidray/error.hpp"
 #include "render/camera.hpp"
 #include "render/shade.hpp"
-#include <omp.h>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <omp.h>
 
 namespace fluidray {
 namespace {
@@ -24,9 +24,12 @@ void validate_config(const RenderConfig& c) {
         fail("bisection_iterations must be in [0, 200]");
     if (!std::isfinite(c.offset_culling)) fail("offset_culling must be finite");
     if (c.ao_samples < 0 || c.ao_samples > 4096) fail("ao_samples must be in [0, 4096]");
-    if (!(c.ao_distance > 0.0) || !std::isfinite(c.ao_distance)) fail("ao_distance must be finite and > 0");
-    if (!c.light_dir.allFinite() || !(c.light_dir.norm() > 0.0f)) fail("light_dir must be finite and non-zero");
-    if (!(c.absorption >= 0.0) || !std::isfinite(c.absorption)) fail("absorption must be finite and >= 0");
+    if (!(c.ao_distance > 0.0) || !std::isfinite(c.ao_distance))
+        fail("ao_distance must be finite and > 0");
+    if (!c.light_dir.allFinite() || !(c.light_dir.norm() > 0.0f))
+        fail("light_dir must be finite and non-zero");
+    if (!(c.absorption >= 0.0) || !std::isfinite(c.absorption))
+        fail("absorption must be finite and >= 0");
     if (c.max_transparent_bounces < 0 || c.max_transparent_bounces > 1000)
         fail("max_transparent_bounces must be in [0, 1000]");
     if (c.threads < 0) fail("threads must be >= 0");
@@ -34,13 +37,21 @@ void validate_config(const RenderConfig& c) {
     if (!c.surface_colour.allFinite() || !c.background.allFinite()) fail("colours must be finite");
     if (!std::isfinite(c.range_min) || !std::isfinite(c.range_max)) fail("range must be finite");
     switch (c.mode) {
-    case RenderMode::Opaque: case RenderMode::Shadows: case RenderMode::AO:
-    case RenderMode::Transparent: break;
-    default: fail("unknown mode " + std::to_string(static_cast<int>(c.mode)));
+    case RenderMode::Opaque:
+    case RenderMode::Shadows:
+    case RenderMode::AO:
+    case RenderMode::Transparent:
+        break;
+    default:
+        fail("unknown mode " + std::to_string(static_cast<int>(c.mode)));
     }
     switch (c.colormap) {
-    case Colormap::Viridis: case Colormap::Coolwarm: case Colormap::Greyscale: break;
-    default: fail("unknown colormap " + std::to_string(static_cast<int>(c.colormap)));
+    case Colormap::Viridis:
+    case Colormap::Coolwarm:
+    case Colormap::Greyscale:
+        break;
+    default:
+        fail("unknown colormap " + std::to_string(static_cast<int>(c.colormap)));
     }
 }
 
@@ -169,14 +180,15 @@ Image render(const Scene& scene, const Camera& camera, const RenderConfig& confi
             for (int y = y0; y < y1; ++y) {
                 for (int x = x0; x < x1; ++x) {
                     const std::size_t i = std::size_t(y) * W + x;
-                    const detail::PixelResult r =
-                        detail::shade_pixel(sp, tracer, S, org, rays.direction(x, y), i, crossings, pc);
+                    const detail::PixelResult r = detail::shade_pixel(
+                        sp, tracer, S, org, rays.direction(x, y), i, crossings, pc);
                     img.rgba[4 * i + 0] = to_byte(r.colour.x());
                     img.rgba[4 * i + 1] = to_byte(r.colour.y());
                     img.rgba[4 * i + 2] = to_byte(r.colour.z());
                     img.depth[i] = r.depth;
                     if (config.normals)
-                        for (int a = 0; a < 3; ++a) img.normal[3 * i + a] = r.normal[a];
+                        for (int a = 0; a < 3; ++a)
+                            img.normal[3 * i + a] = r.normal[a];
                     if (config.kernel_counts)
                         img.kernel_count[i] = uint16_t(std::min<uint64_t>(r.kernels, 65535));
                     ++rays_n;
@@ -190,7 +202,8 @@ Image render(const Scene& scene, const Camera& camera, const RenderConfig& confi
         secondary += pc.secondary_rays;
     }
     if (stats) {
-        stats->render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+        stats->render_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
         stats->rays = rays_n;
         stats->secondary_rays = secondary;
         stats->kernels_gathered = kernels;

@@ -4,8 +4,8 @@
 #include "fluidray/error.hpp"
 #include "render/gather.hpp"
 #include <Eigen/LU>
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <mutex>
 #include <string>
 
@@ -23,37 +23,54 @@ void embree_error(void*, RTCError code, const char* str) {
 void check_device(RTCDevice device, const char* what) {
     const RTCError e = rtcGetDeviceError(device);
     if (e != RTC_ERROR_NONE) {
-        throw Error(Stage::Render, std::string(what) + ": " +
-                                       (embree_last_error.empty() ? "Embree error "
-                                                                  + std::to_string(int(e))
-                                                                  : embree_last_error));
+        throw Error(Stage::Render,
+                    std::string(what) + ": " +
+                        (embree_last_error.empty() ? "Embree error " + std::to_string(int(e))
+                                                   : embree_last_error));
     }
 }
 
-bool finite3(const Eigen::Vector3f& v) { return v.allFinite(); }
+bool finite3(const Eigen::Vector3f& v) {
+    return v.allFinite();
+}
 
 // Rejects models the renderer cannot trace, naming the array and index.
 void validate_model(const SurfaceModel& m) {
     const std::size_t n = m.thick_count();
     auto fail = [](const std::string& msg) { throw Error(Stage::Render, "SurfaceModel: " + msg); };
-    if (m.G.size() != n) fail("G has " + std::to_string(m.G.size()) + " entries, centre has " + std::to_string(n));
-    if (m.coeff.size() != n) fail("coeff has " + std::to_string(m.coeff.size()) + " entries, centre has " + std::to_string(n));
-    if (!m.bounds.empty() && m.bounds.size() != n) fail("bounds has " + std::to_string(m.bounds.size()) + " entries, centre has " + std::to_string(n));
-    if (!m.attribute.empty() && m.attribute.size() != n) fail("attribute has " + std::to_string(m.attribute.size()) + " entries, centre has " + std::to_string(n));
-    if (m.inner_radius.size() != m.inner_count()) fail("inner_radius has " + std::to_string(m.inner_radius.size()) + " entries, inner_centre has " + std::to_string(m.inner_count()));
+    if (m.G.size() != n)
+        fail("G has " + std::to_string(m.G.size()) + " entries, centre has " + std::to_string(n));
+    if (m.coeff.size() != n)
+        fail("coeff has " + std::to_string(m.coeff.size()) + " entries, centre has " +
+             std::to_string(n));
+    if (!m.bounds.empty() && m.bounds.size() != n)
+        fail("bounds has " + std::to_string(m.bounds.size()) + " entries, centre has " +
+             std::to_string(n));
+    if (!m.attribute.empty() && m.attribute.size() != n)
+        fail("attribute has " + std::to_string(m.attribute.size()) + " entries, centre has " +
+             std::to_string(n));
+    if (m.inner_radius.size() != m.inner_count())
+        fail("inner_radius has " + std::to_string(m.inner_radius.size()) +
+             " entries, inner_centre has " + std::to_string(m.inner_count()));
     if (!m.origin.allFinite()) fail("origin is not finite");
-    if (n + m.inner_count() > 0 && !(m.h_avg > 0.0f && std::isfinite(m.h_avg))) fail("h_avg must be finite and > 0");
+    if (n + m.inner_count() > 0 && !(m.h_avg > 0.0f && std::isfinite(m.h_avg)))
+        fail("h_avg must be finite and > 0");
     if (!(m.iso > 0.0f && std::isfinite(m.iso))) fail("iso must be finite and > 0");
     for (std::size_t i = 0; i < n; ++i) {
         if (!finite3(m.centre[i])) fail("centre[" + std::to_string(i) + "] is not finite");
         if (!m.G[i].allFinite()) fail("G[" + std::to_string(i) + "] is not finite");
-        if (!(std::abs(m.G[i].determinant()) > 0.0f)) fail("G[" + std::to_string(i) + "] is singular");
-        if (!std::isfinite(m.coeff[i]) || m.coeff[i] < 0.0f) fail("coeff[" + std::to_string(i) + "] is negative or not finite");
-        if (!m.attribute.empty() && !std::isfinite(m.attribute[i])) fail("attribute[" + std::to_string(i) + "] is not finite");
+        if (!(std::abs(m.G[i].determinant()) > 0.0f))
+            fail("G[" + std::to_string(i) + "] is singular");
+        if (!std::isfinite(m.coeff[i]) || m.coeff[i] < 0.0f)
+            fail("coeff[" + std::to_string(i) + "] is negative or not finite");
+        if (!m.attribute.empty() && !std::isfinite(m.attribute[i]))
+            fail("attribute[" + std::to_string(i) + "] is not finite");
     }
     for (std::size_t i = 0; i < m.inner_count(); ++i) {
-        if (!finite3(m.inner_centre[i])) fail("inner_centre[" + std::to_string(i) + "] is not finite");
-        if (!(m.inner_radius[i] > 0.0f && std::isfinite(m.inner_radius[i]))) fail("inner_radius[" + std::to_string(i) + "] must be finite and > 0");
+        if (!finite3(m.inner_centre[i]))
+            fail("inner_centre[" + std::to_string(i) + "] is not finite");
+        if (!(m.inner_radius[i] > 0.0f && std::isfinite(m.inner_radius[i])))
+            fail("inner_radius[" + std::to_string(i) + "] must be finite and > 0");
     }
 }
 
@@ -129,7 +146,8 @@ uint32_t morton(const Eigen::Vector3f& p, const Eigen::Vector3f& lo, float inv_e
 // then sit together in memory, which the callbacks' record loads are bound by.
 std::vector<uint32_t> morton_order(const std::vector<Eigen::Vector3f>& pts) {
     AABB b;
-    for (const auto& p : pts) b.extend(p);
+    for (const auto& p : pts)
+        b.extend(p);
     std::vector<uint32_t> order(pts.size());
     if (pts.empty()) return order;
     const float extent = (b.hi - b.lo).maxCoeff();
@@ -147,7 +165,8 @@ std::vector<uint32_t> morton_order(const std::vector<Eigen::Vector3f>& pts) {
         if (p.z() != q.z()) return p.z() < q.z();
         return a.second < b.second;
     });
-    for (std::size_t i = 0; i < pts.size(); ++i) order[i] = keyed[i].second;
+    for (std::size_t i = 0; i < pts.size(); ++i)
+        order[i] = keyed[i].second;
     return order;
 }
 
@@ -172,9 +191,11 @@ Scene::Impl::Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes
         const std::size_t i = korder[j];
         kernel_bounds[j] = model.bounds[i];
         detail::KernelRecord& k = kernels[j];
-        for (int a = 0; a < 3; ++a) k.c[a] = model.centre[i][a];
+        for (int a = 0; a < 3; ++a)
+            k.c[a] = model.centre[i][a];
         for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) k.G[3 * r + c] = model.G[i](r, c);
+            for (int c = 0; c < 3; ++c)
+                k.G[3 * r + c] = model.G[i](r, c);
         k.coeff = model.coeff[i];
         k.attribute = has_attribute ? model.attribute[i] : 0.0f;
         k.pad[0] = k.pad[1] = 0.0f;
@@ -187,14 +208,16 @@ Scene::Impl::Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes
     const std::vector<uint32_t> sorder = morton_order(model.inner_centre);
     for (std::size_t j = 0; j < inner.size(); ++j) {
         const std::size_t i = sorder[j];
-        for (int a = 0; a < 3; ++a) inner[j].c[a] = model.inner_centre[i][a];
+        for (int a = 0; a < 3; ++a)
+            inner[j].c[a] = model.inner_centre[i][a];
         inner[j].r = model.inner_radius[i];
     }
     for (std::size_t g = 0; g < meshes.size(); ++g) {
         const TriangleMesh& mesh = meshes[g];
         if (mesh.indices.size() % 3 != 0)
             throw Error(Stage::Render, "TriangleMesh[" + std::to_string(g) + "]: indices count " +
-                                           std::to_string(mesh.indices.size()) + " is not a multiple of 3");
+                                           std::to_string(mesh.indices.size()) +
+                                           " is not a multiple of 3");
         for (std::size_t i = 0; i < mesh.indices.size(); ++i)
             if (mesh.indices[i] >= mesh.vertices.size())
                 throw Error(Stage::Render, "TriangleMesh[" + std::to_string(g) + "]: indices[" +
@@ -211,26 +234,29 @@ Scene::Impl::Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes
         ellipsoids = user_scene(dev, static_cast<unsigned>(n), this, detail::ellipsoid_bounds_cb,
                                 detail::ellipsoid_intersect_cb, detail::ellipsoid_occluded_cb);
     if (!inner.empty())
-        spheres = user_scene(dev, static_cast<unsigned>(inner.size()), this,
-                             detail::sphere_bounds_cb, detail::sphere_intersect_cb,
-                             detail::sphere_occluded_cb);
+        spheres =
+            user_scene(dev, static_cast<unsigned>(inner.size()), this, detail::sphere_bounds_cb,
+                       detail::sphere_intersect_cb, detail::sphere_occluded_cb);
     bool any_triangles = false;
-    for (const auto& mesh : meshes) any_triangles |= !mesh.indices.empty();
+    for (const auto& mesh : meshes)
+        any_triangles |= !mesh.indices.empty();
     if (any_triangles) {
         triangles = rtcNewScene(dev);
         for (const auto& mesh : meshes) {
             if (mesh.indices.empty()) continue;
             RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-            float* v = static_cast<float*>(rtcSetNewGeometryBuffer(
-                g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                mesh.vertices.size()));
+            float* v = static_cast<float*>(
+                rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                        3 * sizeof(float), mesh.vertices.size()));
             for (std::size_t i = 0; i < mesh.vertices.size(); ++i) // world -> model coordinates
                 for (int a = 0; a < 3; ++a)
-                    v[3 * i + a] = static_cast<float>(double(mesh.vertices[i][a]) - model.origin[a]);
-            unsigned* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-                g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                mesh.indices.size() / 3));
-            for (std::size_t i = 0; i < mesh.indices.size(); ++i) idx[i] = mesh.indices[i];
+                    v[3 * i + a] =
+                        static_cast<float>(double(mesh.vertices[i][a]) - model.origin[a]);
+            unsigned* idx = static_cast<unsigned*>(
+                rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                        3 * sizeof(unsigned), mesh.indices.size() / 3));
+            for (std::size_t i = 0; i < mesh.indices.size(); ++i)
+                idx[i] = mesh.indices[i];
             rtcCommitGeometry(g);
             const unsigned id = rtcAttachGeometry(triangles, g);
             rtcReleaseGeometry(g);
@@ -247,7 +273,9 @@ Scene::Impl::Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes
     }
 }
 
-Scene::Impl::~Impl() { release(); }
+Scene::Impl::~Impl() {
+    release();
+}
 
 void Scene::Impl::release() {
     if (ellipsoids) rtcReleaseScene(ellipsoids);
@@ -259,6 +287,8 @@ void Scene::Impl::release() {
 Scene::Scene(const SurfaceModel& model, const std::vector<TriangleMesh>& meshes)
     : impl_(std::make_unique<Impl>(model, meshes)) {}
 Scene::~Scene() = default;
-const SurfaceModel& Scene::model() const { return impl_->model; }
+const SurfaceModel& Scene::model() const {
+    return impl_->model;
+}
 
 } // namespace fluidray

@@ -111,8 +111,8 @@ Eigen::Vector3f surface_base(const ShadeParams& sp, float attribute) {
 } // namespace
 
 PixelResult shade_pixel(const ShadeParams& sp, Tracer& tr, const Scene::Impl& scene,
-                        const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
-                        uint64_t pixel_id, std::vector<Crossing>& cs, PixelCounters& pc) {
+                        const Eigen::Vector3d& org, const Eigen::Vector3d& dir, uint64_t pixel_id,
+                        std::vector<Crossing>& cs, PixelCounters& pc) {
     PixelResult out;
     out.colour = sp.background;
     out.depth = std::numeric_limits<float>::infinity();
@@ -166,11 +166,10 @@ PixelResult shade_pixel(const ShadeParams& sp, Tracer& tr, const Scene::Impl& sc
             const double F = F0 + (1.0 - F0) * std::pow(1.0 - cosv, 5.0);
             if (n.dot(dir) > 0) n = -n;
             const Eigen::Vector3d refl = dir - 2.0 * dir.dot(n) * n;
-            const Eigen::Vector3f body =
-                surface_base(sp, in.attribute) * float(0.35 + 0.65 * cosv);
+            const Eigen::Vector3f body = surface_base(sp, in.attribute) * float(0.35 + 0.65 * cosv);
             // No exit before the end of the ray: the body absorbs everything behind.
-            const float T = std::isfinite(t_out) ? float(std::exp(-sp.absorption * (t_out - in.t)))
-                                                 : 0.0f;
+            const float T =
+                std::isfinite(t_out) ? float(std::exp(-sp.absorption * (t_out - in.t))) : 0.0f;
             L += thr * (float(F) * environment(sp, refl) + float(1.0 - F) * (1.0f - T) * body);
             thr *= float(1.0 - F) * T;
             ++bounces;

@@ -18,11 +18,11 @@ struct ShadeParams {
     Eigen::Vector3d sky_up{0, 1, 0};   // camera up: where the sky of reflections is
     Eigen::Vector3f surface_colour{0.35f, 0.55f, 0.85f};
     Eigen::Vector3f background{1, 1, 1};
-    double h = 1.0;               // h_avg
-    double ray_offset = 0.1;      // secondary-ray origin offset along the normal
+    double h = 1.0;          // h_avg
+    double ray_offset = 0.1; // secondary-ray origin offset along the normal
     double ao_distance = 8.0;
     int ao_samples = 16;
-    double absorption = 0.5;      // per unit length (already divided by h_avg)
+    double absorption = 0.5; // per unit length (already divided by h_avg)
     int max_bounces = 8;
     bool fast_occlusion = true;
     uint64_t seed = 7;
@@ -45,8 +45,8 @@ struct PixelResult {
 
 // Shades the primary ray org + t dir (model coordinates, unit dir) of pixel `pixel_id`.
 PixelResult shade_pixel(const ShadeParams& sp, Tracer& tracer, const Scene::Impl& scene,
-                        const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
-                        uint64_t pixel_id, std::vector<Crossing>& crossings, PixelCounters& pc);
+                        const Eigen::Vector3d& org, const Eigen::Vector3d& dir, uint64_t pixel_id,
+                        std::vector<Crossing>& crossings, PixelCounters& pc);
 
 } // namespace detail
 } // namespace fluidray

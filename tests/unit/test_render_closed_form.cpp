@@ -1,8 +1,8 @@
 // test_render_closed_form.cpp — closed-form checks: one isolated kernel renders as the sphere
 // of radius k_n h q* (P(q*) = iso / coeff); an ellipsoidal kernel as the analytic ellipsoid.
-#include "test_render_models.hpp"
 #include "fluidray/error.hpp"
 #include "fluidray/render.hpp"
+#include "test_render_models.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
@@ -43,7 +43,8 @@ Check check_depth(const Image& img, const Camera& cam, const Vector3d& c_world,
     for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x) {
             const Vector3d d = (f + (2.0 * (x + 0.5) / img.width - 1.0) * sx * r +
-                                (1.0 - 2.0 * (y + 0.5) / img.height) * sy * u).normalized();
+                                (1.0 - 2.0 * (y + 0.5) / img.height) * sy * u)
+                                   .normalized();
             double chord;
             const double t = ray_ellipsoid(cam.eye, d, c_world, M, chord);
             const float got = img.depth[std::size_t(y) * img.width + x];
@@ -52,8 +53,10 @@ Check check_depth(const Image& img, const Camera& cam, const Vector3d& c_world,
                 k.max_err = std::max(k.max_err, std::abs(double(got) - t));
             } else if (std::isfinite(t)) {
                 // Sampling at a fixed step can step over a chord shorter than the step.
-                if (chord < 2.0 * step_world) ++k.missed_grazing;
-                else ++k.missed;
+                if (chord < 2.0 * step_world)
+                    ++k.missed_grazing;
+                else
+                    ++k.missed;
             } else if (std::isfinite(got)) {
                 ++k.extra;
             }
@@ -143,7 +146,8 @@ TEST_CASE("misses have depth +inf and background colour; bad config is rejected"
     cfg.width = 16;
     cfg.height = 8;
     const Image img = render(scene, cam, cfg);
-    for (float d : img.depth) CHECK(std::isinf(d));
+    for (float d : img.depth)
+        CHECK(std::isinf(d));
     CHECK(img.rgba[0] == 255);
     cfg.width = 0;
     CHECK_THROWS_AS(render(scene, cam, cfg), Error);

@@ -1,9 +1,9 @@
 // test_render_golden.cpp — golden images of each mode on a small scene (lattice pool, a sheet
 // of ellipsoids, droplets, a floor quad). Threshold: mean |diff| <= 2/255 per channel and at most
 // 1 % of pixels with a channel off by > 16/255. Regenerate with FLUIDRAY_UPDATE_GOLDEN=1.
-#include "test_render_models.hpp"
 #include "fluidray/io.hpp"
 #include "fluidray/render.hpp"
+#include "test_render_models.hpp"
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
@@ -25,7 +25,8 @@ SurfaceModel golden_scene() {
     for (int i = 0; i < 25; ++i) {
         const Vector3f p(0.2f + 0.3f * u(rng), 0.25f + 0.3f * u(rng), 0.1f + 0.3f * u(rng));
         const Matrix3f R = random_rotation(rng);
-        const Matrix3f G = R * Vector3f(1 / 1.4f, 1 / 0.8f, 1 / 0.8f).asDiagonal() * R.transpose() / h;
+        const Matrix3f G =
+            R * Vector3f(1 / 1.4f, 1 / 0.8f, 1 / 0.8f).asDiagonal() * R.transpose() / h;
         add_kernel(m, p, G, 1.0f, p.y());
     }
     for (int i = 0; i < 12; ++i)
@@ -97,12 +98,11 @@ TEST_CASE("golden images of every mode", "[render][golden]") {
         RenderMode mode;
         bool colour;
     };
-    for (const Case& c : {Case{"opaque", RenderMode::Opaque, false},
-                          Case{"shadows", RenderMode::Shadows, false},
-                          Case{"ao", RenderMode::AO, false},
-                          Case{"transparent", RenderMode::Transparent, false},
-                          Case{"opaque_viridis", RenderMode::Opaque, true},
-                          Case{"ao_coolwarm", RenderMode::AO, true}}) {
+    for (const Case& c :
+         {Case{"opaque", RenderMode::Opaque, false}, Case{"shadows", RenderMode::Shadows, false},
+          Case{"ao", RenderMode::AO, false}, Case{"transparent", RenderMode::Transparent, false},
+          Case{"opaque_viridis", RenderMode::Opaque, true},
+          Case{"ao_coolwarm", RenderMode::AO, true}}) {
         SECTION(c.name) {
             RenderConfig cfg;
             cfg.width = 96;

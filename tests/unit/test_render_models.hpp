@@ -11,18 +11,20 @@
 
 namespace fluidray_test {
 
-using fluidray::SurfaceModel;
 using Eigen::Matrix3f;
 using Eigen::Vector3d;
 using Eigen::Vector3f;
+using fluidray::SurfaceModel;
 
 // q* with P(q*) = level (P decreasing on [0, 1]).
 inline double profile_root(double level) {
     double lo = 0.0, hi = 1.0;
     for (int i = 0; i < 200; ++i) {
         const double mid = 0.5 * (lo + hi);
-        if (fluidray::kernel_profile(mid) > level) lo = mid;
-        else hi = mid;
+        if (fluidray::kernel_profile(mid) > level)
+            lo = mid;
+        else
+            hi = mid;
     }
     return 0.5 * (lo + hi);
 }
@@ -57,7 +59,8 @@ inline void compute_bounds(SurfaceModel& m) {
 inline void brute_force_coefficients(SurfaceModel& m) {
     const std::size_t n = m.thick_count();
     std::vector<double> det(n);
-    for (std::size_t j = 0; j < n; ++j) det[j] = m.G[j].cast<double>().determinant();
+    for (std::size_t j = 0; j < n; ++j)
+        det[j] = m.G[j].cast<double>().determinant();
     m.coeff.assign(n, 0.0f);
     for (std::size_t i = 0; i < n; ++i) {
         double rho = 0.0;
@@ -73,8 +76,8 @@ inline void brute_force_coefficients(SurfaceModel& m) {
 // A block of nx x ny x nz lattice particles (spacing 0.4 h, the paper's ideal spacing) with
 // isotropic kernels G = I / (support h): particles within 0.8 h of a face are thick kernels,
 // the rest inner spheres of radius 0.5 h. Lower corner at `lo`.
-inline void add_lattice_block(SurfaceModel& m, const Vector3f& lo, int nx, int ny, int nz,
-                              float h, float support = 1.0f) {
+inline void add_lattice_block(SurfaceModel& m, const Vector3f& lo, int nx, int ny, int nz, float h,
+                              float support = 1.0f) {
     const float s = 0.4f * h;
     const Matrix3f G = Matrix3f::Identity() / (support * h);
     for (int k = 0; k < nz; ++k)
@@ -128,8 +131,10 @@ inline SurfaceModel random_clusters(uint32_t seed, int clusters, int per_cluster
         bool deep = fluidray::field_brute_force(m, m.centre[i].cast<double>()) > 1.5 * m.iso;
         for (int d = 0; d < dirs && deep; ++d) {
             const int a = d < 13 ? d : d + 1; // skip the centre of the 3x3x3 stencil
-            const Vector3f dir = Vector3f(float(a % 3) - 1, float((a / 3) % 3) - 1, float(a / 9) - 1).normalized();
-            deep = fluidray::field_brute_force(m, (m.centre[i] + r * dir).cast<double>()) > 1.5 * m.iso;
+            const Vector3f dir =
+                Vector3f(float(a % 3) - 1, float((a / 3) % 3) - 1, float(a / 9) - 1).normalized();
+            deep = fluidray::field_brute_force(m, (m.centre[i] + r * dir).cast<double>()) >
+                   1.5 * m.iso;
         }
         if (deep) {
             m.inner_centre.push_back(m.centre[i]);

@@ -1,12 +1,12 @@
 // test_render_optimisations.cpp — each optimisation against the plain path it replaces, on
 // seeded random scenes (clusters of random ellipsoids with inner spheres): offset culling,
 // interval skipping, the occlusion fast path; and default vs reference accuracy.
-#include "test_render_models.hpp"
 #include "fluidray/generate.hpp"
 #include "fluidray/preprocess.hpp"
 #include "fluidray/render.hpp"
 #include "render/intersect.hpp"
 #include "render/scene.hpp"
+#include "test_render_models.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
@@ -17,8 +17,8 @@ using namespace fluidray_test;
 namespace {
 
 struct MaskDiff {
-    int only_one = 0;   // pixels where exactly one image hits
-    double max_err = 0; // max |depth difference| over pixels both hit, in h
+    int only_one = 0;    // pixels where exactly one image hits
+    double max_err = 0;  // max |depth difference| over pixels both hit, in h
     int colour_diff = 0; // pixels whose colour differs by more than 8/255 in a channel
 };
 
@@ -26,8 +26,10 @@ MaskDiff diff(const Image& a, const Image& b, double h) {
     MaskDiff d;
     for (std::size_t i = 0; i < a.depth.size(); ++i) {
         const bool ha = std::isfinite(a.depth[i]), hb = std::isfinite(b.depth[i]);
-        if (ha != hb) ++d.only_one;
-        else if (ha) d.max_err = std::max(d.max_err, std::abs(double(a.depth[i]) - b.depth[i]) / h);
+        if (ha != hb)
+            ++d.only_one;
+        else if (ha)
+            d.max_err = std::max(d.max_err, std::abs(double(a.depth[i]) - b.depth[i]) / h);
         for (int c = 0; c < 3; ++c)
             if (std::abs(int(a.rgba[4 * i + c]) - int(b.rgba[4 * i + c])) > 8) {
                 ++d.colour_diff;
@@ -56,9 +58,11 @@ SurfaceModel splash_scene(uint32_t seed) {
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     for (int i = 0; i < 40; ++i) { // sheet: flattened kernels along a curved band
         const float s = float(i) / 40.0f;
-        const Vector3f p(0.3f + 0.6f * s, 0.3f + 0.35f * std::sin(3.0f * s), 0.35f + 0.05f * u(rng));
+        const Vector3f p(0.3f + 0.6f * s, 0.3f + 0.35f * std::sin(3.0f * s),
+                         0.35f + 0.05f * u(rng));
         const Matrix3f R = random_rotation(rng);
-        const Matrix3f G = R * Vector3f(1 / 1.8f, 1 / 1.8f, 1 / 0.6f).asDiagonal() * R.transpose() / h;
+        const Matrix3f G =
+            R * Vector3f(1 / 1.8f, 1 / 1.8f, 1 / 0.6f).asDiagonal() * R.transpose() / h;
         add_kernel(m, p, G, 1.0f, p.y());
     }
     for (int i = 0; i < 30; ++i) { // droplets
@@ -114,13 +118,15 @@ TEST_CASE("offset culling gives the image of the plain all-hit path", "[render][
     const Image a = render(scene, cam, on, &s_on), b = render(scene, cam, off, &s_off);
     const MaskDiff d = diff(a, b, m.h_avg);
     INFO("lattice: only-one " << d.only_one << " max err/h " << d.max_err << " kernels/ray on "
-                              << s_on.kernels_per_ray_mean << " off " << s_off.kernels_per_ray_mean);
+                              << s_on.kernels_per_ray_mean << " off "
+                              << s_off.kernels_per_ray_mean);
     CHECK(d.only_one <= 2);
     CHECK(d.max_err <= 1e-3);
     CHECK(s_on.kernels_per_ray_mean < 0.8 * s_off.kernels_per_ray_mean);
 }
 
-TEST_CASE("interval skipping gives the image and the crossings of the plain path", "[render][optim]") {
+TEST_CASE("interval skipping gives the image and the crossings of the plain path",
+          "[render][optim]") {
     for (uint32_t seed : {21u, 22u, 23u}) {
         const SurfaceModel m = random_clusters(seed, 4, 40, 0.2f);
         REQUIRE(m.inner_count() > 5);
@@ -163,7 +169,8 @@ TEST_CASE("interval skipping gives the image and the crossings of the plain path
             }
             for (std::size_t i = 0; i < cs.size(); ++i) {
                 ++compared;
-                if (cs[i].entering != cp[i].entering || std::abs(cs[i].t - cp[i].t) > 1e-3 * m.h_avg)
+                if (cs[i].entering != cp[i].entering ||
+                    std::abs(cs[i].t - cp[i].t) > 1e-3 * m.h_avg)
                     ++differing;
             }
         }
@@ -173,7 +180,8 @@ TEST_CASE("interval skipping gives the image and the crossings of the plain path
     }
 }
 
-TEST_CASE("the occlusion fast path gives the shadows and AO of the full intersection", "[render][optim]") {
+TEST_CASE("the occlusion fast path gives the shadows and AO of the full intersection",
+          "[render][optim]") {
     for (uint32_t seed : {31u, 32u}) {
         const SurfaceModel m = random_clusters(seed, 4, 40, 0.2f);
         Scene scene(m);
@@ -211,7 +219,8 @@ TEST_CASE("the same image for any thread count", "[render]") {
     CHECK(std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0);
 }
 
-TEST_CASE("default settings against the reference: lattice block and splash", "[render][accuracy]") {
+TEST_CASE("default settings against the reference: lattice block and splash",
+          "[render][accuracy]") {
     for (int scene_id = 0; scene_id < 2; ++scene_id) {
         const SurfaceModel m = scene_id == 0 ? lattice_scene() : splash_scene(5u);
         Scene scene(m);
@@ -223,8 +232,8 @@ TEST_CASE("default settings against the reference: lattice block and splash", "[
         ref.reference = true;
         const Image a = render(scene, cam, def), b = render(scene, cam, ref);
         const DepthError e = compare_depth(a, b, m.h_avg);
-        INFO("scene " << scene_id << " median " << e.median << " p99 " << e.p99 << " max "
-                      << e.max << " mismatch " << e.mismatch_fraction << " both " << e.both_hit);
+        INFO("scene " << scene_id << " median " << e.median << " p99 " << e.p99 << " max " << e.max
+                      << " mismatch " << e.mismatch_fraction << " both " << e.both_hit);
         CHECK(e.both_hit > 1000);
         CHECK(e.median <= 0.01);
         CHECK(e.p99 <= 0.05);
@@ -245,7 +254,9 @@ TEST_CASE("region renders only its pixels, identical to the full image there", "
         for (int x = 0; x < cfg.width; ++x) {
             const std::size_t i = std::size_t(y) * cfg.width + x;
             const bool in = x >= r.x0 && x < r.x1 && y >= r.y0 && y < r.y1;
-            if (in && (full.depth[i] != part.depth[i] && !(std::isinf(full.depth[i]) && std::isinf(part.depth[i])))) ++inside_diff;
+            if (in && (full.depth[i] != part.depth[i] &&
+                       !(std::isinf(full.depth[i]) && std::isinf(part.depth[i]))))
+                ++inside_diff;
             if (!in && std::isfinite(part.depth[i])) ++outside_hit;
         }
     CHECK(inside_diff == 0);
@@ -254,7 +265,8 @@ TEST_CASE("region renders only its pixels, identical to the full image there", "
     CHECK_THROWS(render(scene, cam, cfg, nullptr, &bad));
 }
 
-TEST_CASE("default settings against the reference on a preprocessed dam break", "[render][accuracy]") {
+TEST_CASE("default settings against the reference on a preprocessed dam break",
+          "[render][accuracy]") {
     const uint64_t seed = 3;
     const ParticleData data = generate_dam_break(20000, seed);
     const ParticleFrame frame = data.frame();
@@ -272,12 +284,14 @@ TEST_CASE("default settings against the reference on a preprocessed dam break", 
     RenderConfig off = def;
     off.offset_culling = 0.0;
     off.interval_skipping = false;
-    const Image a = render(scene, cam, def), b = render(scene, cam, ref), c = render(scene, cam, off);
+    const Image a = render(scene, cam, def), b = render(scene, cam, ref),
+                c = render(scene, cam, off);
     const DepthError e = compare_depth(a, b, m.h_avg);
     const DepthError p = compare_depth(a, c, m.h_avg);
     INFO("seed " << seed << " thick " << m.thick_count() << " vs reference: median " << e.median
-                 << " p99 " << e.p99 << " mismatch " << e.mismatch_fraction << " both " << e.both_hit
-                 << "; vs plain path: max " << p.max << " mismatch " << p.mismatch_fraction);
+                 << " p99 " << e.p99 << " mismatch " << e.mismatch_fraction << " both "
+                 << e.both_hit << "; vs plain path: max " << p.max << " mismatch "
+                 << p.mismatch_fraction);
     CHECK(e.both_hit > 1000);
     CHECK(e.median <= 0.01);
     CHECK(e.p99 <= 0.05);

@@ -1,16 +1,17 @@
 // test_render_transparent.cpp — the transparent continuation finds the exit of a slab: a
 // flattened ellipsoidal kernel (exact chord) and a lattice slab with inner spheres (mirror
 // symmetry of entry and exit about the mid-plane).
-#include "test_render_models.hpp"
 #include "fluidray/render.hpp"
 #include "render/intersect.hpp"
+#include "test_render_models.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
 
 using namespace fluidray;
 using namespace fluidray_test;
 
-TEST_CASE("transparent rays leave a flattened kernel at the analytic thickness", "[render][transparent]") {
+TEST_CASE("transparent rays leave a flattened kernel at the analytic thickness",
+          "[render][transparent]") {
     const double h = 0.2;
     SurfaceModel m;
     m.h_avg = float(h);
@@ -35,14 +36,16 @@ TEST_CASE("transparent rays leave a flattened kernel at the analytic thickness",
         const double A = b.dot(b), B = o.dot(b), C = o.dot(o) - 1;
         const double s = std::sqrt(B * B - A * C);
         const double t0 = (-B - s) / A, t1 = (-B + s) / A;
-        INFO("angle " << angle << " entry " << entry << " vs " << t0 << " exit " << exit << " vs " << t1);
+        INFO("angle " << angle << " entry " << entry << " vs " << t0 << " exit " << exit << " vs "
+                      << t1);
         CHECK(std::abs(entry - t0) <= 1e-4 * h);
         CHECK(std::abs(exit - t1) <= 1e-4 * h);
         CHECK(std::abs((exit - entry) - (t1 - t0)) <= 2e-4 * h);
     }
 }
 
-TEST_CASE("transparent rays cross a lattice slab with inner spheres symmetrically", "[render][transparent]") {
+TEST_CASE("transparent rays cross a lattice slab with inner spheres symmetrically",
+          "[render][transparent]") {
     const float h = 0.1f;
     SurfaceModel m;
     m.h_avg = h;

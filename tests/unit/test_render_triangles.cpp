@@ -1,7 +1,7 @@
 // test_render_triangles.cpp — static triangle geometry: seen by primary rays (depth of the
 // plane), receives the fluid's shadow, and occludes the fluid in front of it.
-#include "test_render_models.hpp"
 #include "fluidray/render.hpp"
+#include "test_render_models.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -13,14 +13,16 @@ namespace {
 // A horizontal square at height y (world), half size s around (cx, cz).
 TriangleMesh quad_y(float y, float cx, float cz, float s) {
     TriangleMesh t;
-    t.vertices = {{cx - s, y, cz - s}, {cx + s, y, cz - s}, {cx + s, y, cz + s}, {cx - s, y, cz + s}};
+    t.vertices = {
+        {cx - s, y, cz - s}, {cx + s, y, cz - s}, {cx + s, y, cz + s}, {cx - s, y, cz + s}};
     t.indices = {0, 2, 1, 0, 3, 2};
     return t;
 }
 
 } // namespace
 
-TEST_CASE("a floor under a kernel: depth of the plane, shadow under the fluid", "[render][triangles]") {
+TEST_CASE("a floor under a kernel: depth of the plane, shadow under the fluid",
+          "[render][triangles]") {
     SurfaceModel m;
     m.h_avg = 1.0f;
     m.origin = Vector3d(50, 0, 0);
@@ -36,7 +38,8 @@ TEST_CASE("a floor under a kernel: depth of the plane, shadow under the fluid", 
     cfg.width = 64;
     cfg.height = 64;
     cfg.mode = RenderMode::Shadows;
-    cfg.light_dir = Eigen::Vector3f(1, -1, 0); // 45 degrees: the shadow lies 2 (the height) along +x
+    cfg.light_dir =
+        Eigen::Vector3f(1, -1, 0); // 45 degrees: the shadow lies 2 (the height) along +x
     const Image img = render(scene, cam, cfg);
     // Corner pixel: the floor, lit; its depth is the distance to the plane y = 0.
     const int corner = 2 * 64 + 2;
