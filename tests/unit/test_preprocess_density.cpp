@@ -143,3 +143,35 @@ TEST_CASE("density: rho is the sum over containing ellipsoids, brute force agree
         REQUIRE((m.centre[o].cast<double>() - ws.xs[i]).norm() < 1e-6);
     }
 }
+
+TEST_CASE("density: exact with kernel sizes spread over six decades", "[preprocess][density]") {
+    // Hand-made kernels (no neighbourhoods needed): spheres and ellipsoids with semi-axes from
+    // 1e-3 to 1e3 mixed in one box, so that the gather runs over many levels.
+    const PreprocessConfig cfg;
+    const uint64_t seed = 17;
+    INFO("seed " << seed);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> U(0, 1);
+    detail::Workspace ws;
+    const std::size_t n = 800;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double scale = std::pow(10.0, -3.0 + 6.0 * U(rng));
+        ws.xs.emplace_back(20 * U(rng), 20 * U(rng), 20 * U(rng));
+        if (i % 7 == 0) ws.xs.back() = ws.xs[i / 2]; // coincident centres
+        Eigen::Matrix3d G = random_spd(rng) / scale;
+        ws.G.push_back(0.5 * (G + G.transpose()));
+    }
+    ws.x = ws.xs;
+    ws.n_thick = n;
+    ws.h.assign(n, 1.0);
+    ws.ghost.assign(n, 0);
+    SurfaceModel m;
+    detail::compute_density_and_model(ws, cfg, m);
+    for (std::size_t i = 0; i < n; ++i) {
+        double rho = 0.0;
+        for (std::size_t j = 0; j < n; ++j)
+            rho += ws.G[j].determinant() * kernel_profile((ws.G[j] * (ws.xs[i] - ws.xs[j])).norm());
+        INFO("i = " << i);
+        REQUIRE(ws.rho[i] == Approx(rho).epsilon(1e-12));
+    }
+}
