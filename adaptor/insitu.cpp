@@ -7,9 +7,12 @@
 #include "fluidray/render.hpp"
 #include "parallel/communicator.hpp"
 #include "parallel/distributed.hpp"
+#include "parallel/preprocess_mpi.hpp"
 #include "stats_line.hpp"
 #include "views.hpp"
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <system_error>
@@ -18,10 +21,22 @@ namespace fluidray::detail {
 
 namespace {
 
+// How several ranks build the model. Default: the baseline, every rank gathers all particles
+// and preprocesses them (pixel-identical to one rank, tested). FLUIDRAY_DISTRIBUTION=halo opts
+// in to per-rank preprocessing with halos (lib/parallel/preprocess_mpi); it still hangs on
+// frames where some ranks pass no particles, so it is not the default yet.
+enum class Distribution { Halo, Gather };
+
+Distribution distribution_from_environment() {
+    const char* v = std::getenv("FLUIDRAY_DISTRIBUTION");
+    return v != nullptr && std::strcmp(v, "halo") == 0 ? Distribution::Halo : Distribution::Gather;
+}
+
 class InSituBackend final : public Backend {
   public:
     explicit InSituBackend(const Settings& settings)
-        : settings_(settings), comm_(Communicator::from_fortran(settings.comm)) {
+        : settings_(settings), comm_(Communicator::from_fortran(settings.comm)),
+          distribution_(distribution_from_environment()) {
         info_.last_step = -1;
         info_.rank = comm_.rank;
         info_.size = comm_.size;
@@ -49,6 +64,7 @@ class InSituBackend final : public Backend {
 
     const Settings& settings_;
     Communicator comm_;
+    Distribution distribution_;
     std::unique_ptr<SurfaceModel> model_;
     std::unique_ptr<Scene> scene_; // built from *model_ and settings_.meshes
     uint64_t scene_meshes_revision_ = 0;
@@ -154,42 +170,52 @@ void InSituBackend::execute(const fluidray_frame* frame) {
         return;
     }
 
-    // Stage 1: one full frame on every rank (zero-copy with a single rank).
-    GatheredFrame gathered;
-    const ParticleFrame* full = &local;
+    // Stage 1 + 2: the surface model of the whole frame on every rank. One rank: the solver's
+    // memory as it is (zero copy, ghosts and neighbour lists used). Several ranks: per-rank
+    // preprocessing with halos and an all-gather of the model (Distribution::Halo), or the
+    // baseline that gathers all particles and preprocesses them everywhere (Distribution::Gather).
     const std::string attribute = settings_.color_by;
-    collective([&] {
-        if (comm_.parallel()) {
-            gathered = gather_frame(local, attribute, comm_);
-            full = nullptr;
-        }
-    });
-    ParticleFrame gathered_view;
-    if (full == nullptr) {
-        gathered_view = gathered.frame();
-        full = &gathered_view;
-    }
-    if (full->count == 0)
-        throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT,
-                       comm_.parallel() ? "frame->owned_count is 0 on every rank: nothing to show"
-                                        : "frame->owned_count is 0: nothing to show");
-
-    // Stage 2: preprocessing, the same deterministic input on every rank.
     PreprocessConfig pc;
     pc.threads = comm_.threads(settings_.threads);
     pc.attribute = attribute;
+    uint64_t total = local.count;
+    if (comm_.parallel()) {
+        const uint64_t mine = local.count;
+        if (MPI_Allreduce(&mine, &total, 1, MPI_UINT64_T, MPI_SUM, comm_.comm) != MPI_SUCCESS)
+            throw ApiError(FLUIDRAY_ERROR_MPI, "MPI_Allreduce of the particle count failed");
+    }
+    if (total == 0)
+        throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                       comm_.parallel() ? "frame->owned_count is 0 on every rank: nothing to show"
+                                        : "frame->owned_count is 0: nothing to show");
     std::unique_ptr<SurfaceModel> model;
-    collective([&] { model = std::make_unique<SurfaceModel>(preprocess(*full, pc)); });
+    double gather_particles_s = 0.0;
+    DistributedPreprocessStats ds;
+    const bool halo = comm_.parallel() && distribution_ == Distribution::Halo;
+    if (!comm_.parallel()) {
+        collective([&] { model = std::make_unique<SurfaceModel>(preprocess(local, pc)); });
+    } else if (halo) {
+        collective([&] {
+            model = std::make_unique<SurfaceModel>(preprocess_distributed(local, pc, comm_, &ds));
+        });
+        gather_particles_s = ds.halo_s + ds.gather_s;
+    } else {
+        GatheredFrame gathered;
+        collective([&] { gathered = gather_frame(local, attribute, comm_); });
+        gather_particles_s = gathered.gather_s;
+        const ParticleFrame full = gathered.frame();
+        collective([&] { model = std::make_unique<SurfaceModel>(preprocess(full, pc)); });
+    }
     scene_.reset();
     model_ = std::move(model);
     info_.preprocess_s = model_->stats.total_s;
     info_.thick_particles = static_cast<int64_t>(model_->thick_count());
     info_.last_particles = static_cast<int64_t>(model_->stats.particles);
-    info_.gather_s = gathered.gather_s;
+    info_.gather_s = gather_particles_s;
 
     // Stage 3: render, then rank 0 writes.
     const DistributedRenderStats rs = render_now();
-    info_.gather_s = gathered.gather_s + rs.gather_s;
+    info_.gather_s = gather_particles_s + rs.gather_s;
     FrameStats fs;
     fs.step = frame->step;
     fs.time = frame->time;
@@ -200,7 +226,9 @@ void InSituBackend::execute(const fluidray_frame* frame) {
     fs.mode = settings_.mode;
     fs.preprocess = &model_->stats;
     fs.render = rs.render;
-    fs.gather_particles_s = gathered.gather_s;
+    fs.gather_particles_s = gather_particles_s;
+    fs.distribution = !comm_.parallel() ? "local" : halo ? "halo" : "gather";
+    fs.halo_particles = ds.halo_particles;
     fs.gather_pixels_s = rs.gather_s;
     collective([&] { write_outputs(fs); });
     record_call();

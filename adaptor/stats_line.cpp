@@ -50,6 +50,8 @@ std::string stats_line(const FrameStats& s) {
     j["gather_s"] = s.gather_particles_s + s.gather_pixels_s;
     j["gather_particles_s"] = s.gather_particles_s;
     j["gather_pixels_s"] = s.gather_pixels_s;
+    j["distribution"] = s.distribution;
+    if (std::string(s.distribution) == "halo") j["halo_particles"] = s.halo_particles;
     if (s.solver_step_s >= 0.0)
         j["solver_step_s"] = s.solver_step_s;
     else

@@ -19,8 +19,10 @@ struct FrameStats {
     std::string image; // file name of the frame, "" when none was written
     const PreprocessStats* preprocess = nullptr;
     RenderStats render;
-    double gather_particles_s = 0.0; // allgather of the owned particles
-    double gather_pixels_s = 0.0;    // gather of the pixels at rank 0
+    double gather_particles_s = 0.0;    // allgather of the particles, or halo + model gather
+    double gather_pixels_s = 0.0;       // gather of the pixels at rank 0
+    const char* distribution = "local"; // "local" (one rank), "halo" or "gather"
+    std::size_t halo_particles = 0;     // halo copies on rank 0 ("halo" only)
 };
 
 // One line of JSON, without the trailing newline.
