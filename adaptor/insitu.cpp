@@ -21,15 +21,16 @@ namespace fluidray::detail {
 
 namespace {
 
-// How several ranks build the model. Default: the baseline, every rank gathers all particles
-// and preprocesses them (pixel-identical to one rank, tested). FLUIDRAY_DISTRIBUTION=halo opts
-// in to per-rank preprocessing with halos (lib/parallel/preprocess_mpi); it still hangs on
-// frames where some ranks pass no particles, so it is not the default yet.
+// How several ranks build the model. Default: per-rank preprocessing with halos
+// (lib/parallel/preprocess_mpi), falling back to the baseline when some rank owns no particles
+// (the halo path hangs there). FLUIDRAY_DISTRIBUTION=gather forces the baseline: every rank
+// gathers all particles and preprocesses them. Both are pixel-identical to one rank (tested).
 enum class Distribution { Halo, Gather };
 
 Distribution distribution_from_environment() {
     const char* v = std::getenv("FLUIDRAY_DISTRIBUTION");
-    return v != nullptr && std::strcmp(v, "halo") == 0 ? Distribution::Halo : Distribution::Gather;
+    return v != nullptr && std::strcmp(v, "gather") == 0 ? Distribution::Gather
+                                                         : Distribution::Halo;
 }
 
 class InSituBackend final : public Backend {
@@ -178,10 +179,11 @@ void InSituBackend::execute(const fluidray_frame* frame) {
     PreprocessConfig pc;
     pc.threads = comm_.threads(settings_.threads);
     pc.attribute = attribute;
-    uint64_t total = local.count;
+    uint64_t total = local.count, fewest = local.count;
     if (comm_.parallel()) {
         const uint64_t mine = local.count;
-        if (MPI_Allreduce(&mine, &total, 1, MPI_UINT64_T, MPI_SUM, comm_.comm) != MPI_SUCCESS)
+        if (MPI_Allreduce(&mine, &total, 1, MPI_UINT64_T, MPI_SUM, comm_.comm) != MPI_SUCCESS ||
+            MPI_Allreduce(&mine, &fewest, 1, MPI_UINT64_T, MPI_MIN, comm_.comm) != MPI_SUCCESS)
             throw ApiError(FLUIDRAY_ERROR_MPI, "MPI_Allreduce of the particle count failed");
     }
     if (total == 0)
@@ -191,7 +193,7 @@ void InSituBackend::execute(const fluidray_frame* frame) {
     std::unique_ptr<SurfaceModel> model;
     double gather_particles_s = 0.0;
     DistributedPreprocessStats ds;
-    const bool halo = comm_.parallel() && distribution_ == Distribution::Halo;
+    const bool halo = comm_.parallel() && distribution_ == Distribution::Halo && fewest > 0;
     if (!comm_.parallel()) {
         collective([&] { model = std::make_unique<SurfaceModel>(preprocess(local, pc)); });
     } else if (halo) {

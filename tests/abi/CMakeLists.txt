@@ -86,10 +86,10 @@ if(TARGET fluidray)
   target_compile_options(abi_mpi_image PRIVATE ${_c99_flags})
   set_target_properties(abi_mpi_image PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
   target_link_libraries(abi_mpi_image PRIVATE fluidray MPI::MPI_C m)
-  # The gather-everything baseline (the default). The halo distribution (FLUIDRAY_DISTRIBUTION=halo)
-  # is not registered: it hangs on the frame with empty ranks.
+  # Both distributions: per-rank halos (the default; frames with empty ranks fall back to the
+  # baseline) and the gather-everything baseline.
   foreach(np 2 3)
-    foreach(dist gather)
+    foreach(dist halo gather)
       add_test(NAME abi.mpi_image.np${np}.${dist}
         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS} -x FLUIDRAY_DISTRIBUTION -np ${np}
                 $<TARGET_FILE:abi_mpi_image>)
