@@ -179,11 +179,10 @@ void InSituBackend::execute(const fluidray_frame* frame) {
     PreprocessConfig pc;
     pc.threads = comm_.threads(settings_.threads);
     pc.attribute = attribute;
-    uint64_t total = local.count, fewest = local.count;
+    uint64_t total = local.count;
     if (comm_.parallel()) {
         const uint64_t mine = local.count;
-        if (MPI_Allreduce(&mine, &total, 1, MPI_UINT64_T, MPI_SUM, comm_.comm) != MPI_SUCCESS ||
-            MPI_Allreduce(&mine, &fewest, 1, MPI_UINT64_T, MPI_MIN, comm_.comm) != MPI_SUCCESS)
+        if (MPI_Allreduce(&mine, &total, 1, MPI_UINT64_T, MPI_SUM, comm_.comm) != MPI_SUCCESS)
             throw ApiError(FLUIDRAY_ERROR_MPI, "MPI_Allreduce of the particle count failed");
     }
     if (total == 0)
@@ -193,7 +192,7 @@ void InSituBackend::execute(const fluidray_frame* frame) {
     std::unique_ptr<SurfaceModel> model;
     double gather_particles_s = 0.0;
     DistributedPreprocessStats ds;
-    const bool halo = comm_.parallel() && distribution_ == Distribution::Halo && fewest > 0;
+    const bool halo = comm_.parallel() && distribution_ == Distribution::Halo;
     if (!comm_.parallel()) {
         collective([&] { model = std::make_unique<SurfaceModel>(preprocess(local, pc)); });
     } else if (halo) {

@@ -76,7 +76,7 @@ void validate(const ParticleFrame& f) {
     check_view(f.velocity, "velocity", 3, n, false);
     check_view(f.smoothing_length, "smoothing_length", 1, n, false);
     check_view(f.kind, "kind", 1, n, false);
-    if (f.smoothing_length.empty()) {
+    if (f.smoothing_length.empty() && n > 0) {
         if (!(f.constant_h > 0.0) || !std::isfinite(f.constant_h)) {
             std::ostringstream s;
             s << "no smoothing_length array and constant h = " << f.constant_h

@@ -234,7 +234,7 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
     DistributedPreprocessStats ds;
 
     // Global layout, h_avg and origin: the same numbers the single-rank pipeline derives.
-    validate(local);
+    all_or_none(comm, [&] { validate(local); });
     const GlobalFrameInfo info = global_frame_info(local, config.attribute, comm);
     PreprocessConfig cfg = config;
     cfg.use_solver_neighbours = false; // the solver's rows index its ghosts, not our halo

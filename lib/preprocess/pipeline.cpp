@@ -243,8 +243,10 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     model.iso = static_cast<float>(config.iso);
     PreprocessStats& st = model.stats;
 
-    // An empty frame is a valid (empty) model: a rank may own no particles for a while.
-    if (frame.count == 0) {
+    // An empty frame is a valid (empty) model: a rank may own no particles for a while. With
+    // hooks (distributed) the stages still run, on the halo alone, so that this rank takes part
+    // in every exchange the others make.
+    if (frame.count == 0 && hooks == nullptr) {
         model.h_avg = static_cast<float>(config.h_avg > 0.0 ? config.h_avg : frame.constant_h);
         for (const char* name : kStageNames) st.stage_s.push_back({name, 0.0});
         if (!config.attribute.empty()) model.attribute_name = config.attribute;

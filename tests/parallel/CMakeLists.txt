@@ -4,7 +4,7 @@ target_link_libraries(test_distributed_preprocess PRIVATE fluidray_cxx MPI::MPI_
 target_include_directories(test_distributed_preprocess PRIVATE ${PROJECT_SOURCE_DIR}/lib)
 set_target_properties(test_distributed_preprocess PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 foreach(np 2 3)
-  foreach(split slabs scatter)
+  foreach(split slabs scatter onerank)
     add_test(NAME parallel.preprocess.np${np}.${split}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS} -np ${np}
                      $<TARGET_FILE:test_distributed_preprocess> --split ${split})

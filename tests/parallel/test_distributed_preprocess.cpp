@@ -32,6 +32,11 @@ std::vector<std::size_t> share(const ParticleData& all, const std::string& split
                                uint64_t seed) {
     std::vector<std::size_t> mine;
     const std::size_t n = all.count();
+    if (split == "onerank") { // everything on the last rank, the others own nothing
+        if (rank == size - 1)
+            for (std::size_t i = 0; i < n; ++i) mine.push_back(i);
+        return mine;
+    }
     if (split == "scatter") {
         std::mt19937_64 rng(seed);
         for (std::size_t i = 0; i < n; ++i)
