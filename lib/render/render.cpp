@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <limits>
 #include <omp.h>
+#include <unistd.h>
 
 namespace fluidray {
 namespace {
@@ -64,12 +65,17 @@ uint8_t to_byte(float v) {
 // A progress bar on stderr, drawn only once the render has run for a second.
 class Progress {
   public:
-    Progress(bool on, std::size_t total) : on_(on), total_(total), t0_(clock::now()) {}
+    // Off when stderr is not a terminal: a log file should not fill with carriage returns.
+    Progress(bool on, std::size_t total)
+        : on_(on && isatty(STDERR_FILENO)), total_(total), t0_(clock::now()) {}
     void tick() {
         const std::size_t done = ++done_;
         if (!on_ || omp_get_thread_num() != 0) return;
         const double s = std::chrono::duration<double>(clock::now() - t0_).count();
         if (s < 1.0) return;
+        const int percent = int(100 * done / std::max<std::size_t>(1, total_));
+        if (percent == last_percent_) return; // redraw only when the figure changes
+        last_percent_ = percent;
         const int width = 40, filled = int(width * done / std::max<std::size_t>(1, total_));
         std::fprintf(stderr, "\rrender [%.*s%*s] %3d%% %.1fs", filled,
                      "########################################", width - filled, "",
@@ -87,6 +93,7 @@ class Progress {
     std::atomic<std::size_t> done_{0};
     clock::time_point t0_;
     bool drawn_ = false;
+    int last_percent_ = -1;
 };
 
 } // namespace
