@@ -1,5 +1,7 @@
 // Allgather of owned particles and the sort-first row-band render with an MPI_Gatherv of pixels.
 #include "distributed.hpp"
+#include "halo.hpp"
+#include "mpi_util.hpp"
 #include "core/timing.hpp"
 #include "fluidray/error.hpp"
 #include <algorithm>
@@ -11,42 +13,18 @@ namespace fluidray {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& message) {
-    throw Error(Stage::Parallel, message);
-}
-
-void check(int rc, const char* what) {
-    if (rc != MPI_SUCCESS)
-        fail(std::string(what) + " failed (MPI error " + std::to_string(rc) + ")");
-}
-
-// What one rank contributes, exchanged first so every rank can check consistency alike.
-enum Field {
-    Count,
-    HasVelocity,
-    HasH,
-    HasKind,
-    HasAttribute,
-    AttributeComponents,
-    ConstantH,
-    Fields
-};
-
-std::vector<int> displacements(const std::vector<int>& counts) {
-    std::vector<int> d(counts.size(), 0);
-    for (std::size_t r = 1; r < counts.size(); ++r)
-        d[r] = d[r - 1] + counts[r - 1];
-    return d;
-}
+using detail::displacements;
+[[noreturn]] void fail(const std::string& m) { detail::parallel_fail(m); }
+void check(int rc, const char* what) { detail::check_mpi(rc, what); }
 
 // Element counts per rank times `per`, checked against MPI's int counts.
-std::vector<int> scaled_counts(const std::vector<double>& table, int size, int per) {
-    std::vector<int> counts(static_cast<std::size_t>(size));
+std::vector<int> scaled_counts(const GlobalFrameInfo& info, int per) {
+    std::vector<int> counts(info.rank_counts.size());
     double total = 0.0;
-    for (int r = 0; r < size; ++r) {
-        const double c = table[static_cast<std::size_t>(r) * Fields + Count] * per;
+    for (std::size_t r = 0; r < counts.size(); ++r) {
+        const double c = static_cast<double>(info.rank_counts[r]) * per;
         total += c;
-        counts[static_cast<std::size_t>(r)] = static_cast<int>(c);
+        counts[r] = static_cast<int>(c);
     }
     if (total > static_cast<double>(std::numeric_limits<int>::max()))
         fail("the gathered frame has " + std::to_string(static_cast<long long>(total)) +
@@ -87,56 +65,17 @@ GatheredFrame gather_frame(const ParticleFrame& local, const std::string& attrib
     const std::size_t n = local.count;
     const NamedArray* attr = attribute.empty() ? nullptr : local.find_attribute(attribute);
 
-    // 1. Who has what.
-    double mine[Fields];
-    mine[Count] = static_cast<double>(n);
-    mine[HasVelocity] = local.velocity.empty() ? 0 : 1;
-    mine[HasH] = local.smoothing_length.empty() ? 0 : 1;
-    mine[HasKind] = local.kind.empty() ? 0 : 1;
-    mine[HasAttribute] = attr != nullptr ? 1 : 0;
-    mine[AttributeComponents] = attr != nullptr ? attr->view.components : 0;
-    mine[ConstantH] = local.constant_h;
-    const int size = comm.mpi ? comm.size : 1;
-    std::vector<double> table(static_cast<std::size_t>(size) * Fields);
-    if (comm.mpi)
-        check(MPI_Allgather(mine, Fields, MPI_DOUBLE, table.data(), Fields, MPI_DOUBLE, comm.comm),
-              "MPI_Allgather of the frame layout");
-    else
-        std::copy(mine, mine + Fields, table.begin());
-
-    // 2. Ranks with particles must agree; every rank checks the same table, so all throw alike.
-    int reference = -1;
-    for (int r = 0; r < size; ++r) {
-        const double* t = &table[static_cast<std::size_t>(r) * Fields];
-        g.count += static_cast<std::size_t>(t[Count]);
-        if (t[Count] == 0) continue;
-        if (reference < 0) {
-            reference = r;
-            continue;
-        }
-        const double* ref = &table[static_cast<std::size_t>(reference) * Fields];
-        const char* names[] = {"", "velocity", "smoothing_length", "kind", "attribute"};
-        for (int k = HasVelocity; k <= HasAttribute; ++k)
-            if (t[k] != ref[k])
-                fail(std::string("ranks ") + std::to_string(reference) + " and " +
-                     std::to_string(r) + " disagree on passing '" +
-                     (k == HasAttribute ? attribute : std::string(names[k])) + "'");
-        if (t[AttributeComponents] != ref[AttributeComponents])
-            fail("ranks " + std::to_string(reference) + " and " + std::to_string(r) +
-                 " pass attribute '" + attribute + "' with different component counts");
-        if (ref[HasH] == 0 && t[ConstantH] != ref[ConstantH])
-            fail("ranks " + std::to_string(reference) + " and " + std::to_string(r) +
-                 " pass different constant_h without a smoothing_length array");
-    }
-    if (reference < 0) {
+    // 1. Who has what; ranks with particles must agree (every rank throws alike).
+    const GlobalFrameInfo info = global_frame_info(local, attribute, comm);
+    g.count = info.particles;
+    if (info.particles == 0) {
         g.gather_s = watch.seconds();
         return g; // no particles anywhere; the caller decides what an empty frame means
     }
-    const double* ref = &table[static_cast<std::size_t>(reference) * Fields];
-    g.constant_h = ref[ConstantH];
-    if (!attribute.empty() && ref[HasAttribute] != 0) {
+    g.constant_h = info.constant_h;
+    if (!attribute.empty() && info.has_attribute) {
         g.attribute_name = attribute;
-        g.attribute_components = static_cast<int>(ref[AttributeComponents]);
+        g.attribute_components = info.attribute_components;
     }
 
     // 3. Pack this rank's owned particles (converted to double, which is exact) and gather.
@@ -152,15 +91,15 @@ GatheredFrame gather_frame(const ParticleFrame& local, const std::string& attrib
             out = buf;
             return;
         }
-        allgatherv(buf, out, scaled_counts(table, size, comps), MPI_DOUBLE, comm, what);
+        allgatherv(buf, out, scaled_counts(info, comps), MPI_DOUBLE, comm, what);
     };
     pack(local.position, 3);
     gather(g.position, 3, "MPI_Allgatherv of positions");
-    if (ref[HasVelocity] != 0) {
+    if (info.has_velocity) {
         pack(local.velocity, 3);
         gather(g.velocity, 3, "MPI_Allgatherv of velocities");
     }
-    if (ref[HasH] != 0) {
+    if (info.has_h) {
         pack(local.smoothing_length, 1);
         gather(g.smoothing_length, 1, "MPI_Allgatherv of smoothing lengths");
     }
@@ -169,12 +108,12 @@ GatheredFrame gather_frame(const ParticleFrame& local, const std::string& attrib
         if (attr == nullptr) buf.clear();
         gather(g.attribute, g.attribute_components, "MPI_Allgatherv of the attribute");
     }
-    if (ref[HasKind] != 0) {
+    if (info.has_kind) {
         std::vector<int32_t> kinds(n);
         for (std::size_t i = 0; i < n; ++i)
             kinds[i] = static_cast<int32_t>(local.kind.get_int(i));
         if (comm.mpi)
-            allgatherv(kinds, g.kind, scaled_counts(table, size, 1), MPI_INT32_T, comm,
+            allgatherv(kinds, g.kind, scaled_counts(info, 1), MPI_INT32_T, comm,
                        "MPI_Allgatherv of kinds");
         else
             g.kind = std::move(kinds);

@@ -1,5 +1,6 @@
 // Halo construction by owned bounds and the owner-to-copy refresh (MPI_Alltoallv).
 #include "halo.hpp"
+#include "mpi_util.hpp"
 #include "core/timing.hpp"
 #include "fluidray/error.hpp"
 #include <algorithm>
@@ -10,27 +11,15 @@ namespace fluidray {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& message) { throw Error(Stage::Parallel, message); }
-
-void check(int rc, const char* what) {
-    if (rc != MPI_SUCCESS) fail(std::string(what) + " failed (MPI error " + std::to_string(rc) + ")");
-}
+using detail::check_mpi;
+using detail::displacements;
+[[noreturn]] void fail(const std::string& m) { detail::parallel_fail(m); }
+void check(int rc, const char* what) { check_mpi(rc, what); }
 
 int to_int(std::size_t v, const char* what) {
     if (v > static_cast<std::size_t>(std::numeric_limits<int>::max()))
         fail(std::string(what) + ": more values than one MPI call can carry");
     return static_cast<int>(v);
-}
-
-std::vector<int> displacements(const std::vector<int>& counts) {
-    std::vector<int> d(counts.size(), 0);
-    long long total = 0;
-    for (std::size_t r = 0; r < counts.size(); ++r) {
-        d[r] = static_cast<int>(total);
-        total += counts[r];
-        if (total > std::numeric_limits<int>::max()) fail("halo exchange larger than 2^31 values");
-    }
-    return d;
 }
 
 // Distance from p to the box [lo, hi]; +inf for an empty box.
@@ -97,8 +86,10 @@ GlobalFrameInfo global_frame_info(const ParticleFrame& local, const std::string&
     g.hi = -g.lo;
     int reference = -1;
     const char* names[] = {"", "velocity", "smoothing_length", "kind", "attribute"};
+    g.rank_counts.assign(static_cast<std::size_t>(size), 0);
     for (int r = 0; r < size; ++r) {
         const double* t = &table[static_cast<std::size_t>(r) * Fields];
+        g.rank_counts[static_cast<std::size_t>(r)] = static_cast<std::size_t>(t[Count]);
         if (t[Count] == 0) continue;
         g.particles += static_cast<std::size_t>(t[Count]);
         g.h_sum += t[HSum];

@@ -37,6 +37,7 @@ struct HaloFrame {
 // What the distributed frame looks like over all ranks, agreed collectively.
 struct GlobalFrameInfo {
     std::size_t particles = 0;         // owned particles over all ranks
+    std::vector<std::size_t> rank_counts; // owned particles of each rank
     double h_sum = 0.0, h_max = 0.0;   // over all owned particles
     Eigen::Vector3d lo, hi;            // bounds of all owned positions
     bool has_velocity = false, has_h = false, has_kind = false, has_attribute = false;

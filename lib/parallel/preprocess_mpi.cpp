@@ -4,6 +4,7 @@
 #include "core/timing.hpp"
 #include "fluidray/error.hpp"
 #include "halo.hpp"
+#include "mpi_util.hpp"
 #include "preprocess/hooks.hpp"
 #include <algorithm>
 #include <cstring>
@@ -15,22 +16,9 @@ namespace fluidray {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& message) { throw Error(Stage::Parallel, message); }
-
-void check(int rc, const char* what) {
-    if (rc != MPI_SUCCESS) fail(std::string(what) + " failed (MPI error " + std::to_string(rc) + ")");
-}
-
-std::vector<int> displacements(const std::vector<int>& counts) {
-    std::vector<int> d(counts.size(), 0);
-    long long total = 0;
-    for (std::size_t r = 0; r < counts.size(); ++r) {
-        d[r] = static_cast<int>(total);
-        total += counts[r];
-        if (total > std::numeric_limits<int>::max()) fail("model gather larger than 2^31 values");
-    }
-    return d;
-}
+using detail::displacements;
+[[noreturn]] void fail(const std::string& m) { detail::parallel_fail(m); }
+void check(int rc, const char* what) { detail::check_mpi(rc, what); }
 
 // All-gathers a vector of trivially copyable T (per-rank lengths differ) in rank order.
 template <class T> std::vector<T> allgatherv(const std::vector<T>& mine, const Communicator& comm) {
