@@ -6,6 +6,7 @@
 #include "fluidray/preprocess.hpp"
 #include "fluidray/render.hpp"
 #include "parallel/communicator.hpp"
+#include "parallel/distributed.hpp"
 #include "parallel/preprocess_mpi.hpp"
 #include <algorithm>
 #include <cmath>
@@ -152,21 +153,32 @@ int main(int argc, char** argv) {
         expect(unmatched == 0, "every distributed kernel is a single-rank thick particle");
         expect(max_rel <= 1e-5, "kernels agree to float precision");
 
-        // The image: rendered from both models, pixel for pixel.
+        // The image in every mode: the single-rank model rendered whole on one rank against
+        // the distributed model rendered sort-first in bands and gathered at rank 0.
         Scene s1(serial), s2(dist);
-        RenderConfig rc;
-        rc.width = 96;
-        rc.height = 64;
-        rc.mode = RenderMode::Shadows;
-        rc.colour_map = true;
         const AABB b = serial.bounds_all();
-        const Camera cam = Camera::frame(serial.origin + b.lo.cast<double>(), serial.origin + b.hi.cast<double>(),
-                                         double(rc.width) / rc.height);
-        const Image i1 = render(s1, cam, rc), i2 = render(s2, cam, rc);
-        std::size_t px = 0;
-        for (std::size_t k = 0; k < i1.rgba.size(); ++k) px += i1.rgba[k] != i2.rgba[k];
-        std::printf("rank %d: image channels differing %zu of %zu\n", comm.rank, px, i1.rgba.size());
-        expect(px == 0, "distributed image equals the single-rank image");
+        for (RenderMode mode : {RenderMode::Opaque, RenderMode::Shadows, RenderMode::AO,
+                                RenderMode::Transparent}) {
+            RenderConfig rc;
+            rc.width = 96;
+            rc.height = 64;
+            rc.mode = mode;
+            rc.colour_map = mode != RenderMode::AO;
+            const Camera cam = Camera::frame(serial.origin + b.lo.cast<double>(),
+                                             serial.origin + b.hi.cast<double>(),
+                                             double(rc.width) / rc.height);
+            const Image i1 = render(s1, cam, rc);
+            const Image i2 = render_distributed(s2, cam, rc, comm, nullptr, true);
+            if (comm.rank != 0) continue;
+            std::size_t px = 0, dp = 0;
+            for (std::size_t k = 0; k < i1.rgba.size(); ++k) px += i1.rgba[k] != i2.rgba[k];
+            for (std::size_t k = 0; k < i1.depth.size(); ++k)
+                dp += !(i1.depth[k] == i2.depth[k] || (std::isinf(i1.depth[k]) && std::isinf(i2.depth[k])));
+            std::printf("rank 0: mode %d: channels differing %zu of %zu, depths differing %zu\n",
+                        static_cast<int>(mode), px, i1.rgba.size(), dp);
+            expect(px == 0 && dp == 0, "distributed image equals the single-rank image in mode " +
+                                           std::to_string(static_cast<int>(mode)));
+        }
     }
     int local_fail = failures, any = 0;
     MPI_Allreduce(&local_fail, &any, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
