@@ -19,7 +19,8 @@ namespace {
 Eigen::Matrix3d random_rotation(std::mt19937_64& rng) {
     std::normal_distribution<double> N;
     Eigen::Matrix3d A;
-    for (int k = 0; k < 9; ++k) A(k) = N(rng);
+    for (int k = 0; k < 9; ++k)
+        A(k) = N(rng);
     Eigen::HouseholderQR<Eigen::Matrix3d> qr(A);
     return qr.householderQ();
 }
@@ -30,7 +31,8 @@ Eigen::Matrix3d covariance_of(const std::vector<Eigen::Vector3d>& p, const Eigen
                               double h, bool relative) {
     if (relative) {
         detail::WeightedCovariance acc;
-        for (const auto& x : p) acc.add((x - centre) / h, 1.0);
+        for (const auto& x : p)
+            acc.add((x - centre) / h, 1.0);
         return acc.covariance() * h * h;
     }
     Eigen::Vector3d s = Eigen::Vector3d::Zero();
@@ -73,7 +75,9 @@ template <class F> Result measure(const std::vector<Eigen::Matrix3d>& Cs, F&& so
     return r;
 }
 
-nlohmann::json to_json(const Result& r) { return {{"ns", r.ns}, {"error", r.err}, {"orthogonality", r.orth}}; }
+nlohmann::json to_json(const Result& r) {
+    return {{"ns", r.ns}, {"error", r.err}, {"orthogonality", r.orth}};
+}
 
 } // namespace
 
@@ -101,21 +105,25 @@ int main(int argc, char** argv) {
     };
     std::vector<std::pair<std::string, std::vector<Eigen::Matrix3d>>> cases;
     cases.emplace_back("well_conditioned", spectrum_case([&] {
-        return Eigen::Vector3d(0.2 + 0.8 * U(rng), 0.2 + 0.8 * U(rng), 0.2 + 0.8 * U(rng));
-    }));
-    cases.emplace_back("collinear", spectrum_case([&] { return Eigen::Vector3d(0.1 + U(rng), 1e-14 * U(rng), 0.0); }));
+                           return Eigen::Vector3d(0.2 + 0.8 * U(rng), 0.2 + 0.8 * U(rng),
+                                                  0.2 + 0.8 * U(rng));
+                       }));
+    cases.emplace_back("collinear", spectrum_case([&] {
+                           return Eigen::Vector3d(0.1 + U(rng), 1e-14 * U(rng), 0.0);
+                       }));
     cases.emplace_back("coplanar", spectrum_case([&] {
-        const double a = 0.1 + U(rng);
-        return Eigen::Vector3d(a, a * (0.5 + 0.5 * U(rng)), 1e-14 * U(rng));
-    }));
+                           const double a = 0.1 + U(rng);
+                           return Eigen::Vector3d(a, a * (0.5 + 0.5 * U(rng)), 1e-14 * U(rng));
+                       }));
     cases.emplace_back("nearly_equal", spectrum_case([&] {
-        const double a = 0.1 + U(rng);
-        return Eigen::Vector3d(a, a * (1 - 1e-9 * U(rng)), a * (1 - 1e-9 * U(rng)));
-    }));
+                           const double a = 0.1 + U(rng);
+                           return Eigen::Vector3d(a, a * (1 - 1e-9 * U(rng)),
+                                                  a * (1 - 1e-9 * U(rng)));
+                       }));
     cases.emplace_back("two_equal", spectrum_case([&] {
-        const double a = 0.1 + U(rng);
-        return Eigen::Vector3d(a, a, a * 0.3 * U(rng));
-    }));
+                           const double a = 0.1 + U(rng);
+                           return Eigen::Vector3d(a, a, a * 0.3 * U(rng));
+                       }));
     // Neighbourhoods 1e6 away from the origin, h = 1: jittered lattice within h, covariance
     // formed relative to the particle in units of h (as the pipeline does).
     std::vector<Eigen::Matrix3d> offset_cases;
@@ -128,17 +136,21 @@ int main(int argc, char** argv) {
             for (int a = -2; a <= 2; ++a)
                 for (int b = -2; b <= 2; ++b)
                     for (int c = -2; c <= 2; ++c) {
-                        const Eigen::Vector3d u(0.4 * a + J(rng), 0.4 * b + J(rng), 0.4 * c + J(rng));
+                        const Eigen::Vector3d u(0.4 * a + J(rng), 0.4 * b + J(rng),
+                                                0.4 * c + J(rng));
                         if (u.norm() <= 1.0) p.push_back(centre + u);
                     }
             offset_cases.push_back(covariance_of(p, centre, 1.0, true));
             if (k < 200) {
                 // Reference: the same offsets at the origin.
                 std::vector<Eigen::Vector3d> q;
-                for (const auto& x : p) q.push_back(x - centre);
+                for (const auto& x : p)
+                    q.push_back(x - centre);
                 const Eigen::Matrix3d ref = covariance_of(q, Eigen::Vector3d::Zero(), 1.0, true);
-                naive_err = std::max(naive_err, (covariance_of(p, centre, 1.0, false) - ref).norm() / ref.norm());
-                relative_err = std::max(relative_err, (offset_cases.back() - ref).norm() / ref.norm());
+                naive_err = std::max(
+                    naive_err, (covariance_of(p, centre, 1.0, false) - ref).norm() / ref.norm());
+                relative_err =
+                    std::max(relative_err, (offset_cases.back() - ref).norm() / ref.norm());
             }
         }
     }
@@ -148,27 +160,33 @@ int main(int argc, char** argv) {
     j["benchmark"] = "eigen";
     j["seed"] = seed;
     j["matrices_per_case"] = count;
-    j["error_definition"] = "max over matrices of max|C R - R Sigma| / max|C|; orthogonality max|R^T R - I|";
-    j["offset_1e6_covariance_error"] = {{"naive_absolute_one_pass", naive_err}, {"relative_units_of_h", relative_err}};
+    j["error_definition"] =
+        "max over matrices of max|C R - R Sigma| / max|C|; orthogonality max|R^T R - I|";
+    j["offset_1e6_covariance_error"] = {{"naive_absolute_one_pass", naive_err},
+                                        {"relative_units_of_h", relative_err}};
     for (const auto& [name, Cs] : cases) {
-        const Result it = measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
-            detail::symmetric_eigen(C, EigenSolver::Iterative, s, R);
-        });
-        const Result di = measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
-            detail::symmetric_eigen(C, EigenSolver::Direct, s, R);
-        });
-        const Result raw_it = measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
-            Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-            es.compute(C);
-            s = es.eigenvalues();
-            R = es.eigenvectors();
-        });
-        const Result raw_di = measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
-            Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-            es.computeDirect(C);
-            s = es.eigenvalues();
-            R = es.eigenvectors();
-        });
+        const Result it =
+            measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
+                detail::symmetric_eigen(C, EigenSolver::Iterative, s, R);
+            });
+        const Result di =
+            measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
+                detail::symmetric_eigen(C, EigenSolver::Direct, s, R);
+            });
+        const Result raw_it =
+            measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
+                Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+                es.compute(C);
+                s = es.eigenvalues();
+                R = es.eigenvectors();
+            });
+        const Result raw_di =
+            measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
+                Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+                es.computeDirect(C);
+                s = es.eigenvalues();
+                R = es.eigenvectors();
+            });
         j["cases"].push_back({{"name", name},
                               {"iterative", to_json(it)},
                               {"direct", to_json(di)},

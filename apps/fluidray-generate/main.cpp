@@ -14,12 +14,16 @@ int main(int argc, char** argv) {
     std::string scene = "dambreak";
     fluidray::DamBreakOptions opt;
     bool no_kinds = false;
-    app.add_option("--particles", particles, "approximate particle count")->check(CLI::Range(1, 100000000));
+    app.add_option("--particles", particles, "approximate particle count")
+        ->check(CLI::Range(1, 100000000));
     app.add_option("--seed", seed, "random seed");
     app.add_option("--out", out, "output .vtk file");
-    app.add_option("--scene", scene, "dambreak or lattice")->check(CLI::IsMember({"dambreak", "lattice"}));
-    app.add_option("--h", opt.h, "smoothing length (lattice spacing is 0.4 h)")->check(CLI::PositiveNumber);
-    app.add_option("--h-variation", opt.h_variation, "relative smooth variation of h")->check(CLI::Range(0.0, 0.9));
+    app.add_option("--scene", scene, "dambreak or lattice")
+        ->check(CLI::IsMember({"dambreak", "lattice"}));
+    app.add_option("--h", opt.h, "smoothing length (lattice spacing is 0.4 h)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--h-variation", opt.h_variation, "relative smooth variation of h")
+        ->check(CLI::Range(0.0, 0.9));
     app.add_flag("--no-kinds", no_kinds, "write no kind array (fluidray classifies)");
     CLI11_PARSE(app, argc, argv);
     opt.kinds = !no_kinds;
@@ -27,7 +31,8 @@ int main(int argc, char** argv) {
         fluidray::ParticleData data;
         if (scene == "lattice") {
             int n = 1;
-            while (static_cast<std::size_t>(n + 1) * (n + 1) * (n + 1) <= particles) ++n;
+            while (static_cast<std::size_t>(n + 1) * (n + 1) * (n + 1) <= particles)
+                ++n;
             data = fluidray::generate_lattice_block(n, n, n, 0.4 * opt.h, opt.h);
         } else {
             data = fluidray::generate_dam_break(particles, seed, opt);

@@ -12,22 +12,27 @@ namespace {
 template <class T> void put_be(std::vector<char>& out, T value) {
     char b[sizeof(T)];
     std::memcpy(b, &value, sizeof(T));
-    for (std::size_t i = 0; i < sizeof(T); ++i) out.push_back(b[sizeof(T) - 1 - i]);
+    for (std::size_t i = 0; i < sizeof(T); ++i)
+        out.push_back(b[sizeof(T) - 1 - i]);
 }
 
 void put_doubles(std::vector<char>& out, const std::vector<double>& v) {
     out.reserve(out.size() + v.size() * 8);
-    for (double x : v) put_be(out, x);
+    for (double x : v)
+        put_be(out, x);
 }
 
-void put_text(std::vector<char>& out, const std::string& s) { out.insert(out.end(), s.begin(), s.end()); }
+void put_text(std::vector<char>& out, const std::string& s) {
+    out.insert(out.end(), s.begin(), s.end());
+}
 
 } // namespace
 
 void write_vtk_binary(const std::string& path, const ParticleData& d) {
     const std::size_t n = d.count();
     std::vector<char> out;
-    put_text(out, "# vtk DataFile Version 3.0\nfluidray generated frame\nBINARY\nDATASET POLYDATA\n");
+    put_text(out,
+             "# vtk DataFile Version 3.0\nfluidray generated frame\nBINARY\nDATASET POLYDATA\n");
     put_text(out, "POINTS " + std::to_string(n) + " double\n");
     put_doubles(out, d.position);
     put_text(out, "\nPOINT_DATA " + std::to_string(n) + "\n");
@@ -43,7 +48,8 @@ void write_vtk_binary(const std::string& path, const ParticleData& d) {
     }
     if (!d.kind.empty()) {
         put_text(out, "SCALARS kind int 1\nLOOKUP_TABLE default\n");
-        for (int32_t k : d.kind) put_be(out, k);
+        for (int32_t k : d.kind)
+            put_be(out, k);
         put_text(out, "\n");
     }
     for (std::size_t a = 0; a < d.attributes.size(); ++a) {

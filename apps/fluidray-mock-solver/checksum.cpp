@@ -37,8 +37,8 @@ uint64_t state_checksum(const std::vector<Particle>& parts, std::size_t owned, M
     for (std::size_t i = 0; i < owned; ++i) {
         const Particle& p = parts[i];
         uint64_t h = mix(static_cast<uint64_t>(p.id) + 1);
-        const double values[8] = {p.x[0], p.x[1], p.x[2], p.v[0], p.v[1], p.v[2], p.rho,
-                                  static_cast<double>(p.kind)};
+        const double values[8] = {p.x[0], p.x[1], p.x[2], p.v[0],
+                                  p.v[1], p.v[2], p.rho,  static_cast<double>(p.kind)};
         for (double v : values) {
             uint64_t bits;
             std::memcpy(&bits, &v, sizeof bits);

@@ -1,5 +1,6 @@
-// coupling.cpp — the mock solver's in-situ coupling through the C ABI (include/fluidray/fluidray.h):
-// strided views straight into the solver's array of structs, its ghosts and neighbour lists.
+// coupling.cpp — the mock solver's in-situ coupling through the C ABI
+// (include/fluidray/fluidray.h): strided views straight into the solver's array of structs, its
+// ghosts and neighbour lists.
 #include "coupling.hpp"
 
 #include "fluidray/fluidray.h"
@@ -42,8 +43,9 @@ int32_t colormap_of(const std::string& c) {
 }
 
 void report(int rank, const char* call, fluidray_status s, fluidray_context ctx, int64_t step) {
-    std::fprintf(stderr, "fluidray-mock-solver: rank %d: %s failed at step %lld: %s: %s\n", rank, call,
-                 static_cast<long long>(step), fluidray_status_string(s), fluidray_get_last_error(ctx));
+    std::fprintf(stderr, "fluidray-mock-solver: rank %d: %s failed at step %lld: %s: %s\n", rank,
+                 call, static_cast<long long>(step), fluidray_status_string(s),
+                 fluidray_get_last_error(ctx));
 }
 
 } // namespace
@@ -67,7 +69,8 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
         c.camera_auto = 0;
         const double* b = o.box;
         const double target[3] = {0.45 * b[0], 0.25 * b[1], 0.5 * b[2]};
-        const double eye[3] = {target[0] + 0.2 * b[0], target[1] + 0.75 * b[1], target[2] + 1.1 * b[0]};
+        const double eye[3] = {target[0] + 0.2 * b[0], target[1] + 0.75 * b[1],
+                               target[2] + 1.1 * b[0]};
         for (int a = 0; a < 3; ++a) {
             c.eye[a] = eye[a];
             c.target[a] = target[a];
@@ -79,8 +82,9 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
     }
     const fluidray_status s = fluidray_context_create(&c, &impl_->ctx);
     if (s != FLUIDRAY_SUCCESS) {
-        std::fprintf(stderr, "fluidray-mock-solver: rank %d: fluidray_context_create failed: %s: %s "
-                             "(running without visualisation)\n",
+        std::fprintf(stderr,
+                     "fluidray-mock-solver: rank %d: fluidray_context_create failed: %s: %s "
+                     "(running without visualisation)\n",
                      impl_->rank, fluidray_status_string(s), fluidray_get_last_error(nullptr));
         impl_->ctx = nullptr;
         return;
@@ -90,12 +94,15 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
         // fluid's shadows and AO and never hide it from the fixed camera in front (+z).
         const float X = static_cast<float>(o.box[0]), Y = static_cast<float>(o.box[1]),
                     Z = static_cast<float>(o.box[2]);
-        const float v[7][3] = {{0, 0, 0}, {X, 0, 0}, {X, 0, Z}, {0, 0, Z}, {X, Y, 0}, {0, Y, 0}, {0, Y, Z}};
-        const int32_t tri[6][3] = {{0, 2, 1}, {0, 3, 2}, {0, 1, 4}, {0, 4, 5}, {0, 5, 6}, {0, 6, 3}};
+        const float v[7][3] = {{0, 0, 0}, {X, 0, 0}, {X, 0, Z}, {0, 0, Z},
+                               {X, Y, 0}, {0, Y, 0}, {0, Y, Z}};
+        const int32_t tri[6][3] = {{0, 2, 1}, {0, 3, 2}, {0, 1, 4},
+                                   {0, 4, 5}, {0, 5, 6}, {0, 6, 3}};
         const fluidray_array vertices = view(v, FLUIDRAY_TYPE_FLOAT32, 3, 0);
         const fluidray_array indices = view(tri, FLUIDRAY_TYPE_INT32, 3, 0);
         const float grey[3] = {0.75f, 0.75f, 0.72f};
-        const fluidray_status t = fluidray_add_triangles(impl_->ctx, &vertices, 7, &indices, 6, grey);
+        const fluidray_status t =
+            fluidray_add_triangles(impl_->ctx, &vertices, 7, &indices, 6, grey);
         if (t != FLUIDRAY_SUCCESS) report(impl_->rank, "fluidray_add_triangles", t, impl_->ctx, 0);
     }
 }
@@ -104,7 +111,9 @@ Coupling::~Coupling() {
     if (impl_->ctx) fluidray_context_destroy(impl_->ctx);
 }
 
-bool Coupling::active() const { return impl_->ctx != nullptr; }
+bool Coupling::active() const {
+    return impl_->ctx != nullptr;
+}
 
 bool Coupling::visualise(int64_t step, double time, double solver_step_s,
                          const std::vector<Particle>& parts, std::size_t owned, std::size_t ghosts,

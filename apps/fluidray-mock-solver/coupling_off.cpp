@@ -7,11 +7,15 @@ struct Coupling::Impl {};
 
 Coupling::Coupling(const CouplingOptions&, MPI_Comm) {}
 Coupling::~Coupling() = default;
-bool Coupling::active() const { return false; }
+bool Coupling::active() const {
+    return false;
+}
 bool Coupling::visualise(int64_t, double, double, const std::vector<Particle>&, std::size_t,
                          std::size_t, const NeighbourLists&) {
     return true;
 }
-std::string Coupling::summary() const { return "fluidray: not built (solver only)"; }
+std::string Coupling::summary() const {
+    return "fluidray: not built (solver only)";
+}
 
 } // namespace fluidray::mock

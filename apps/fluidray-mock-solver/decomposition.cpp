@@ -55,8 +55,8 @@ int Slabs::owner(double x) const {
     return std::clamp(r, 0, static_cast<int>(cuts.size()) - 2);
 }
 
-std::vector<int64_t> x_histogram(const std::vector<Particle>& parts, std::size_t owned, double length,
-                                 int bins) {
+std::vector<int64_t> x_histogram(const std::vector<Particle>& parts, std::size_t owned,
+                                 double length, int bins) {
     std::vector<int64_t> hist(static_cast<std::size_t>(bins), 0);
     for (std::size_t i = 0; i < owned; ++i) {
         const int b = std::clamp(static_cast<int>(parts[i].x[0] / length * bins), 0, bins - 1);
@@ -89,9 +89,11 @@ Slabs balanced_slabs(const std::vector<int64_t>& hist, double length, int ranks)
     return s;
 }
 
-Slabs rebalance(const std::vector<Particle>& parts, std::size_t owned, double length, MPI_Comm comm) {
+Slabs rebalance(const std::vector<Particle>& parts, std::size_t owned, double length,
+                MPI_Comm comm) {
     std::vector<int64_t> hist = x_histogram(parts, owned, length);
-    MPI_Allreduce(MPI_IN_PLACE, hist.data(), static_cast<int>(hist.size()), MPI_INT64_T, MPI_SUM, comm);
+    MPI_Allreduce(MPI_IN_PLACE, hist.data(), static_cast<int>(hist.size()), MPI_INT64_T, MPI_SUM,
+                  comm);
     return balanced_slabs(hist, length, comm_size(comm));
 }
 
@@ -106,7 +108,8 @@ std::size_t migrate(std::vector<Particle>& parts, std::size_t owned, const Slabs
         if (dest[i] != me) ++counts[dest[i]];
     }
     std::vector<int> displs(size, 0);
-    for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
+    for (int r = 1; r < size; ++r)
+        displs[r] = displs[r - 1] + counts[r - 1];
     std::vector<Particle> send(static_cast<std::size_t>(displs[size - 1] + counts[size - 1]));
     std::vector<int> fill = displs;
     std::size_t kept = 0;
@@ -148,7 +151,8 @@ GhostPlan exchange_ghosts(std::vector<Particle>& parts, std::size_t owned, const
         plan.send_counts[r] = static_cast<int>(plan.send_index.size()) - plan.send_displs[r];
     }
     std::vector<Particle> send(plan.send_index.size()), recv;
-    for (std::size_t s = 0; s < send.size(); ++s) send[s] = parts[static_cast<std::size_t>(plan.send_index[s])];
+    for (std::size_t s = 0; s < send.size(); ++s)
+        send[s] = parts[static_cast<std::size_t>(plan.send_index[s])];
     alltoallv_particles(send, plan.send_counts, recv, plan.recv_counts, plan.recv_displs, comm);
     plan.ghosts = recv.size();
     parts.insert(parts.end(), recv.begin(), recv.end());
@@ -159,7 +163,8 @@ void refresh_ghosts(std::vector<Particle>& parts, std::size_t owned, const Ghost
                     MPI_Comm comm) {
     if (comm_size(comm) == 1) return;
     std::vector<Particle> send(plan.send_index.size()), recv;
-    for (std::size_t s = 0; s < send.size(); ++s) send[s] = parts[static_cast<std::size_t>(plan.send_index[s])];
+    for (std::size_t s = 0; s < send.size(); ++s)
+        send[s] = parts[static_cast<std::size_t>(plan.send_index[s])];
     std::vector<int> rc, rd;
     alltoallv_particles(send, plan.send_counts, recv, rc, rd, comm);
     std::copy(recv.begin(), recv.end(), parts.begin() + static_cast<std::ptrdiff_t>(owned));

@@ -19,15 +19,17 @@ struct Slabs {
 Slabs balanced_slabs(const std::vector<int64_t>& x_hist, double length, int ranks);
 
 // The same, from the owned particles of every rank (one integer all-reduce).
-Slabs rebalance(const std::vector<Particle>& parts, std::size_t owned, double length, MPI_Comm comm);
+Slabs rebalance(const std::vector<Particle>& parts, std::size_t owned, double length,
+                MPI_Comm comm);
 
 // Histogram of particle x over `bins` bins on [0, length), for balanced_slabs.
-std::vector<int64_t> x_histogram(const std::vector<Particle>& parts, std::size_t owned, double length,
-                                 int bins = 4096);
+std::vector<int64_t> x_histogram(const std::vector<Particle>& parts, std::size_t owned,
+                                 double length, int bins = 4096);
 
 // Drops the ghosts, sends owned particles that left this rank's slab to their owner and
 // appends the ones received; returns the new owned count (parts is resized to it).
-std::size_t migrate(std::vector<Particle>& parts, std::size_t owned, const Slabs& slabs, MPI_Comm comm);
+std::size_t migrate(std::vector<Particle>& parts, std::size_t owned, const Slabs& slabs,
+                    MPI_Comm comm);
 
 // Which owned particles went to which rank as ghosts, so they can be re-sent in place.
 struct GhostPlan {

@@ -1,5 +1,6 @@
 // main.cpp — fluidray-mock-solver: an MPI-parallel weakly compressible SPH dam break that renders
-// itself in situ through fluidray's C ABI every --every steps (command line: SPEC.md "Mock solver").
+// itself in situ through fluidray's C ABI every --every steps (command line: SPEC.md "Mock
+// solver").
 #include "checksum.hpp"
 #include "coupling.hpp"
 #include "decomposition.hpp"
@@ -29,12 +30,12 @@ struct Options {
     std::size_t particles = 20000;
     int steps = 200;
     int every = 20;
-    int rebalance = 20;     // re-balance the slabs at the first rebuild this many steps after the last
-    double skin = 0.15;     // neighbour-list skin, in units of the coarse h
+    int rebalance = 20; // re-balance the slabs at the first rebuild this many steps after the last
+    double skin = 0.15; // neighbour-list skin, in units of the coarse h
     bool checksum = false;
     bool rss_check = false;
     double rss_margin_mb = 16.0;
-    int rss_warmup = 60;    // steps before the RSS baseline is taken
+    int rss_warmup = 60; // steps before the RSS baseline is taken
     bool quiet = false;
 };
 
@@ -43,7 +44,8 @@ double rss_mib() {
     std::ifstream f("/proc/self/statm");
     long pages_total = 0, pages_resident = 0;
     f >> pages_total >> pages_resident;
-    return static_cast<double>(pages_resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+    return static_cast<double>(pages_resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) /
+           (1024.0 * 1024.0);
 }
 
 struct GlobalStats {
@@ -73,7 +75,8 @@ GlobalStats global_stats(const std::vector<Particle>& parts, std::size_t owned, 
     MPI_Allreduce(MPI_IN_PLACE, mx, 4, MPI_DOUBLE, MPI_MAX, comm);
     MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_INT, MPI_MAX, comm);
     g.particles = counts[0];
-    for (int k = 0; k < 4; ++k) g.kinds[k] = counts[1 + k];
+    for (int k = 0; k < 4; ++k)
+        g.kinds[k] = counts[1 + k];
     g.max_speed = mx[0];
     g.rho_min = -mx[1];
     g.rho_max = mx[2];
@@ -93,39 +96,54 @@ int run(int argc, char** argv, MPI_Comm comm) {
     std::string camera = "tank";
     bool no_neighbours = false, no_refine = false, no_tank = false;
     int threads = 0;
-    CLI::App app{"fluidray-mock-solver: MPI weakly compressible SPH dam break rendered in situ by fluidray"};
+    CLI::App app{
+        "fluidray-mock-solver: MPI weakly compressible SPH dam break rendered in situ by fluidray"};
     app.add_option("--particles", opt.particles, "approximate number of fluid particles")
         ->check(CLI::Range(std::size_t{64}, std::size_t{200000000}));
     app.add_option("--steps", opt.steps, "time steps to run")->check(CLI::Range(0, 100000000));
-    app.add_option("--every", opt.every, "visualise every E steps (and step 0)")->check(CLI::Range(1, 100000000));
-    app.add_option("--out", vis.out_dir, "folder for frame_%06d.png and stats.jsonl (none: nothing written)");
+    app.add_option("--every", opt.every, "visualise every E steps (and step 0)")
+        ->check(CLI::Range(1, 100000000));
+    app.add_option("--out", vis.out_dir,
+                   "folder for frame_%06d.png and stats.jsonl (none: nothing written)");
     app.add_option("--width", vis.width, "image width in pixels")->check(CLI::Range(1, 16384));
     app.add_option("--height", vis.height, "image height in pixels")->check(CLI::Range(1, 16384));
     app.add_option("--mode", vis.mode, "render mode")
         ->check(CLI::IsMember({"opaque", "shadows", "ao", "transparent"}));
     app.add_option("--seed", sph.seed, "seed of the initial particle jitter");
-    app.add_flag("--no-neighbours", no_neighbours, "let fluidray search neighbours instead of passing the solver's lists");
-    app.add_option("--threads", threads, "OpenMP threads per rank (solver and fluidray); 0 = default")
+    app.add_flag("--no-neighbours", no_neighbours,
+                 "let fluidray search neighbours instead of passing the solver's lists");
+    app.add_option("--threads", threads,
+                   "OpenMP threads per rank (solver and fluidray); 0 = default")
         ->check(CLI::Range(0, 1024));
     app.add_flag("--checksum", opt.checksum,
-                 "print the state checksum at each visualised step and abort if fluidray changed solver memory");
+                 "print the state checksum at each visualised step and abort if fluidray changed "
+                 "solver memory");
     app.add_option("--color-by", vis.color_by, "colour-map an attribute")
         ->check(CLI::IsMember({"", "speed", "pressure", "density"}));
     app.add_option("--colormap", vis.colormap, "transfer function")
         ->check(CLI::IsMember({"viridis", "coolwarm", "greyscale"}));
-    app.add_option("--camera", camera, "tank: fixed view of the tank; auto: fluidray frames the fluid")
+    app.add_option("--camera", camera,
+                   "tank: fixed view of the tank; auto: fluidray frames the fluid")
         ->check(CLI::IsMember({"tank", "auto"}));
-    app.add_option("--alpha", sph.alpha, "artificial viscosity coefficient")->check(CLI::Range(0.0, 10.0));
-    app.add_option("--delta", sph.delta, "delta-SPH density diffusion coefficient")->check(CLI::Range(0.0, 10.0));
-    app.add_option("--cfl", sph.cfl, "time step in units of h_min / c0")->check(CLI::Range(0.01, 1.0));
-    app.add_flag("--no-tank", no_tank, "no tank triangles (floor, back and left wall) in the scene");
+    app.add_option("--alpha", sph.alpha, "artificial viscosity coefficient")
+        ->check(CLI::Range(0.0, 10.0));
+    app.add_option("--delta", sph.delta, "delta-SPH density diffusion coefficient")
+        ->check(CLI::Range(0.0, 10.0));
+    app.add_option("--cfl", sph.cfl, "time step in units of h_min / c0")
+        ->check(CLI::Range(0.01, 1.0));
+    app.add_flag("--no-tank", no_tank,
+                 "no tank triangles (floor, back and left wall) in the scene");
     app.add_flag("--no-refine", no_refine, "no refined region (one spacing, one h)");
-    app.add_option("--rebalance", opt.rebalance, "re-balance the slabs every M steps")->check(CLI::Range(1, 100000000));
+    app.add_option("--rebalance", opt.rebalance, "re-balance the slabs every M steps")
+        ->check(CLI::Range(1, 100000000));
     app.add_option("--skin", opt.skin, "neighbour-list skin in units of h (0: rebuild every step)")
         ->check(CLI::Range(0.0, 2.0));
-    app.add_flag("--rss-check", opt.rss_check, "sample the resident set size every 20 steps and fail if it grows");
-    app.add_option("--rss-margin", opt.rss_margin_mb, "allowed RSS growth after warm-up, MiB")->check(CLI::Range(0.0, 1e6));
-    app.add_option("--rss-warmup", opt.rss_warmup, "steps before the RSS baseline")->check(CLI::Range(0, 100000000));
+    app.add_flag("--rss-check", opt.rss_check,
+                 "sample the resident set size every 20 steps and fail if it grows");
+    app.add_option("--rss-margin", opt.rss_margin_mb, "allowed RSS growth after warm-up, MiB")
+        ->check(CLI::Range(0.0, 1e6));
+    app.add_option("--rss-warmup", opt.rss_warmup, "steps before the RSS baseline")
+        ->check(CLI::Range(0, 100000000));
     app.add_flag("--quiet", opt.quiet, "only the summary lines");
     try {
         app.parse(argc, argv);
@@ -144,7 +162,8 @@ int run(int argc, char** argv, MPI_Comm comm) {
 #endif
 
     const SphConstants k = derive_constants(sph);
-    for (int a = 0; a < 3; ++a) vis.box[a] = k.box[a];
+    for (int a = 0; a < 3; ++a)
+        vis.box[a] = k.box[a];
     // Lists (and ghosts) reach the widest pair radius plus a skin, so they stay valid until a
     // particle has moved skin / 2; only then are slabs, ghosts and lists rebuilt.
     const double skin = opt.skin * k.h_max;
@@ -162,11 +181,13 @@ int run(int argc, char** argv, MPI_Comm comm) {
     std::size_t owned = parts.size();
     if (rank == 0) {
         std::size_t refined = 0;
-        for (const Particle& p : make_dam_break(sph, k, -1e300, 1e300)) refined += p.level == 1;
-        std::printf("fluidray-mock-solver: %zu particles (%zu refined) on %d rank(s), dx %.5g m, h %.5g m "
-                    "(h_vis %.5g m), c0 %.4g m/s, dt %.4g s, %d steps, tank %.3g x %.3g x %.3g m\n",
-                    total, refined, size, k.dx, k.h_max, k.dx / 0.4, k.c0, k.dt, opt.steps, k.box[0],
-                    k.box[1], k.box[2]);
+        for (const Particle& p : make_dam_break(sph, k, -1e300, 1e300))
+            refined += p.level == 1;
+        std::printf(
+            "fluidray-mock-solver: %zu particles (%zu refined) on %d rank(s), dx %.5g m, h %.5g m "
+            "(h_vis %.5g m), c0 %.4g m/s, dt %.4g s, %d steps, tank %.3g x %.3g x %.3g m\n",
+            total, refined, size, k.dx, k.h_max, k.dx / 0.4, k.c0, k.dt, opt.steps, k.box[0],
+            k.box[1], k.box[2]);
         std::fflush(stdout);
     }
 
@@ -192,7 +213,8 @@ int run(int argc, char** argv, MPI_Comm comm) {
         //    migrate, sort, new ghosts and lists; otherwise only fresh values for the same ghosts
         double moved = 0.0;
         for (std::size_t i = 0; i < reference.size() / 3 && n > 0; ++i)
-            for (int a = 0; a < 3; ++a) moved = std::max(moved, std::abs(parts[i].x[a] - reference[3 * i + a]));
+            for (int a = 0; a < 3; ++a)
+                moved = std::max(moved, std::abs(parts[i].x[a] - reference[3 * i + a]));
         MPI_Allreduce(MPI_IN_PLACE, &moved, 1, MPI_DOUBLE, MPI_MAX, comm);
         // moved is the largest coordinate change; sqrt(3) bounds the distance from it.
         if (n == 0 || std::sqrt(3.0) * moved >= 0.5 * skin) {
@@ -206,7 +228,8 @@ int run(int argc, char** argv, MPI_Comm comm) {
             build_neighbours(parts, owned, skin, lists);
             reference.resize(3 * owned);
             for (std::size_t i = 0; i < owned; ++i)
-                for (int a = 0; a < 3; ++a) reference[3 * i + a] = parts[i].x[a];
+                for (int a = 0; a < 3; ++a)
+                    reference[3 * i + a] = parts[i].x[a];
             ++rebuilds;
         } else {
             refresh_ghosts(parts, owned, plan, comm);
@@ -229,40 +252,49 @@ int run(int argc, char** argv, MPI_Comm comm) {
                 before = memory_checksum(parts, lists);
             }
             const double v0 = MPI_Wtime();
-            const bool ok = coupling.visualise(n, time, mean_step, parts, owned, plan.ghosts, lists);
+            const bool ok =
+                coupling.visualise(n, time, mean_step, parts, owned, plan.ghosts, lists);
             const double vis_s = MPI_Wtime() - v0;
             if (!ok) ++vis_failures;
             if (opt.checksum) {
                 const uint64_t after = memory_checksum(parts, lists);
                 if (after != before) {
-                    std::fprintf(stderr, "fluidray-mock-solver: rank %d: fluidray modified the solver's "
-                                         "arrays at step %d (checksum %016" PRIx64 " -> %016" PRIx64 ")\n",
+                    std::fprintf(stderr,
+                                 "fluidray-mock-solver: rank %d: fluidray modified the solver's "
+                                 "arrays at step %d (checksum %016" PRIx64 " -> %016" PRIx64 ")\n",
                                  rank, n, before, after);
                     MPI_Abort(comm, 4);
                 }
             }
-            int64_t pairs[2] = {static_cast<int64_t>(lists.indices.size()), static_cast<int64_t>(owned)};
+            int64_t pairs[2] = {static_cast<int64_t>(lists.indices.size()),
+                                static_cast<int64_t>(owned)};
             MPI_Allreduce(MPI_IN_PLACE, pairs, 2, MPI_INT64_T, MPI_SUM, comm);
             if (rank == 0 && !opt.quiet) {
-                std::printf("step %6d t %.5f s: front %.4g m, %.1f neighbours/particle, max speed %.4g m/s, density %.6g..%.6g, kinds inner %" PRId64
-                            " isolated %" PRId64 " wall %" PRId64 " surface %" PRId64
-                            ", solver %.4f s/step, fluidray %.3f s\n",
-                            n, time, g.front, pairs[1] ? static_cast<double>(pairs[0]) / pairs[1] : 0.0, g.max_speed, g.rho_min, g.rho_max, g.kinds[0], g.kinds[1], g.kinds[2],
-                            g.kinds[3], mean_step, vis_s);
+                std::printf(
+                    "step %6d t %.5f s: front %.4g m, %.1f neighbours/particle, max speed %.4g "
+                    "m/s, density %.6g..%.6g, kinds inner %" PRId64 " isolated %" PRId64
+                    " wall %" PRId64 " surface %" PRId64 ", solver %.4f s/step, fluidray %.3f s\n",
+                    n, time, g.front, pairs[1] ? static_cast<double>(pairs[0]) / pairs[1] : 0.0,
+                    g.max_speed, g.rho_min, g.rho_max, g.kinds[0], g.kinds[1], g.kinds[2],
+                    g.kinds[3], mean_step, vis_s);
             }
-            if (rank == 0 && opt.checksum) std::printf("checksum step %d: %016" PRIx64 "\n", n, state);
+            if (rank == 0 && opt.checksum)
+                std::printf("checksum step %d: %016" PRIx64 "\n", n, state);
             std::fflush(stdout);
             if (rank == 0 && opt.checksum && !vis.out_dir.empty()) {
                 // Next to the frames, so tests can compare runs at different rank counts.
-                std::ofstream f(vis.out_dir + "/checksums.txt", n == 0 ? std::ios::trunc : std::ios::app);
+                std::ofstream f(vis.out_dir + "/checksums.txt",
+                                n == 0 ? std::ios::trunc : std::ios::app);
                 char line[64];
                 std::snprintf(line, sizeof line, "step %d state %016" PRIx64 "\n", n, state);
                 f << line;
             }
             if (!g.finite || g.particles != static_cast<int64_t>(total)) {
                 if (rank == 0)
-                    std::fprintf(stderr, "fluidray-mock-solver: the simulation broke down at step %d "
-                                         "(%s)\n", n, g.finite ? "particles lost" : "non-finite state");
+                    std::fprintf(stderr,
+                                 "fluidray-mock-solver: the simulation broke down at step %d "
+                                 "(%s)\n",
+                                 n, g.finite ? "particles lost" : "non-finite state");
                 return 2;
             }
             step_time_sum = 0.0;
@@ -302,8 +334,8 @@ int run(int argc, char** argv, MPI_Comm comm) {
         std::fflush(stdout);
     }
     if (opt.rss_check) {
-        std::printf("rss rank %d: baseline %.1f MiB, peak %.1f MiB, margin %.1f MiB: %s\n", rank, rss_base,
-                    rss_peak, opt.rss_margin_mb, rss_failed ? "GREW" : "ok");
+        std::printf("rss rank %d: baseline %.1f MiB, peak %.1f MiB, margin %.1f MiB: %s\n", rank,
+                    rss_base, rss_peak, opt.rss_margin_mb, rss_failed ? "GREW" : "ok");
         if (rss_bad) return 3;
     }
     return 0;

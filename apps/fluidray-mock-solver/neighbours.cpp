@@ -16,7 +16,7 @@ namespace {
 // Particles of one refinement level sorted into cubic cells.
 struct LevelGrid {
     double cell = 0.0;
-    double h = 0.0;      // largest h of the level
+    double h = 0.0; // largest h of the level
     int dims[3] = {1, 1, 1};
     std::vector<int32_t> start, sorted;
 
@@ -55,7 +55,8 @@ void build_neighbours(const std::vector<Particle>& parts, std::size_t owned, dou
     for (LevelGrid& g : grids) {
         if (g.cell <= 0.0) g.cell = 1.0; // an empty level
         for (int a = 0; a < 3; ++a)
-            g.dims[a] = std::max(1, std::min(1 << 20, static_cast<int>((hi[a] - lo[a]) / g.cell) + 1));
+            g.dims[a] =
+                std::max(1, std::min(1 << 20, static_cast<int>((hi[a] - lo[a]) / g.cell) + 1));
         const std::size_t ncells = static_cast<std::size_t>(g.dims[0]) * g.dims[1] * g.dims[2];
         g.start.assign(ncells + 1, 0);
     }
@@ -65,14 +66,17 @@ void build_neighbours(const std::vector<Particle>& parts, std::size_t owned, dou
         const Particle& p = parts[i];
         LevelGrid& g = grids[static_cast<std::size_t>(p.level)];
         const std::size_t c = (static_cast<std::size_t>(g.coord(p.x[0], lo, 0)) * g.dims[1] +
-                               g.coord(p.x[1], lo, 1)) * g.dims[2] + g.coord(p.x[2], lo, 2);
+                               g.coord(p.x[1], lo, 1)) *
+                                  g.dims[2] +
+                              g.coord(p.x[2], lo, 2);
         cell_id[i] = static_cast<int32_t>(c);
         ++g.start[c + 1];
     }
     std::vector<std::vector<int32_t>> fill(grids.size());
     for (std::size_t l = 0; l < grids.size(); ++l) {
         LevelGrid& g = grids[l];
-        for (std::size_t c = 0; c + 1 < g.start.size(); ++c) g.start[c + 1] += g.start[c];
+        for (std::size_t c = 0; c + 1 < g.start.size(); ++c)
+            g.start[c + 1] += g.start[c];
         g.sorted.resize(static_cast<std::size_t>(g.start.back()));
         fill[l].assign(g.start.begin(), g.start.end() - 1);
     }
@@ -108,18 +112,22 @@ void build_neighbours(const std::vector<Particle>& parts, std::size_t owned, dou
                 int c0[3], c1[3];
                 for (int a = 0; a < 3; ++a) {
                     c0[a] = g.coord(pi.x[a] - reach, lo, a);
-                    c1[a] = std::min(g.coord(pi.x[a], lo, a) + span, g.coord(pi.x[a] + reach, lo, a));
+                    c1[a] =
+                        std::min(g.coord(pi.x[a], lo, a) + span, g.coord(pi.x[a] + reach, lo, a));
                 }
                 for (int x = c0[0]; x <= c1[0]; ++x)
                     for (int y = c0[1]; y <= c1[1]; ++y) {
-                        const std::size_t base = (static_cast<std::size_t>(x) * g.dims[1] + y) * g.dims[2];
+                        const std::size_t base =
+                            (static_cast<std::size_t>(x) * g.dims[1] + y) * g.dims[2];
                         const int32_t s0 = g.start[base + static_cast<std::size_t>(c0[2])];
                         const int32_t s1 = g.start[base + static_cast<std::size_t>(c1[2]) + 1];
                         for (int32_t s = s0; s < s1; ++s) {
-                            const std::size_t j = static_cast<std::size_t>(g.sorted[static_cast<std::size_t>(s)]);
+                            const std::size_t j =
+                                static_cast<std::size_t>(g.sorted[static_cast<std::size_t>(s)]);
                             if (j == i) continue;
                             const Particle& pj = parts[j];
-                            const double d[3] = {pi.x[0] - pj.x[0], pi.x[1] - pj.x[1], pi.x[2] - pj.x[2]};
+                            const double d[3] = {pi.x[0] - pj.x[0], pi.x[1] - pj.x[1],
+                                                 pi.x[2] - pj.x[2]};
                             const double r = std::max(pi.h + pj.h, 1.25 * pi.h_vis) + skin;
                             if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < r * r)
                                 row.emplace_back(pj.id, static_cast<int32_t>(j));
@@ -128,10 +136,12 @@ void build_neighbours(const std::vector<Particle>& parts, std::size_t owned, dou
             }
             std::sort(row.begin(), row.end());
             counts[i] = static_cast<int32_t>(row.size());
-            for (const auto& e : row) buf.push_back(e.second);
+            for (const auto& e : row)
+                buf.push_back(e.second);
         }
     }
-    for (std::size_t i = 0; i < owned; ++i) out.offsets[i + 1] = out.offsets[i] + counts[i];
+    for (std::size_t i = 0; i < owned; ++i)
+        out.offsets[i + 1] = out.offsets[i] + counts[i];
     out.indices.resize(static_cast<std::size_t>(out.offsets[owned]));
     std::size_t at = 0;
     for (const auto& buf : chunk) {

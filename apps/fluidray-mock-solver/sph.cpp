@@ -27,7 +27,7 @@ double jitter_value(uint64_t seed, int64_t id, int c) {
 // most one wall is within reach, so there are up to 7 images (faces, edges, corner).
 struct Mirrors {
     int count = 0;
-    int axes[7] = {0};      // bit mask of mirrored axes
+    int axes[7] = {0}; // bit mask of mirrored axes
     double wall[3] = {0, 0, 0};
 };
 
@@ -122,7 +122,8 @@ std::vector<Particle> make_dam_break(const SphConfig& c, const SphConstants& k, 
                 const double x0 = i * k.dx, y0 = j * k.dx, z0 = l * k.dx;
                 if (c.refine && i >= rx && j >= ry) {
                     for (int s = 0; s < 8; ++s)
-                        add(x0 + (0.25 + 0.5 * (s & 1)) * k.dx, y0 + (0.25 + 0.5 * ((s >> 1) & 1)) * k.dx,
+                        add(x0 + (0.25 + 0.5 * (s & 1)) * k.dx,
+                            y0 + (0.25 + 0.5 * ((s >> 1) & 1)) * k.dx,
                             z0 + (0.25 + 0.5 * ((s >> 2) & 1)) * k.dx, 0.5 * k.dx, 1);
                 } else {
                     add(x0 + 0.5 * k.dx, y0 + 0.5 * k.dx, z0 + 0.5 * k.dx, k.dx, 0);
@@ -167,7 +168,8 @@ void compute_rates(const SphConfig& c, const SphConstants& k, const std::vector<
             const double q = std::sqrt(r2) * inv_h;
             const double t = 1.0 - 0.5 * q;
             const double inv_h2 = inv_h * inv_h;
-            const double f = -5.0 * wendland * inv_h2 * inv_h2 * inv_h * t * t * t; // grad W = f * r
+            const double f =
+                -5.0 * wendland * inv_h2 * inv_h2 * inv_h * t * t * t; // grad W = f * r
             const double vij[3] = {pi.v[0] - vj[0], pi.v[1] - vj[1], pi.v[2] - vj[2]};
             const double vr = vij[0] * r[0] + vij[1] * r[1] + vij[2] * r[2];
             const double inv_r2 = 1.0 / (r2 + 0.01 * hij * hij);
@@ -241,7 +243,8 @@ void classify(const SphConfig& c, const SphConstants& k, std::vector<Particle>& 
         const double reach = 1.25 * pi.h_vis;
         const double spacing = 0.4 * pi.h_vis;
         double wall_d = std::numeric_limits<double>::infinity();
-        for (int a = 0; a < 3; ++a) wall_d = std::min({wall_d, pi.x[a], k.box[a] - pi.x[a]});
+        for (int a = 0; a < 3; ++a)
+            wall_d = std::min({wall_d, pi.x[a], k.box[a] - pi.x[a]});
         const double support2 = reach * reach;
         const double hv2 = pi.h_vis * pi.h_vis;
         int near = 0;
@@ -254,7 +257,8 @@ void classify(const SphConfig& c, const SphConstants& k, std::vector<Particle>& 
             if (r2 >= support2 || r2 == 0.0) return;
             const double vol = pj.mass / pj.rho;
             volume += vol;
-            for (int a = 0; a < 3; ++a) com[a] += vol * d[a];
+            for (int a = 0; a < 3; ++a)
+                com[a] += vol * d[a];
         };
         const Mirrors m = mirrors_near(k, pi.x, reach);
         double xm[3], vm[3];
@@ -274,7 +278,7 @@ void classify(const SphConfig& c, const SphConstants& k, std::vector<Particle>& 
         }
         const double offset =
             volume > 0 ? std::sqrt(com[0] * com[0] + com[1] * com[1] + com[2] * com[2]) / volume
-                      : std::numeric_limits<double>::infinity();
+                       : std::numeric_limits<double>::infinity();
         if (wall_d < c.wall_distance * spacing)
             pi.kind = 2;
         else if (near < c.isolated_neighbours)

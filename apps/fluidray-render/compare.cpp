@@ -19,11 +19,13 @@ int compare_main(int argc, char** argv) {
     double h_avg = 0.0;
     app.add_option("A.exr", a, "depth EXR (from --depth-out)")->required();
     app.add_option("B.exr", b, "depth EXR to compare with (the reference)")->required();
-    app.add_option("--h-avg", h_avg, "mean smoothing length (world units) the errors are divided by");
+    app.add_option("--h-avg", h_avg,
+                   "mean smoothing length (world units) the errors are divided by");
     app.add_option("--stats", stats, "take h_avg from this stats.json of a render instead");
     app.add_option("--out", out, "also write the JSON to this file");
     bool quiet = false;
-    app.add_flag("--quiet", quiet, "accepted for symmetry with rendering; compare prints no progress");
+    app.add_flag("--quiet", quiet,
+                 "accepted for symmetry with rendering; compare prints no progress");
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -34,7 +36,8 @@ int compare_main(int argc, char** argv) {
             if (c == '\n') c = ' ';
         throw UsageError(m);
     }
-    if (app.count("--h-avg") > 0 && !stats.empty()) throw UsageError("give either --h-avg or --stats, not both");
+    if (app.count("--h-avg") > 0 && !stats.empty())
+        throw UsageError("give either --h-avg or --stats, not both");
     if (!stats.empty()) {
         std::ifstream in(stats);
         if (!in) throw RunError(stats + ": cannot open");
@@ -48,20 +51,22 @@ int compare_main(int argc, char** argv) {
     } else if (app.count("--h-avg") == 0) {
         throw UsageError("give --h-avg X or --stats stats.json (errors are in units of h_avg)");
     }
-    if (!(h_avg > 0.0) || !std::isfinite(h_avg)) throw UsageError("h_avg must be a positive number");
+    if (!(h_avg > 0.0) || !std::isfinite(h_avg))
+        throw UsageError("h_avg must be a positive number");
     const Image da = read_depth(a), db = read_depth(b);
     if (da.width != db.width || da.height != db.height)
         throw RunError("images differ in size: " + a + " is " + std::to_string(da.width) + "x" +
-                       std::to_string(da.height) + ", " + b + " is " + std::to_string(db.width) + "x" +
-                       std::to_string(db.height));
+                       std::to_string(da.height) + ", " + b + " is " + std::to_string(db.width) +
+                       "x" + std::to_string(db.height));
     const DepthError e = compare_depth(da, db, h_avg);
-    nlohmann::ordered_json j = {{"median", e.median},
-                        {"p99", e.p99},
-                        {"max", e.max},
-                        {"mismatch_fraction", e.mismatch_fraction},
-                        {"both_hit", e.both_hit},
-                        {"pixels", static_cast<std::size_t>(da.width) * static_cast<std::size_t>(da.height)},
-                        {"h_avg", h_avg}};
+    nlohmann::ordered_json j = {
+        {"median", e.median},
+        {"p99", e.p99},
+        {"max", e.max},
+        {"mismatch_fraction", e.mismatch_fraction},
+        {"both_hit", e.both_hit},
+        {"pixels", static_cast<std::size_t>(da.width) * static_cast<std::size_t>(da.height)},
+        {"h_avg", h_avg}};
     const std::string text = j.dump(2) + "\n";
     if (!out.empty()) write_text(out, text);
     std::cout << text;

@@ -22,7 +22,8 @@ int fail(const std::string& message, int status) {
 int main(int argc, char** argv) {
     using namespace fluidray::cli;
     try {
-        if (argc >= 2 && std::strcmp(argv[1], "compare") == 0) return compare_main(argc - 1, argv + 1);
+        if (argc >= 2 && std::strcmp(argv[1], "compare") == 0)
+            return compare_main(argc - 1, argv + 1);
         RenderJob job;
         if (!parse_render_args(argc, argv, job)) return 0;
         run(job);

@@ -23,9 +23,9 @@ struct RunError : std::runtime_error {
 // Everything one offline render needs, after parsing and checking the options.
 struct RenderJob {
     std::string input;
-    std::string out;       // PNG; "" = none
-    std::string depth_out; // EXR; "" = none
-    std::string stats;     // JSON; "" = none
+    std::string out;              // PNG; "" = none
+    std::string depth_out;        // EXR; "" = none
+    std::string stats;            // JSON; "" = none
     std::vector<std::string> obj; // static triangle geometry
     double constant_h = 0.0;      // length units; 0 = from the file
     std::string color_by;         // attribute name; "" = no colour mapping

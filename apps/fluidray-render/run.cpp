@@ -17,13 +17,16 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-nlohmann::ordered_json vec_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+nlohmann::ordered_json vec_json(const Eigen::Vector3d& v) {
+    return {v.x(), v.y(), v.z()};
+}
 
 void check_folder(const std::string& path) {
     const std::filesystem::path p(path);
     const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : ".";
     std::error_code ec;
-    if (!std::filesystem::is_directory(dir, ec)) throw RunError(path + ": folder '" + dir.string() + "' does not exist");
+    if (!std::filesystem::is_directory(dir, ec))
+        throw RunError(path + ": folder '" + dir.string() + "' does not exist");
 }
 
 } // namespace
@@ -50,8 +53,9 @@ void run(const RenderJob& job) {
     if (job.constant_h > 0.0) {
         data.smoothing_length.clear(); // the command line wins over the file
     } else if (data.smoothing_length.empty()) {
-        throw RunError(job.input + " has no smoothing length array (h, smoothing_length, hsml): give --h H or "
-                                   "--particle-radius R");
+        throw RunError(job.input +
+                       " has no smoothing length array (h, smoothing_length, hsml): give --h H or "
+                       "--particle-radius R");
     }
     const ParticleFrame frame = data.frame(job.constant_h);
     try {
@@ -61,12 +65,14 @@ void run(const RenderJob& job) {
     }
     if (!job.color_by.empty() && frame.find_attribute(job.color_by) == nullptr) {
         std::string names;
-        for (const auto& a : frame.attributes) names += (names.empty() ? "" : ", ") + a.name;
+        for (const auto& a : frame.attributes)
+            names += (names.empty() ? "" : ", ") + a.name;
         throw RunError("unknown --color-by '" + job.color_by + "': " + job.input +
                        (names.empty() ? " has no attributes" : " has " + names));
     }
     std::vector<TriangleMesh> meshes;
-    for (const std::string& obj : job.obj) meshes.push_back(read_obj(obj));
+    for (const std::string& obj : job.obj)
+        meshes.push_back(read_obj(obj));
 
     // Preprocess, scene, camera.
     const SurfaceModel model = preprocess(frame, job.preprocess);
@@ -84,7 +90,8 @@ void run(const RenderJob& job) {
         camera.target = job.target ? *job.target : Eigen::Vector3d(0.5 * (lo + hi));
         camera.up = job.up ? *job.up : Eigen::Vector3d(0, 1, 0);
         camera.fov_deg = job.fov_deg;
-        if ((camera.target - camera.eye).norm() == 0.0) throw RunError("--eye is the centre of the fluid: give --target");
+        if ((camera.target - camera.eye).norm() == 0.0)
+            throw RunError("--eye is the centre of the fluid: give --target");
     } else {
         camera = Camera::frame(lo, hi, aspect, job.fov_deg);
     }
@@ -104,7 +111,8 @@ void run(const RenderJob& job) {
     if (!job.stats.empty()) {
         const PreprocessStats& ps = model.stats;
         nlohmann::ordered_json pre = nlohmann::ordered_json::object();
-        for (const StageTime& st : ps.stage_s) pre[st.name] = st.seconds;
+        for (const StageTime& st : ps.stage_s)
+            pre[st.name] = st.seconds;
         pre["total"] = ps.total_s;
         nlohmann::ordered_json s;
         s["input"] = job.input;
@@ -131,7 +139,8 @@ void run(const RenderJob& job) {
         s["full_pass_rays"] = rs.full_pass_rays;
         s["kernels_per_ray_mean"] = rs.kernels_per_ray_mean;
         s["samples_per_ray_mean"] = rs.samples_per_ray_mean;
-        s["scaling_fit"] = {{"name", scaling_fit_name(ps.scaling_fit)}, {"coeffs", ps.scaling_coeffs}};
+        s["scaling_fit"] = {{"name", scaling_fit_name(ps.scaling_fit)},
+                            {"coeffs", ps.scaling_coeffs}};
         s["width"] = job.render.width;
         s["height"] = job.render.height;
         s["mode"] = mode_name(job.render.mode);

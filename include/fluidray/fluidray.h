@@ -30,16 +30,16 @@ typedef struct fluidray_context_impl* fluidray_context;
 
 /* Result of every call; explicit values, never renumbered. */
 typedef enum fluidray_status {
-    FLUIDRAY_SUCCESS = 0,                   /* the call did what it says */
-    FLUIDRAY_ERROR_INVALID_ARGUMENT = 1,    /* a null, out-of-range or inconsistent argument */
-    FLUIDRAY_ERROR_INVALID_OPERATION = 2,   /* not possible now (render_again before any frame) */
-    FLUIDRAY_ERROR_OUT_OF_MEMORY = 3,       /* an allocation failed */
-    FLUIDRAY_ERROR_PREPROCESS = 4,          /* building the surface model failed */
-    FLUIDRAY_ERROR_RENDER = 5,              /* ray tracing failed */
-    FLUIDRAY_ERROR_IO = 6,                  /* writing an image or the stats failed */
-    FLUIDRAY_ERROR_MPI = 7,                 /* an MPI call failed or MPI is not initialised */
-    FLUIDRAY_ERROR_UNSUPPORTED = 8,         /* not available in this backend (e.g. the stub) */
-    FLUIDRAY_ERROR_UNKNOWN = 9              /* anything else; the message says what */
+    FLUIDRAY_SUCCESS = 0,                 /* the call did what it says */
+    FLUIDRAY_ERROR_INVALID_ARGUMENT = 1,  /* a null, out-of-range or inconsistent argument */
+    FLUIDRAY_ERROR_INVALID_OPERATION = 2, /* not possible now (render_again before any frame) */
+    FLUIDRAY_ERROR_OUT_OF_MEMORY = 3,     /* an allocation failed */
+    FLUIDRAY_ERROR_PREPROCESS = 4,        /* building the surface model failed */
+    FLUIDRAY_ERROR_RENDER = 5,            /* ray tracing failed */
+    FLUIDRAY_ERROR_IO = 6,                /* writing an image or the stats failed */
+    FLUIDRAY_ERROR_MPI = 7,               /* an MPI call failed or MPI is not initialised */
+    FLUIDRAY_ERROR_UNSUPPORTED = 8,       /* not available in this backend (e.g. the stub) */
+    FLUIDRAY_ERROR_UNKNOWN = 9            /* anything else; the message says what */
 } fluidray_status;
 
 /* Element type of a strided array; values match fluidray::ScalarType. */
@@ -113,20 +113,20 @@ typedef struct fluidray_config {
 
 /* One timestep of particles as the solver holds them: owned particles first, then ghosts. */
 typedef struct fluidray_frame {
-    int64_t step;                          /* solver step number; names frame_%06d.png */
-    double time;                           /* simulation time, solver units */
-    double solver_step_s;                  /* solver wall-clock seconds per step; < 0 unknown */
-    int64_t owned_count;                   /* particles owned by this rank, >= 0 */
-    int64_t ghost_count;                   /* ghost copies stored after the owned ones, >= 0 */
-    double constant_h;                     /* h of all particles if smoothing_length is absent */
-    fluidray_array position;               /* 3 x float32/float64, required */
-    fluidray_array velocity;               /* 3 x float32/float64, optional */
-    fluidray_array smoothing_length;       /* 1 x float32/float64, optional when constant_h > 0 */
-    fluidray_array kind;                   /* 1 x int32/int64 fluidray_kind codes, optional */
-    const fluidray_attribute* attributes;  /* attribute_count named attributes, optional */
-    int64_t attribute_count;               /* number of entries in attributes, >= 0 */
-    fluidray_array neighbour_offsets;      /* CSR offsets, owned_count + 1 int32/int64, optional */
-    fluidray_array neighbour_indices;      /* CSR column indices into owned + ghosts, optional */
+    int64_t step;                         /* solver step number; names frame_%06d.png */
+    double time;                          /* simulation time, solver units */
+    double solver_step_s;                 /* solver wall-clock seconds per step; < 0 unknown */
+    int64_t owned_count;                  /* particles owned by this rank, >= 0 */
+    int64_t ghost_count;                  /* ghost copies stored after the owned ones, >= 0 */
+    double constant_h;                    /* h of all particles if smoothing_length is absent */
+    fluidray_array position;              /* 3 x float32/float64, required */
+    fluidray_array velocity;              /* 3 x float32/float64, optional */
+    fluidray_array smoothing_length;      /* 1 x float32/float64, optional when constant_h > 0 */
+    fluidray_array kind;                  /* 1 x int32/int64 fluidray_kind codes, optional */
+    const fluidray_attribute* attributes; /* attribute_count named attributes, optional */
+    int64_t attribute_count;              /* number of entries in attributes, >= 0 */
+    fluidray_array neighbour_offsets;     /* CSR offsets, owned_count + 1 int32/int64, optional */
+    fluidray_array neighbour_indices;     /* CSR column indices into owned + ghosts, optional */
 } fluidray_frame;
 
 /* What a context has done so far; for tests, the stub backend and the solver's own logs. */

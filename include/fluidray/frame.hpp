@@ -29,32 +29,39 @@ struct ArrayView {
 
     bool empty() const { return data == nullptr; }
     std::ptrdiff_t element_stride() const {
-        return stride != 0 ? stride
-                           : static_cast<std::ptrdiff_t>(scalar_size(type)) * components;
+        return stride != 0 ? stride : static_cast<std::ptrdiff_t>(scalar_size(type)) * components;
     }
     // Component c of element i, converted to double.
     double get(std::size_t i, int c = 0) const {
-        const char* p = static_cast<const char*>(data) +
-                        static_cast<std::ptrdiff_t>(i) * element_stride() +
-                        static_cast<std::ptrdiff_t>(c) * static_cast<std::ptrdiff_t>(scalar_size(type));
+        const char* p =
+            static_cast<const char*>(data) + static_cast<std::ptrdiff_t>(i) * element_stride() +
+            static_cast<std::ptrdiff_t>(c) * static_cast<std::ptrdiff_t>(scalar_size(type));
         switch (type) {
-        case ScalarType::Float32: return *reinterpret_cast<const float*>(p);
-        case ScalarType::Float64: return *reinterpret_cast<const double*>(p);
-        case ScalarType::Int32: return *reinterpret_cast<const int32_t*>(p);
-        case ScalarType::Int64: return static_cast<double>(*reinterpret_cast<const int64_t*>(p));
+        case ScalarType::Float32:
+            return *reinterpret_cast<const float*>(p);
+        case ScalarType::Float64:
+            return *reinterpret_cast<const double*>(p);
+        case ScalarType::Int32:
+            return *reinterpret_cast<const int32_t*>(p);
+        case ScalarType::Int64:
+            return static_cast<double>(*reinterpret_cast<const int64_t*>(p));
         }
         return 0.0;
     }
     // Integer read (for kinds and neighbour lists).
     int64_t get_int(std::size_t i, int c = 0) const {
-        const char* p = static_cast<const char*>(data) +
-                        static_cast<std::ptrdiff_t>(i) * element_stride() +
-                        static_cast<std::ptrdiff_t>(c) * static_cast<std::ptrdiff_t>(scalar_size(type));
+        const char* p =
+            static_cast<const char*>(data) + static_cast<std::ptrdiff_t>(i) * element_stride() +
+            static_cast<std::ptrdiff_t>(c) * static_cast<std::ptrdiff_t>(scalar_size(type));
         switch (type) {
-        case ScalarType::Int32: return *reinterpret_cast<const int32_t*>(p);
-        case ScalarType::Int64: return *reinterpret_cast<const int64_t*>(p);
-        case ScalarType::Float32: return static_cast<int64_t>(*reinterpret_cast<const float*>(p));
-        case ScalarType::Float64: return static_cast<int64_t>(*reinterpret_cast<const double*>(p));
+        case ScalarType::Int32:
+            return *reinterpret_cast<const int32_t*>(p);
+        case ScalarType::Int64:
+            return *reinterpret_cast<const int64_t*>(p);
+        case ScalarType::Float32:
+            return static_cast<int64_t>(*reinterpret_cast<const float*>(p));
+        case ScalarType::Float64:
+            return static_cast<int64_t>(*reinterpret_cast<const double*>(p));
         }
         return 0;
     }

@@ -9,10 +9,10 @@ namespace fluidray {
 
 // Particles read from a file, owning their arrays; frame() gives the zero-copy views.
 struct ParticleData {
-    std::vector<double> position;        // 3 per particle
-    std::vector<double> velocity;        // 3 per particle, or empty
-    std::vector<double> smoothing_length;// 1 per particle, or empty
-    std::vector<int32_t> kind;           // or empty
+    std::vector<double> position;         // 3 per particle
+    std::vector<double> velocity;         // 3 per particle, or empty
+    std::vector<double> smoothing_length; // 1 per particle, or empty
+    std::vector<int32_t> kind;            // or empty
     std::vector<std::string> attribute_names;
     std::vector<std::vector<double>> attributes; // scalar per particle (vectors: magnitude)
     std::size_t count() const { return position.size() / 3; }

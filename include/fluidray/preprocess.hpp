@@ -31,14 +31,14 @@ struct PreprocessConfig {
     double inner_radius = 0.5;    // inner sphere radius s, units of h_i
     // Neighbourhood fallback when the solver gives no kinds: a particle is free surface
     // when the centre of mass of its neighbours within h lies farther than this from it.
-    double com_offset = 0.1;      // units of h_i
-    int scaling_samples = 2000;   // inner particles sampled for ks(h)
-    int scaling_buckets = 20;     // buckets over h
-    int scaling_degree = 4;       // max degree of the ks(h) polynomial
-    uint64_t seed = 1;            // for the scaling sample
+    double com_offset = 0.1;    // units of h_i
+    int scaling_samples = 2000; // inner particles sampled for ks(h)
+    int scaling_buckets = 20;   // buckets over h
+    int scaling_degree = 4;     // max degree of the ks(h) polynomial
+    uint64_t seed = 1;          // for the scaling sample
     EigenSolver eigen_solver = EigenSolver::Iterative;
-    int threads = 0;              // OpenMP threads, 0 = default
-    std::string attribute;        // attribute to carry for colour mapping ("" = none)
+    int threads = 0;                   // OpenMP threads, 0 = default
+    std::string attribute;             // attribute to carry for colour mapping ("" = none)
     bool use_solver_neighbours = true; // use frame.neighbour_* when present
     // Distributed runs: every rank must use the same h_avg and origin so that the per-rank
     // models combine into the single-rank one. Defaults compute them from the frame.

@@ -1,6 +1,6 @@
 // Validation of a ParticleFrame: every problem is reported with the array and the index.
-#include "fluidray/error.hpp"
 #include "fluidray/frame.hpp"
+#include "fluidray/error.hpp"
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -17,7 +17,9 @@ bool iequals(const std::string& a, const std::string& b) {
            });
 }
 
-[[noreturn]] void fail(const std::string& msg) { throw Error(Stage::Input, msg); }
+[[noreturn]] void fail(const std::string& msg) {
+    throw Error(Stage::Input, msg);
+}
 
 void check_view(const ArrayView& v, const char* name, int components, std::size_t n,
                 bool required) {
@@ -44,8 +46,8 @@ void check_view(const ArrayView& v, const char* name, int components, std::size_
     const std::ptrdiff_t min_stride = static_cast<std::ptrdiff_t>(scalar_size(v.type)) * components;
     if (v.stride != 0 && v.stride < min_stride) {
         std::ostringstream s;
-        s << "array '" << name << "' has stride " << v.stride << " bytes, smaller than one element ("
-          << min_stride << " bytes)";
+        s << "array '" << name << "' has stride " << v.stride
+          << " bytes, smaller than one element (" << min_stride << " bytes)";
         fail(s.str());
     }
 }
@@ -109,11 +111,13 @@ void validate(const ParticleFrame& f) {
     for (const auto& a : f.attributes) {
         const std::string name = "attribute '" + a.name + "'";
         if (a.view.data == nullptr && n > 0) fail(name + " is null");
-        if (a.view.components < 1 || a.view.components > 4) fail(name + " must have 1 to 4 components");
+        if (a.view.components < 1 || a.view.components > 4)
+            fail(name + " must have 1 to 4 components");
         check_view(a.view, name.c_str(), a.view.components, n, true);
     }
     const bool has_off = !f.neighbour_offsets.empty(), has_idx = !f.neighbour_indices.empty();
-    if (has_off != has_idx) fail("neighbour lists need both 'neighbour_offsets' and 'neighbour_indices'");
+    if (has_off != has_idx)
+        fail("neighbour lists need both 'neighbour_offsets' and 'neighbour_indices'");
     if (has_off) {
         check_view(f.neighbour_offsets, "neighbour_offsets", 1, n, true);
         check_view(f.neighbour_indices, "neighbour_indices", 1, n, true);

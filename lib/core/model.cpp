@@ -6,16 +6,20 @@ namespace fluidray {
 
 const char* scaling_fit_name(ScalingFit f) noexcept {
     switch (f) {
-    case ScalingFit::Polynomial: return "polynomial";
-    case ScalingFit::Constant: return "constant";
-    case ScalingFit::Lattice: return "lattice";
+    case ScalingFit::Polynomial:
+        return "polynomial";
+    case ScalingFit::Constant:
+        return "constant";
+    case ScalingFit::Lattice:
+        return "lattice";
     }
     return "unknown";
 }
 
 AABB SurfaceModel::bounds_all() const {
     AABB b;
-    for (const auto& k : bounds) b.extend(k);
+    for (const auto& k : bounds)
+        b.extend(k);
     for (std::size_t i = 0; i < inner_centre.size(); ++i) {
         const Eigen::Vector3f r = Eigen::Vector3f::Constant(inner_radius[i]);
         b.extend(inner_centre[i] - r);

@@ -10,10 +10,11 @@ namespace fluidray::detail {
 namespace {
 
 std::string_view trim(std::string_view s) {
-    while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '"' || s.front() == '\''))
+    while (!s.empty() &&
+           (s.front() == ' ' || s.front() == '\t' || s.front() == '"' || s.front() == '\''))
         s.remove_prefix(1);
-    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '"' || s.back() == '\'' ||
-                          s.back() == '\r'))
+    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '"' ||
+                          s.back() == '\'' || s.back() == '\r'))
         s.remove_suffix(1);
     return s;
 }
@@ -29,9 +30,11 @@ void split(std::string_view line, char delim, std::vector<std::string_view>& out
     if (delim == ' ') {
         std::size_t i = 0;
         while (i < line.size()) {
-            while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+            while (i < line.size() && (line[i] == ' ' || line[i] == '\t'))
+                ++i;
             const std::size_t b = i;
-            while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+            while (i < line.size() && line[i] != ' ' && line[i] != '\t')
+                ++i;
             if (i > b) out.push_back(line.substr(b, i - b));
         }
         return;
@@ -39,7 +42,8 @@ void split(std::string_view line, char delim, std::vector<std::string_view>& out
     std::size_t b = 0;
     for (;;) {
         const std::size_t e = line.find(delim, b);
-        out.push_back(trim(line.substr(b, e == std::string_view::npos ? std::string_view::npos : e - b)));
+        out.push_back(
+            trim(line.substr(b, e == std::string_view::npos ? std::string_view::npos : e - b)));
         if (e == std::string_view::npos) break;
         b = e + 1;
     }
@@ -59,19 +63,24 @@ RawParticles read_csv(const std::string& path) {
     }
     if (header.empty()) s.fail("malformed CSV: no header line");
     char delim = ' ';
-    if (header.find(',') != std::string_view::npos) delim = ',';
-    else if (header.find(';') != std::string_view::npos) delim = ';';
-    else if (header.find('\t') != std::string_view::npos) delim = '\t';
+    if (header.find(',') != std::string_view::npos)
+        delim = ',';
+    else if (header.find(';') != std::string_view::npos)
+        delim = ';';
+    else if (header.find('\t') != std::string_view::npos)
+        delim = '\t';
     std::vector<std::string_view> fields;
     split(header, delim, fields);
     std::vector<std::string> names;
     for (std::size_t c = 0; c < fields.size(); ++c) {
         const std::string_view n = trim(fields[c]);
-        if (n.empty()) s.fail("malformed CSV header: column " + std::to_string(c + 1) + " has no name");
+        if (n.empty())
+            s.fail("malformed CSV header: column " + std::to_string(c + 1) + " has no name");
         double dummy;
         if (parse_number(n, dummy))
-            s.fail("malformed CSV header: the first line must name the columns (found the number '" +
-                   std::string(n) + "')");
+            s.fail(
+                "malformed CSV header: the first line must name the columns (found the number '" +
+                std::string(n) + "')");
         names.emplace_back(n);
     }
     std::vector<std::vector<double>> columns(names.size());

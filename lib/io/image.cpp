@@ -20,7 +20,8 @@ namespace fs = std::filesystem;
 // Same folder and extension (the extension picks the OpenImageIO writer), hidden name.
 fs::path temp_path_for(const fs::path& p) {
     const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-    return dir / ("." + p.stem().string() + ".tmp" + std::to_string(::getpid()) + p.extension().string());
+    return dir /
+           ("." + p.stem().string() + ".tmp" + std::to_string(::getpid()) + p.extension().string());
 }
 
 void write_atomically(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc type,
@@ -67,12 +68,14 @@ void check_image_path(const std::string& path) {
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) fail(path, "folder '" + dir.string() + "' does not exist");
     if (fs::is_directory(p, ec)) fail(path, "is a directory");
-    if (!OIIO::ImageOutput::create(path)) fail(path, "no image writer for the extension '" + p.extension().string() + "'");
+    if (!OIIO::ImageOutput::create(path))
+        fail(path, "no image writer for the extension '" + p.extension().string() + "'");
 }
 
 void write_image(const std::string& path, const Image& image) {
     if (image.width <= 0 || image.height <= 0 ||
-        image.rgba.size() != 4u * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height))
+        image.rgba.size() !=
+            4u * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height))
         fail(path, "image has no RGBA8 pixels of its size");
     OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
     // Our alpha is straight (not premultiplied): OIIO must not divide colours by it.
@@ -82,7 +85,8 @@ void write_image(const std::string& path, const Image& image) {
 
 void write_depth(const std::string& path, const Image& image) {
     if (image.width <= 0 || image.height <= 0 ||
-        image.depth.size() != static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height))
+        image.depth.size() !=
+            static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height))
         fail(path, "image has no depth channel of its size");
     OIIO::ImageSpec spec(image.width, image.height, 1, OIIO::TypeDesc::FLOAT);
     spec.channelnames = {"Z"};
@@ -117,7 +121,8 @@ Image read_image(const std::string& path) {
     Image img;
     img.width = spec.width;
     img.height = spec.height;
-    const std::size_t n = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
+    const std::size_t n =
+        static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
     std::vector<uint8_t> raw(n * static_cast<std::size_t>(nc));
     if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::UINT8, raw.data()))
         fail(path, "cannot read image: " + in->geterror());

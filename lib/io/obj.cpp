@@ -18,9 +18,11 @@ TriangleMesh read_obj(const std::string& path) {
         ++line_no;
         t.clear();
         for (std::size_t i = 0; i < l.size();) {
-            while (i < l.size() && (l[i] == ' ' || l[i] == '\t')) ++i;
+            while (i < l.size() && (l[i] == ' ' || l[i] == '\t'))
+                ++i;
             const std::size_t b = i;
-            while (i < l.size() && l[i] != ' ' && l[i] != '\t') ++i;
+            while (i < l.size() && l[i] != ' ' && l[i] != '\t')
+                ++i;
             if (i > b) t.push_back(l.substr(b, i - b));
         }
         if (t.empty() || t[0].front() == '#') continue;
@@ -28,7 +30,8 @@ TriangleMesh read_obj(const std::string& path) {
             if (t.size() < 4) fail("a vertex needs x y z");
             double c[3];
             for (int k = 0; k < 3; ++k)
-                if (!detail::parse_number(t[static_cast<std::size_t>(k) + 1], c[k]) || !std::isfinite(c[k]))
+                if (!detail::parse_number(t[static_cast<std::size_t>(k) + 1], c[k]) ||
+                    !std::isfinite(c[k]))
                     fail("vertex coordinate '" + std::string(t[static_cast<std::size_t>(k) + 1]) +
                          "' is not a finite number");
             mesh.vertices.emplace_back(static_cast<float>(c[0]), static_cast<float>(c[1]),

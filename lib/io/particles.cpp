@@ -17,8 +17,8 @@ namespace detail {
 namespace {
 
 // Accepted names (compared lower-case) of each role; the first match in this order wins.
-const char* const position_names[] = {"", "position", "positions", "pos", "points", "point",
-                                      "coordinates", "coords", "xyz"};
+const char* const position_names[] = {"",      "position",    "positions", "pos", "points",
+                                      "point", "coordinates", "coords",    "xyz"};
 const char* const velocity_names[] = {"velocity", "velocities", "vel", "v"};
 const char* const h_names[] = {"h", "smoothing_length", "smoothinglength", "hsml"};
 const char* const kind_names[] = {"kind"};
@@ -29,14 +29,17 @@ template <std::size_t N> bool name_in(const std::string& name, const char* const
     return false;
 }
 
-template <std::size_t N> int find_role(const std::vector<RawArray>& arrays, const char* const (&names)[N]) {
+template <std::size_t N>
+int find_role(const std::vector<RawArray>& arrays, const char* const (&names)[N]) {
     for (const char* n : names)
         for (std::size_t i = 0; i < arrays.size(); ++i)
             if (iequals(arrays[i].name, n)) return static_cast<int>(i);
     return -1;
 }
 
-bool is_separator(char c) { return c == '_' || c == ':' || c == '.' || c == ' ' || c == '-'; }
+bool is_separator(char c) {
+    return c == '_' || c == ':' || c == '.' || c == ' ' || c == '-';
+}
 
 // Splits a column name into (group key, base name, component) when it looks like one
 // component of a vector: "x", "vx", "velocity_x", "Points:0", "velocity[1]".
@@ -95,7 +98,8 @@ std::vector<ColumnGroup> group_columns(const std::vector<std::string>& names) {
             const Triple& t = triples[keys[i]];
             if (t.valid && t.col[0] >= 0 && t.col[1] >= 0 && t.col[2] >= 0) {
                 out.push_back({t.base, {t.col[0], t.col[1], t.col[2]}});
-                for (int c : t.col) emitted[static_cast<std::size_t>(c)] = true;
+                for (int c : t.col)
+                    emitted[static_cast<std::size_t>(c)] = true;
                 continue;
             }
         }
@@ -119,17 +123,19 @@ RawParticles table_to_raw(const std::string& path, const std::vector<std::string
     }
     if (position_group < 0)
         throw Error(Stage::IO, path + ": no position columns (expected x, y, z, or position_x, "
-                               "position_y, position_z, or Points:0..2)");
+                                      "position_y, position_z, or Points:0..2)");
     for (std::size_t g = 0; g < groups.size(); ++g) {
         const ColumnGroup& grp = groups[g];
         std::vector<double> values(rows * grp.columns.size());
         for (std::size_t r = 0; r < rows; ++r)
             for (std::size_t c = 0; c < grp.columns.size(); ++c)
-                values[r * grp.columns.size() + c] = columns[static_cast<std::size_t>(grp.columns[c])][r];
+                values[r * grp.columns.size() + c] =
+                    columns[static_cast<std::size_t>(grp.columns[c])][r];
         if (static_cast<int>(g) == position_group)
             raw.position = std::move(values);
         else
-            raw.arrays.push_back({grp.name, static_cast<int>(grp.columns.size()), std::move(values)});
+            raw.arrays.push_back(
+                {grp.name, static_cast<int>(grp.columns.size()), std::move(values)});
     }
     return raw;
 }
@@ -143,8 +149,8 @@ ParticleData assemble(const std::string& path, RawParticles&& raw) {
         if (a.values.size() != n * static_cast<std::size_t>(a.components)) {
             std::ostringstream s;
             s << "mismatched array lengths: array '" << a.name << "' has "
-              << a.values.size() / static_cast<std::size_t>(a.components) << " entries but there are "
-              << n << " points";
+              << a.values.size() / static_cast<std::size_t>(a.components)
+              << " entries but there are " << n << " points";
             fail(s.str());
         }
     }
@@ -153,14 +159,14 @@ ParticleData assemble(const std::string& path, RawParticles&& raw) {
     const int ih = find_role(raw.arrays, h_names);
     const int ik = find_role(raw.arrays, kind_names);
     if (iv >= 0 && raw.arrays[iv].components != 3)
-        fail("array '" + raw.arrays[iv].name + "' has " + std::to_string(raw.arrays[iv].components) +
-             " components; a velocity needs 3");
+        fail("array '" + raw.arrays[iv].name + "' has " +
+             std::to_string(raw.arrays[iv].components) + " components; a velocity needs 3");
     if (ih >= 0 && raw.arrays[ih].components != 1)
-        fail("array '" + raw.arrays[ih].name + "' has " + std::to_string(raw.arrays[ih].components) +
-             " components; a smoothing length needs 1");
+        fail("array '" + raw.arrays[ih].name + "' has " +
+             std::to_string(raw.arrays[ih].components) + " components; a smoothing length needs 1");
     if (ik >= 0 && raw.arrays[ik].components != 1)
-        fail("array '" + raw.arrays[ik].name + "' has " + std::to_string(raw.arrays[ik].components) +
-             " components; kind needs 1");
+        fail("array '" + raw.arrays[ik].name + "' has " +
+             std::to_string(raw.arrays[ik].components) + " components; kind needs 1");
     if (iv >= 0) d.velocity = raw.arrays[iv].values;
     if (ih >= 0) d.smoothing_length = raw.arrays[ih].values;
     if (ik >= 0) {
@@ -170,7 +176,8 @@ ParticleData assemble(const std::string& path, RawParticles&& raw) {
             // Non-integral codes cannot be a kind; out-of-range integers are left to validate().
             if (!(std::abs(k[i]) < 1e9) || k[i] != std::floor(k[i])) {
                 std::ostringstream s;
-                s << "array '" << raw.arrays[ik].name << "' has non-integer kind " << k[i] << " at index " << i;
+                s << "array '" << raw.arrays[ik].name << "' has non-integer kind " << k[i]
+                  << " at index " << i;
                 fail(s.str());
             }
             d.kind[i] = static_cast<int32_t>(k[i]);
@@ -186,7 +193,8 @@ ParticleData assemble(const std::string& path, RawParticles&& raw) {
             const std::size_t c = static_cast<std::size_t>(a.components);
             for (std::size_t i = 0; i < n; ++i) {
                 double s = 0.0;
-                for (std::size_t j = 0; j < c; ++j) s += a.values[i * c + j] * a.values[i * c + j];
+                for (std::size_t j = 0; j < c; ++j)
+                    s += a.values[i * c + j] * a.values[i * c + j];
                 mag[i] = std::sqrt(s);
             }
             d.attributes.push_back(std::move(mag));
@@ -218,7 +226,9 @@ ParticleData read_particles(const std::string& path) {
     const std::size_t dot = path.find_last_of('.');
     const std::size_t slash = path.find_last_of('/');
     const std::string ext =
-        (dot == std::string::npos || (slash != std::string::npos && dot < slash)) ? "" : detail::lower(path.substr(dot));
+        (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+            ? ""
+            : detail::lower(path.substr(dot));
     detail::RawParticles raw;
     if (ext == ".vtk")
         raw = detail::read_vtk(path);

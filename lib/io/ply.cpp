@@ -27,9 +27,11 @@ std::vector<std::string_view> split(std::string_view line) {
     std::vector<std::string_view> out;
     std::size_t i = 0;
     while (i < line.size()) {
-        while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+        while (i < line.size() && (line[i] == ' ' || line[i] == '\t'))
+            ++i;
         const std::size_t b = i;
-        while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+        while (i < line.size() && line[i] != ' ' && line[i] != '\t')
+            ++i;
         if (i > b) out.push_back(line.substr(b, i - b));
     }
     return out;
@@ -54,31 +56,38 @@ RawParticles read_ply(const std::string& path) {
         if (kw == "format") {
             if (t.size() < 2) header_fail("format line without a format");
             const std::string f = lower(t[1]);
-            if (f == "ascii") format = Format::Ascii;
-            else if (f == "binary_little_endian") format = Format::Little;
-            else if (f == "binary_big_endian") format = Format::Big;
-            else header_fail("unknown format '" + std::string(t[1]) + "'");
+            if (f == "ascii")
+                format = Format::Ascii;
+            else if (f == "binary_little_endian")
+                format = Format::Little;
+            else if (f == "binary_big_endian")
+                format = Format::Big;
+            else
+                header_fail("unknown format '" + std::string(t[1]) + "'");
             have_format = true;
         } else if (kw == "element") {
             if (t.size() < 3) header_fail("element line needs a name and a count");
             Element e;
             e.name = std::string(t[1]);
             const auto r = std::from_chars(t[2].data(), t[2].data() + t[2].size(), e.count);
-            if (r.ec != std::errc() || r.ptr != t[2].data() + t[2].size() || e.count > (std::size_t(1) << 40))
+            if (r.ec != std::errc() || r.ptr != t[2].data() + t[2].size() ||
+                e.count > (std::size_t(1) << 40))
                 header_fail("element '" + e.name + "' has a bad count '" + std::string(t[2]) + "'");
             elements.push_back(std::move(e));
         } else if (kw == "property") {
             if (elements.empty()) header_fail("property before any element");
             Property p;
             if (t.size() >= 2 && iequals(t[1], "list")) {
-                if (t.size() < 5) header_fail("list property needs a count type, an item type and a name");
+                if (t.size() < 5)
+                    header_fail("list property needs a count type, an item type and a name");
                 p.list = true;
                 if (!ply_value_type(t[2], p.count_type) || !ply_value_type(t[3], p.type))
                     header_fail("unknown type in list property '" + std::string(t[4]) + "'");
                 p.name = std::string(t[4]);
             } else {
                 if (t.size() < 3) header_fail("property line needs a type and a name");
-                if (!ply_value_type(t[1], p.type)) header_fail("unknown property type '" + std::string(t[1]) + "'");
+                if (!ply_value_type(t[1], p.type))
+                    header_fail("unknown property type '" + std::string(t[1]) + "'");
                 p.name = std::string(t[2]);
             }
             elements.back().properties.push_back(std::move(p));
@@ -116,7 +125,8 @@ RawParticles read_ply(const std::string& path) {
                         s.skip_ascii(static_cast<std::size_t>(n), what);
                     } else {
                         const double v = s.ascii_value(what);
-                        if (column_of[p] >= 0) columns[static_cast<std::size_t>(column_of[p])].push_back(v);
+                        if (column_of[p] >= 0)
+                            columns[static_cast<std::size_t>(column_of[p])].push_back(v);
                     }
                 }
             continue;
@@ -133,8 +143,8 @@ RawParticles read_ply(const std::string& path) {
             // One bounds check for the whole element, then plain strided decoding.
             if (record > 0 && e.count > s.remaining() / record) {
                 std::ostringstream m;
-                m << "truncated binary data in " << what << ": " << e.count << " records of " << record
-                  << " bytes announced, the file has " << s.remaining() << " bytes left";
+                m << "truncated binary data in " << what << ": " << e.count << " records of "
+                  << record << " bytes announced, the file has " << s.remaining() << " bytes left";
                 s.fail(m.str());
             }
             const char* base = s.take(e.count * record, what);
@@ -143,7 +153,8 @@ RawParticles read_ply(const std::string& path) {
                 std::vector<double>& col = columns[static_cast<std::size_t>(column_of[p])];
                 col.resize(e.count);
                 for (std::size_t r = 0; r < e.count; ++r)
-                    col[r] = decode_value(e.properties[p].type, endian, base + r * record + offset[p]);
+                    col[r] =
+                        decode_value(e.properties[p].type, endian, base + r * record + offset[p]);
             }
             continue;
         }
@@ -152,11 +163,13 @@ RawParticles read_ply(const std::string& path) {
                 const Property& pr = e.properties[p];
                 if (pr.list) {
                     const double n = s.binary_value(pr.count_type, endian, what);
-                    if (!(n >= 0 && n <= static_cast<double>(s.remaining()))) s.fail("bad list length in " + what);
+                    if (!(n >= 0 && n <= static_cast<double>(s.remaining())))
+                        s.fail("bad list length in " + what);
                     s.skip_binary(static_cast<std::size_t>(n) * value_size(pr.type), what);
                 } else {
                     const double v = s.binary_value(pr.type, endian, what);
-                    if (column_of[p] >= 0) columns[static_cast<std::size_t>(column_of[p])].push_back(v);
+                    if (column_of[p] >= 0)
+                        columns[static_cast<std::size_t>(column_of[p])].push_back(v);
                 }
             }
     }

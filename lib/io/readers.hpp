@@ -27,7 +27,7 @@ RawParticles read_csv(const std::string& path);
 // Columns of a table (PLY properties, CSV header) grouped into arrays: x/y/z-like triples
 // with a common prefix become one 3-component array named by the prefix ("" for plain x,y,z).
 struct ColumnGroup {
-    std::string name;        // as in the file (prefix without its separator)
+    std::string name;         // as in the file (prefix without its separator)
     std::vector<int> columns; // 1 or 3 column indices
 };
 std::vector<ColumnGroup> group_columns(const std::vector<std::string>& names);

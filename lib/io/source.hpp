@@ -10,7 +10,18 @@
 namespace fluidray::detail {
 
 // Scalar types of particle files (VTK and PLY names both map here).
-enum class ValueType : int { Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Float32, Float64 };
+enum class ValueType : int {
+    Int8,
+    UInt8,
+    Int16,
+    UInt16,
+    Int32,
+    UInt32,
+    Int64,
+    UInt64,
+    Float32,
+    Float64
+};
 
 std::size_t value_size(ValueType t);
 // VTK legacy type name ("float", "unsigned_int", "vtktypeint64", ...); false if unknown.

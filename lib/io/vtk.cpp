@@ -16,9 +16,11 @@ std::vector<std::string_view> split(std::string_view line) {
     std::vector<std::string_view> out;
     std::size_t i = 0;
     while (i < line.size()) {
-        while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+        while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r'))
+            ++i;
         const std::size_t b = i;
-        while (i < line.size() && !(line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+        while (i < line.size() && !(line[i] == ' ' || line[i] == '\t' || line[i] == '\r'))
+            ++i;
         if (i > b) out.push_back(line.substr(b, i - b));
     }
     return out;
@@ -85,8 +87,8 @@ class VtkReader {
                 const std::size_t n = count(t[1], "POINT_DATA");
                 if (n != n_points_) {
                     std::ostringstream m;
-                    m << "mismatched array lengths: POINT_DATA has " << n << " entries but POINTS has "
-                      << n_points_;
+                    m << "mismatched array lengths: POINT_DATA has " << n
+                      << " entries but POINTS has " << n_points_;
                     s_.fail(m.str());
                 }
                 section_ = Section::Points;
@@ -98,8 +100,9 @@ class VtkReader {
             } else if (kw == "scalars") {
                 if (t.size() < 3) bad_line("SCALARS", "a name and a type");
                 const int nc = t.size() >= 4 ? static_cast<int>(count(t[3], "SCALARS")) : 1;
-                if (nc < 1 || nc > 4) s_.fail("SCALARS '" + std::string(t[1]) + "' has " +
-                                              std::to_string(nc) + " components (1 to 4 allowed)");
+                if (nc < 1 || nc > 4)
+                    s_.fail("SCALARS '" + std::string(t[1]) + "' has " + std::to_string(nc) +
+                            " components (1 to 4 allowed)");
                 const ValueType vt = type_of(t[2], "SCALARS");
                 if (s_.accept_word("LOOKUP_TABLE")) s_.line();
                 attribute(decode_name(t[1]), vt, nc, section_count_, "SCALARS");
@@ -119,7 +122,8 @@ class VtkReader {
                 if (t.size() < 3) bad_line("COLOR_SCALARS", "a name and a count");
                 const std::size_t nv = count(t[2], "COLOR_SCALARS");
                 if (nv > 4) s_.fail("COLOR_SCALARS has more than 4 values per entry");
-                skip(binary_ ? ValueType::UInt8 : ValueType::Float32, section_count_ * nv, "COLOR_SCALARS");
+                skip(binary_ ? ValueType::UInt8 : ValueType::Float32, section_count_ * nv,
+                     "COLOR_SCALARS");
             } else if (kw == "lookup_table") {
                 if (t.size() < 3) bad_line("LOOKUP_TABLE", "a name and a size");
                 const std::size_t n = count(t[2], "LOOKUP_TABLE");
@@ -179,7 +183,8 @@ class VtkReader {
     ValueType type_of(std::string_view t, std::string_view kw) {
         ValueType vt;
         if (!vtk_value_type(t, vt))
-            s_.fail("unsupported data type '" + std::string(t.substr(0, 40)) + "' in " + std::string(kw));
+            s_.fail("unsupported data type '" + std::string(t.substr(0, 40)) + "' in " +
+                    std::string(kw));
         return vt;
     }
 
@@ -217,7 +222,8 @@ class VtkReader {
             if (ot.empty()) bad_line("OFFSETS", "a type");
             skip(type_of(ot[0], "OFFSETS"), n, kw + " OFFSETS");
             s_.skip_space();
-            if (!s_.accept_word("CONNECTIVITY")) s_.fail("malformed " + kw + " block: no CONNECTIVITY after OFFSETS");
+            if (!s_.accept_word("CONNECTIVITY"))
+                s_.fail("malformed " + kw + " block: no CONNECTIVITY after OFFSETS");
             const std::vector<std::string_view> ct = split(s_.line());
             if (ct.empty()) bad_line("CONNECTIVITY", "a type");
             skip(type_of(ct[0], "CONNECTIVITY"), size, kw + " CONNECTIVITY");
@@ -246,7 +252,8 @@ class VtkReader {
         for (std::size_t k = 0; k < arrays; ++k) {
             s_.skip_space();
             const std::vector<std::string_view> t = split(s_.line());
-            if (t.empty()) s_.fail("unexpected end of file in FIELD (array " + std::to_string(k) + ")");
+            if (t.empty())
+                s_.fail("unexpected end of file in FIELD (array " + std::to_string(k) + ")");
             if (iequals(t[0], "NULL_ARRAY")) continue;
             if (t.size() < 4) bad_line("FIELD array", "name numComponents numTuples type");
             const std::string name = decode_name(t[0]);
@@ -290,6 +297,8 @@ class VtkReader {
 
 } // namespace
 
-RawParticles read_vtk(const std::string& path) { return VtkReader(path).read(); }
+RawParticles read_vtk(const std::string& path) {
+    return VtkReader(path).read();
+}
 
 } // namespace fluidray::detail

@@ -1,9 +1,9 @@
 // Allgather of owned particles and the sort-first row-band render with an MPI_Gatherv of pixels.
 #include "distributed.hpp"
-#include "halo.hpp"
-#include "mpi_util.hpp"
 #include "core/timing.hpp"
 #include "fluidray/error.hpp"
+#include "halo.hpp"
+#include "mpi_util.hpp"
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -14,8 +14,12 @@ namespace fluidray {
 namespace {
 
 using detail::displacements;
-[[noreturn]] void fail(const std::string& m) { detail::parallel_fail(m); }
-void check(int rc, const char* what) { detail::check_mpi(rc, what); }
+[[noreturn]] void fail(const std::string& m) {
+    detail::parallel_fail(m);
+}
+void check(int rc, const char* what) {
+    detail::check_mpi(rc, what);
+}
 
 // Element counts per rank times `per`, checked against MPI's int counts.
 std::vector<int> scaled_counts(const GlobalFrameInfo& info, int per) {

@@ -1,8 +1,8 @@
 // Halo construction by owned bounds and the owner-to-copy refresh (MPI_Alltoallv).
 #include "halo.hpp"
-#include "mpi_util.hpp"
 #include "core/timing.hpp"
 #include "fluidray/error.hpp"
+#include "mpi_util.hpp"
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -13,8 +13,12 @@ namespace {
 
 using detail::check_mpi;
 using detail::displacements;
-[[noreturn]] void fail(const std::string& m) { detail::parallel_fail(m); }
-void check(int rc, const char* what) { check_mpi(rc, what); }
+[[noreturn]] void fail(const std::string& m) {
+    detail::parallel_fail(m);
+}
+void check(int rc, const char* what) {
+    check_mpi(rc, what);
+}
 
 int to_int(std::size_t v, const char* what) {
     if (v > static_cast<std::size_t>(std::numeric_limits<int>::max()))
@@ -23,13 +27,27 @@ int to_int(std::size_t v, const char* what) {
 }
 
 // Distance from p to the box [lo, hi]; +inf for an empty box.
-double box_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+double box_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
+                    const Eigen::Vector3d& hi) {
     if (!(lo.x() <= hi.x())) return std::numeric_limits<double>::infinity();
     const Eigen::Vector3d d = (lo - p).cwiseMax(p - hi).cwiseMax(0.0);
     return d.norm();
 }
 
-enum Field { Count, HasV, HasH, HasKind, HasAttr, AttrComps, ConstH, HSum, HMax, Lo, Hi = Lo + 3, Fields = Hi + 3 };
+enum Field {
+    Count,
+    HasV,
+    HasH,
+    HasKind,
+    HasAttr,
+    AttrComps,
+    ConstH,
+    HSum,
+    HMax,
+    Lo,
+    Hi = Lo + 3,
+    Fields = Hi + 3
+};
 
 } // namespace
 
@@ -43,7 +61,8 @@ ParticleFrame HaloFrame::frame() const {
     f.constant_h = constant_h;
     if (!kind.empty()) f.kind = ArrayView::of(kind.data(), 1);
     if (!attribute_name.empty())
-        f.attributes.push_back({attribute_name, ArrayView::of(attribute.data(), attribute_components)});
+        f.attributes.push_back(
+            {attribute_name, ArrayView::of(attribute.data(), attribute_components)});
     return f;
 }
 
@@ -60,7 +79,8 @@ GlobalFrameInfo global_frame_info(const ParticleFrame& local, const std::string&
     mine[AttrComps] = attr ? attr->view.components : 1;
     mine[ConstH] = local.constant_h;
     double hs = 0.0, hm = 0.0;
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()),
+                    hi = -lo;
     for (std::size_t i = 0; i < n; ++i) {
         const double h = local.h(i);
         hs += h;
@@ -71,7 +91,8 @@ GlobalFrameInfo global_frame_info(const ParticleFrame& local, const std::string&
     }
     mine[HSum] = hs;
     mine[HMax] = hm;
-    for (int c = 0; c < 3; ++c) mine[Lo + c] = lo[c], mine[Hi + c] = hi[c];
+    for (int c = 0; c < 3; ++c)
+        mine[Lo + c] = lo[c], mine[Hi + c] = hi[c];
 
     const int size = comm.mpi ? comm.size : 1;
     std::vector<double> table(static_cast<std::size_t>(size) * Fields);
@@ -106,7 +127,8 @@ GlobalFrameInfo global_frame_info(const ParticleFrame& local, const std::string&
         for (int k = HasV; k <= HasAttr; ++k)
             if (t[k] != ref[k])
                 fail("ranks " + std::to_string(reference) + " and " + std::to_string(r) +
-                     " disagree on passing '" + (k == HasAttr ? attribute : std::string(names[k])) + "'");
+                     " disagree on passing '" + (k == HasAttr ? attribute : std::string(names[k])) +
+                     "'");
         if (t[AttrComps] != ref[AttrComps])
             fail("ranks " + std::to_string(reference) + " and " + std::to_string(r) +
                  " pass attribute '" + attribute + "' with different component counts");
@@ -133,22 +155,26 @@ HaloFrame build_halo(const ParticleFrame& local, const std::string& attribute,
     const int size = comm.mpi ? comm.size : 1, rank = comm.mpi ? comm.rank : 0;
     const NamedArray* attr = attribute.empty() ? nullptr : local.find_attribute(attribute);
     const int comps = info.attribute_components;
-    const int rec = 3 + (info.has_velocity ? 3 : 0) + (info.has_h ? 1 : 0) + (info.has_kind ? 1 : 0) +
-                    (info.has_attribute ? comps : 0);
+    const int rec = 3 + (info.has_velocity ? 3 : 0) + (info.has_h ? 1 : 0) +
+                    (info.has_kind ? 1 : 0) + (info.has_attribute ? comps : 0);
 
     // Every particle as a record of doubles (exact for float, double and int32 kinds).
     auto pack_record = [&](std::size_t i, double* o) {
-        for (int c = 0; c < 3; ++c) *o++ = local.position.get(i, c);
+        for (int c = 0; c < 3; ++c)
+            *o++ = local.position.get(i, c);
         if (info.has_velocity)
-            for (int c = 0; c < 3; ++c) *o++ = local.velocity.get(i, c);
+            for (int c = 0; c < 3; ++c)
+                *o++ = local.velocity.get(i, c);
         if (info.has_h) *o++ = local.smoothing_length.get(i);
         if (info.has_kind) *o++ = static_cast<double>(local.kind.get_int(i));
         if (info.has_attribute)
-            for (int c = 0; c < comps; ++c) *o++ = attr ? attr->view.get(i, c) : 0.0;
+            for (int c = 0; c < comps; ++c)
+                *o++ = attr ? attr->view.get(i, c) : 0.0;
     };
 
     // 1. Owned bounds of every rank.
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()),
+                    hi = -lo;
     for (std::size_t i = 0; i < n; ++i) {
         const Eigen::Vector3d p = local.position.vec3(i);
         lo = lo.cwiseMin(p);
@@ -175,8 +201,11 @@ HaloFrame build_halo(const ParticleFrame& local, const std::string& attribute,
             if (box_distance(local.position.vec3(i), qlo, qhi) <= width)
                 s.push_back(static_cast<uint32_t>(i));
     }
-    std::vector<int> send_n(static_cast<std::size_t>(size)), recv_n(static_cast<std::size_t>(size), 0);
-    for (int q = 0; q < size; ++q) send_n[static_cast<std::size_t>(q)] = to_int(hf.send[static_cast<std::size_t>(q)].size(), "halo");
+    std::vector<int> send_n(static_cast<std::size_t>(size)),
+        recv_n(static_cast<std::size_t>(size), 0);
+    for (int q = 0; q < size; ++q)
+        send_n[static_cast<std::size_t>(q)] =
+            to_int(hf.send[static_cast<std::size_t>(q)].size(), "halo");
     if (comm.mpi)
         check(MPI_Alltoall(send_n.data(), 1, MPI_INT, recv_n.data(), 1, MPI_INT, comm.comm),
               "MPI_Alltoall of halo counts");
@@ -184,26 +213,33 @@ HaloFrame build_halo(const ParticleFrame& local, const std::string& attribute,
     hf.recv_count.assign(static_cast<std::size_t>(size), 0);
     for (int q = 0; q < size; ++q) {
         hf.recv_begin[static_cast<std::size_t>(q)] = hf.halo;
-        hf.recv_count[static_cast<std::size_t>(q)] = static_cast<std::size_t>(recv_n[static_cast<std::size_t>(q)]);
+        hf.recv_count[static_cast<std::size_t>(q)] =
+            static_cast<std::size_t>(recv_n[static_cast<std::size_t>(q)]);
         hf.halo += hf.recv_count[static_cast<std::size_t>(q)];
     }
 
     // 3. Records: owned ones copied, halo ones exchanged.
     const std::size_t total = n + hf.halo;
     std::vector<double> records(total * static_cast<std::size_t>(rec));
-    for (std::size_t i = 0; i < n; ++i) pack_record(i, &records[i * rec]);
+    for (std::size_t i = 0; i < n; ++i)
+        pack_record(i, &records[i * rec]);
     if (comm.mpi && size > 1) {
         std::vector<int> sc(static_cast<std::size_t>(size)), rc(static_cast<std::size_t>(size));
         std::size_t nsend = 0;
         for (int q = 0; q < size; ++q) {
-            sc[static_cast<std::size_t>(q)] = to_int(static_cast<std::size_t>(send_n[static_cast<std::size_t>(q)]) * rec, "halo records");
-            rc[static_cast<std::size_t>(q)] = to_int(static_cast<std::size_t>(recv_n[static_cast<std::size_t>(q)]) * rec, "halo records");
+            sc[static_cast<std::size_t>(q)] =
+                to_int(static_cast<std::size_t>(send_n[static_cast<std::size_t>(q)]) * rec,
+                       "halo records");
+            rc[static_cast<std::size_t>(q)] =
+                to_int(static_cast<std::size_t>(recv_n[static_cast<std::size_t>(q)]) * rec,
+                       "halo records");
             nsend += hf.send[static_cast<std::size_t>(q)].size();
         }
         std::vector<double> out(nsend * static_cast<std::size_t>(rec));
         std::size_t k = 0;
         for (int q = 0; q < size; ++q)
-            for (uint32_t i : hf.send[static_cast<std::size_t>(q)]) pack_record(i, &out[(k++) * rec]);
+            for (uint32_t i : hf.send[static_cast<std::size_t>(q)])
+                pack_record(i, &out[(k++) * rec]);
         const std::vector<int> sd = displacements(sc), rd = displacements(rc);
         check(MPI_Alltoallv(out.data(), sc.data(), sd.data(), MPI_DOUBLE, records.data() + n * rec,
                             rc.data(), rd.data(), MPI_DOUBLE, comm.comm),
@@ -223,13 +259,16 @@ HaloFrame build_halo(const ParticleFrame& local, const std::string& attribute,
     }
     for (std::size_t i = 0; i < total; ++i) {
         const double* r = &records[i * rec];
-        for (int c = 0; c < 3; ++c) hf.position[i * 3 + c] = *r++;
+        for (int c = 0; c < 3; ++c)
+            hf.position[i * 3 + c] = *r++;
         if (info.has_velocity)
-            for (int c = 0; c < 3; ++c) hf.velocity[i * 3 + c] = *r++;
+            for (int c = 0; c < 3; ++c)
+                hf.velocity[i * 3 + c] = *r++;
         if (info.has_h) hf.smoothing_length[i] = *r++;
         if (info.has_kind) hf.kind[i] = static_cast<int32_t>(*r++);
         if (info.has_attribute)
-            for (int c = 0; c < comps; ++c) hf.attribute[i * comps + c] = *r++;
+            for (int c = 0; c < comps; ++c)
+                hf.attribute[i * comps + c] = *r++;
     }
     hf.exchange_s = watch.seconds();
     return hf;
@@ -244,19 +283,23 @@ void halo_update(const HaloFrame& hf, std::size_t bytes,
     std::vector<int> sc(static_cast<std::size_t>(size)), rc(static_cast<std::size_t>(size));
     std::size_t nsend = 0;
     for (int q = 0; q < size; ++q) {
-        sc[static_cast<std::size_t>(q)] = to_int(hf.send[static_cast<std::size_t>(q)].size() * bytes, "halo update");
-        rc[static_cast<std::size_t>(q)] = to_int(hf.recv_count[static_cast<std::size_t>(q)] * bytes, "halo update");
+        sc[static_cast<std::size_t>(q)] =
+            to_int(hf.send[static_cast<std::size_t>(q)].size() * bytes, "halo update");
+        rc[static_cast<std::size_t>(q)] =
+            to_int(hf.recv_count[static_cast<std::size_t>(q)] * bytes, "halo update");
         nsend += hf.send[static_cast<std::size_t>(q)].size();
     }
     std::vector<unsigned char> out(nsend * bytes), in(hf.halo * bytes);
     std::size_t k = 0;
     for (int q = 0; q < size; ++q)
-        for (uint32_t f : hf.send[static_cast<std::size_t>(q)]) pack(f, &out[(k++) * bytes]);
+        for (uint32_t f : hf.send[static_cast<std::size_t>(q)])
+            pack(f, &out[(k++) * bytes]);
     const std::vector<int> sd = displacements(sc), rd = displacements(rc);
     check(MPI_Alltoallv(out.data(), sc.data(), sd.data(), MPI_BYTE, in.data(), rc.data(), rd.data(),
                         MPI_BYTE, comm.comm),
           "MPI_Alltoallv of halo values");
-    for (std::size_t h = 0; h < hf.halo; ++h) unpack(hf.owned + h, &in[h * bytes]);
+    for (std::size_t h = 0; h < hf.halo; ++h)
+        unpack(hf.owned + h, &in[h * bytes]);
 }
 
 } // namespace fluidray

@@ -20,8 +20,8 @@ struct HaloFrame {
     std::vector<double> velocity;         // 3 per particle, or empty
     std::vector<double> smoothing_length; // 1 per particle, or empty (then constant_h)
     double constant_h = 0.0;
-    std::vector<int32_t> kind;    // or empty
-    std::string attribute_name;   // "" = none
+    std::vector<int32_t> kind;  // or empty
+    std::string attribute_name; // "" = none
     int attribute_components = 1;
     std::vector<double> attribute; // attribute_components per particle
     // send[q]: owned frame indices whose copies rank q holds, ascending; recv_begin[q]: where
@@ -36,10 +36,10 @@ struct HaloFrame {
 
 // What the distributed frame looks like over all ranks, agreed collectively.
 struct GlobalFrameInfo {
-    std::size_t particles = 0;         // owned particles over all ranks
+    std::size_t particles = 0;            // owned particles over all ranks
     std::vector<std::size_t> rank_counts; // owned particles of each rank
-    double h_sum = 0.0, h_max = 0.0;   // over all owned particles
-    Eigen::Vector3d lo, hi;            // bounds of all owned positions
+    double h_sum = 0.0, h_max = 0.0;      // over all owned particles
+    Eigen::Vector3d lo, hi;               // bounds of all owned positions
     bool has_velocity = false, has_h = false, has_kind = false, has_attribute = false;
     int attribute_components = 1;
     double constant_h = 0.0;

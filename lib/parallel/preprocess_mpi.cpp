@@ -17,8 +17,12 @@ namespace fluidray {
 namespace {
 
 using detail::displacements;
-[[noreturn]] void fail(const std::string& m) { detail::parallel_fail(m); }
-void check(int rc, const char* what) { detail::check_mpi(rc, what); }
+[[noreturn]] void fail(const std::string& m) {
+    detail::parallel_fail(m);
+}
+void check(int rc, const char* what) {
+    detail::check_mpi(rc, what);
+}
 
 // All-gathers a vector of trivially copyable T (per-rank lengths differ) in rank order.
 template <class T> std::vector<T> allgatherv(const std::vector<T>& mine, const Communicator& comm) {
@@ -26,11 +30,12 @@ template <class T> std::vector<T> allgatherv(const std::vector<T>& mine, const C
     if (bytes > std::numeric_limits<int>::max()) fail("model gather larger than 2 GiB per rank");
     int n = static_cast<int>(bytes);
     std::vector<int> counts(static_cast<std::size_t>(comm.size));
-    check(MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm.comm), "MPI_Allgather of sizes");
+    check(MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm.comm),
+          "MPI_Allgather of sizes");
     const std::vector<int> displ = displacements(counts);
     std::vector<T> all(static_cast<std::size_t>(displ.back() + counts.back()) / sizeof(T));
-    check(MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displ.data(), MPI_BYTE,
-                         comm.comm),
+    check(MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displ.data(),
+                         MPI_BYTE, comm.comm),
           "MPI_Allgatherv of the model");
     return all;
 }
@@ -40,14 +45,17 @@ struct UnionFind {
     std::vector<std::size_t> parent;
     explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
     std::size_t find(std::size_t a) {
-        while (parent[a] != a) a = parent[a] = parent[parent[a]];
+        while (parent[a] != a)
+            a = parent[a] = parent[parent[a]];
         return a;
     }
     void unite(std::size_t a, std::size_t b) {
         a = find(a), b = find(b);
         if (a == b) return;
-        if (a < b) parent[b] = a;
-        else parent[a] = b;
+        if (a < b)
+            parent[b] = a;
+        else
+            parent[a] = b;
     }
 };
 
@@ -67,7 +75,9 @@ class MpiHooks final : public detail::PreprocessHooks {
             uint32_t thick;
         };
         update<Item>(
-            [&](uint32_t k, Item& it) { it = {ws.kind[k], ws.neighbours_h[k], thick[k]}; },
+            [&](uint32_t k, Item& it) {
+                it = {ws.kind[k], ws.neighbours_h[k], thick[k]};
+            },
             [&](uint32_t k, const Item& it) {
                 ws.kind[k] = it.kind;
                 ws.neighbours_h[k] = it.nh;
@@ -85,7 +95,8 @@ class MpiHooks final : public detail::PreprocessHooks {
                         [&](uint32_t k, const int32_t& v) { owner_label[k] = v; });
         // 2. Equivalences (my rank, my label) ~ (owner, owner's label), gathered everywhere.
         const auto key = [](int rank, int32_t label) {
-            return (static_cast<uint64_t>(static_cast<uint32_t>(rank)) << 32) | static_cast<uint32_t>(label);
+            return (static_cast<uint64_t>(static_cast<uint32_t>(rank)) << 32) |
+                   static_cast<uint32_t>(label);
         };
         std::vector<uint64_t> pairs;
         for (int q = 0; q < comm_.size; ++q) {
@@ -103,23 +114,28 @@ class MpiHooks final : public detail::PreprocessHooks {
         // 3. Union-find over (rank, label) nodes, the same on every rank.
         std::vector<uint64_t> nodes(all);
         std::vector<uint64_t> mine;
-        for (std::size_t i = 0; i < ws.n_thick; ++i) mine.push_back(key(comm_.rank, ws.component[i]));
+        for (std::size_t i = 0; i < ws.n_thick; ++i)
+            mine.push_back(key(comm_.rank, ws.component[i]));
         nodes.insert(nodes.end(), mine.begin(), mine.end());
         std::sort(nodes.begin(), nodes.end());
         nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
         const auto id = [&](uint64_t k) {
-            return static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), k) - nodes.begin());
+            return static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), k) -
+                                            nodes.begin());
         };
         UnionFind uf(nodes.size());
-        for (std::size_t p = 0; p + 1 < all.size(); p += 2) uf.unite(id(all[p]), id(all[p + 1]));
+        for (std::size_t p = 0; p + 1 < all.size(); p += 2)
+            uf.unite(id(all[p]), id(all[p + 1]));
         // 4. Relabel: a component's label is its smallest local member, as in the serial pipeline.
         std::unordered_map<std::size_t, int32_t> rep;
         std::vector<std::size_t> root(ws.n_thick);
         for (std::size_t i = 0; i < ws.n_thick; ++i) {
             root[i] = uf.find(id(mine[i]));
             auto it = rep.find(root[i]);
-            if (it == rep.end()) rep.emplace(root[i], static_cast<int32_t>(i));
-            else it->second = std::min(it->second, static_cast<int32_t>(i));
+            if (it == rep.end())
+                rep.emplace(root[i], static_cast<int32_t>(i));
+            else
+                it->second = std::min(it->second, static_cast<int32_t>(i));
         }
         std::vector<uint64_t> owned_roots;
         for (std::size_t i = 0; i < ws.n_thick; ++i) {
@@ -131,7 +147,8 @@ class MpiHooks final : public detail::PreprocessHooks {
         owned_roots.erase(std::unique(owned_roots.begin(), owned_roots.end()), owned_roots.end());
         std::vector<uint64_t> roots = allgatherv(owned_roots, comm_);
         std::sort(roots.begin(), roots.end());
-        global_components = static_cast<std::size_t>(std::unique(roots.begin(), roots.end()) - roots.begin());
+        global_components =
+            static_cast<std::size_t>(std::unique(roots.begin(), roots.end()) - roots.begin());
         exchange_s += w.seconds();
     }
 
@@ -151,7 +168,8 @@ class MpiHooks final : public detail::PreprocessHooks {
             double h, ks;
         };
         std::vector<Triple> mine(keys.size());
-        for (std::size_t i = 0; i < keys.size(); ++i) mine[i] = {keys[i], h[i], ks[i]};
+        for (std::size_t i = 0; i < keys.size(); ++i)
+            mine[i] = {keys[i], h[i], ks[i]};
         std::vector<Triple> all = allgatherv(mine, comm_);
         std::sort(all.begin(), all.end(), [](const Triple& a, const Triple& b) {
             return a.key != b.key ? a.key < b.key : (a.h != b.h ? a.h < b.h : a.ks < b.ks);
@@ -159,7 +177,8 @@ class MpiHooks final : public detail::PreprocessHooks {
         const std::size_t want = static_cast<std::size_t>(std::max(0, config.scaling_samples));
         if (all.size() > want) all.resize(want);
         std::vector<double> hh(all.size()), kk(all.size());
-        for (std::size_t i = 0; i < all.size(); ++i) hh[i] = all[i].h, kk[i] = all[i].ks;
+        for (std::size_t i = 0; i < all.size(); ++i)
+            hh[i] = all[i].h, kk[i] = all[i].ks;
         exchange_s += w.seconds();
         return detail::fit_scaling_pairs(hh, kk, ws.h_avg, h_min_, h_max_, config);
     }
@@ -172,8 +191,10 @@ class MpiHooks final : public detail::PreprocessHooks {
         };
         update<Item>(
             [&](uint32_t k, Item& it) {
-                if (k < ws.n_thick) it = {ws.G[k], ws.degenerate[k]};
-                else it = {Eigen::Matrix3d::Zero(), 0};
+                if (k < ws.n_thick)
+                    it = {ws.G[k], ws.degenerate[k]};
+                else
+                    it = {Eigen::Matrix3d::Zero(), 0};
             },
             [&](uint32_t k, const Item& it) {
                 if (k >= ws.n_thick) return;
@@ -189,7 +210,8 @@ class MpiHooks final : public detail::PreprocessHooks {
     // frame index -> workspace index, rebuilt when the workspace order changed.
     void map(const detail::Workspace& ws) {
         to_ws_.assign(ws.size(), 0);
-        for (std::size_t k = 0; k < ws.size(); ++k) to_ws_[ws.source[k]] = static_cast<uint32_t>(k);
+        for (std::size_t k = 0; k < ws.size(); ++k)
+            to_ws_[ws.source[k]] = static_cast<uint32_t>(k);
     }
 
     template <class T, class Pack, class Unpack> void update(Pack pack, Unpack unpack) {
@@ -243,13 +265,15 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
     const ParticleFrame frame = halo.frame();
 
     // Local h range for the scaling guard, made global.
-    double hr[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+    double hr[2] = {std::numeric_limits<double>::infinity(),
+                    std::numeric_limits<double>::infinity()};
     for (std::size_t i = 0; i < local.count; ++i) {
         hr[0] = std::min(hr[0], local.h(i));
         hr[1] = std::min(hr[1], -local.h(i));
     }
     double ghr[2];
-    check(MPI_Allreduce(hr, ghr, 2, MPI_DOUBLE, MPI_MIN, comm.comm), "MPI_Allreduce of the h range");
+    check(MPI_Allreduce(hr, ghr, 2, MPI_DOUBLE, MPI_MIN, comm.comm),
+          "MPI_Allreduce of the h range");
 
     MpiHooks hooks(halo, comm);
     hooks.set_h_range(ghr[0], -ghr[1]);
@@ -277,7 +301,8 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
         check(MPI_Exscan(&n, &offset, 1, MPI_UINT64_T, MPI_SUM, comm.comm), "MPI_Exscan");
         if (comm.rank == 0) offset = 0;
         std::vector<uint32_t> src(part.source_index);
-        for (auto& s : src) s = static_cast<uint32_t>(s + offset);
+        for (auto& s : src)
+            s = static_cast<uint32_t>(s + offset);
         m.source_index = allgatherv(src, comm);
     }
     // The gathered order is rank order; the Scene sorts kernels along a Morton curve with
@@ -285,8 +310,12 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
 
     // Statistics: sums over ranks; stage times of this rank plus the distribution's.
     m.stats = part.stats;
-    uint64_t c[6] = {part.stats.particles, part.stats.boundary_particles, part.stats.isolated_particles,
-                     part.stats.degenerate_kernels, 0, 0};
+    uint64_t c[6] = {part.stats.particles,
+                     part.stats.boundary_particles,
+                     part.stats.isolated_particles,
+                     part.stats.degenerate_kernels,
+                     0,
+                     0};
     uint64_t s[6];
     check(MPI_Allreduce(c, s, 6, MPI_UINT64_T, MPI_SUM, comm.comm), "MPI_Allreduce of counts");
     m.stats.particles = s[0];

@@ -12,9 +12,9 @@ namespace fluidray {
 
 // Extra timings of a distributed preprocessing, wall-clock seconds on this rank.
 struct DistributedPreprocessStats {
-    double halo_s = 0.0;    // building the halo
-    double exchange_s = 0.0; // refreshing halo copies and merging components
-    double gather_s = 0.0;  // all-gathering the model
+    double halo_s = 0.0;            // building the halo
+    double exchange_s = 0.0;        // refreshing halo copies and merging components
+    double gather_s = 0.0;          // all-gathering the model
     std::size_t halo_particles = 0; // halo copies this rank held
 };
 

@@ -6,8 +6,8 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <utility>
 #include <string>
+#include <utility>
 
 namespace fluidray::detail {
 
@@ -63,7 +63,8 @@ class CellSorted {
         cell_ = radius;
         const double max_rows = 4.0 * static_cast<double>(n) + 1024.0;
         for (;;) {
-            for (int k = 0; k < 3; ++k) dim_[k] = static_cast<int64_t>(std::floor(extent(k) / cell_)) + 1;
+            for (int k = 0; k < 3; ++k)
+                dim_[k] = static_cast<int64_t>(std::floor(extent(k) / cell_)) + 1;
             if (double(dim_[1]) * double(dim_[2]) <= max_rows && double(dim_[0]) * max_rows < 9e18)
                 break;
             cell_ *= 1.5;
@@ -78,8 +79,10 @@ class CellSorted {
         near_.resize(n);
         far_.resize(n);
         row_start_.assign(static_cast<std::size_t>(dim_[1] * dim_[2]) + 1, 0);
-        for (std::size_t k = 0; k < n; ++k) ++row_start_[order[k].first / dim_[0] + 1];
-        for (std::size_t r = 1; r < row_start_.size(); ++r) row_start_[r] += row_start_[r - 1];
+        for (std::size_t k = 0; k < n; ++k)
+            ++row_start_[order[k].first / dim_[0] + 1];
+        for (std::size_t r = 1; r < row_start_.size(); ++r)
+            row_start_[r] += row_start_[r - 1];
 #pragma omp parallel for schedule(static)
         for (int64_t kk = 0; kk < static_cast<int64_t>(n); ++kk) {
             const std::size_t k = static_cast<std::size_t>(kk);
@@ -178,8 +181,7 @@ void compute_density_and_model(Workspace& ws, const PreprocessConfig& config, Su
     if (ws.G.size() != n)
         throw Error(Stage::Density, "workspace G has " + std::to_string(ws.G.size()) +
                                         " kernels for " + std::to_string(n) + " thick particles");
-    if (ws.xs.size() < n)
-        throw Error(Stage::Density, "workspace xs is shorter than n_thick");
+    if (ws.xs.size() < n) throw Error(Stage::Density, "workspace xs is shorter than n_thick");
 
     // Determinants and semi-axes: the radii of the gather queries.
     std::vector<double> det(n), semi(n);
@@ -204,7 +206,8 @@ void compute_density_and_model(Workspace& ws, const PreprocessConfig& config, Su
         // holds at least 2 % of the kernels (each level costs every query its rows); both
         // measured best of {1.5, 2, 3} x {0, 2 %, 5 %} on the real frame.
         std::vector<uint32_t> by_size(n);
-        for (std::size_t i = 0; i < n; ++i) by_size[i] = static_cast<uint32_t>(i);
+        for (std::size_t i = 0; i < n; ++i)
+            by_size[i] = static_cast<uint32_t>(i);
         std::sort(by_size.begin(), by_size.end(), [&](uint32_t a, uint32_t b) {
             return semi[a] > semi[b] || (semi[a] == semi[b] && a < b);
         });
@@ -213,7 +216,8 @@ void compute_density_and_model(Workspace& ws, const PreprocessConfig& config, Su
         for (std::size_t k = 0; k < n;) {
             const double top = semi[by_size[k]];
             std::size_t e = k;
-            while (e < n && (semi[by_size[e]] > 0.5 * top || e - k < min_members)) ++e;
+            while (e < n && (semi[by_size[e]] > 0.5 * top || e - k < min_members))
+                ++e;
             std::vector<uint32_t> members(by_size.begin() + static_cast<std::ptrdiff_t>(k),
                                           by_size.begin() + static_cast<std::ptrdiff_t>(e));
             std::sort(members.begin(), members.end());
@@ -224,7 +228,8 @@ void compute_density_and_model(Workspace& ws, const PreprocessConfig& config, Su
         for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
             const std::size_t i = static_cast<std::size_t>(ii);
             double rho = 0.0;
-            for (const CellSorted& level : levels) rho += level.density(ws.xs[i]);
+            for (const CellSorted& level : levels)
+                rho += level.density(ws.xs[i]);
             ws.rho[i] = rho;
         }
     }
@@ -252,7 +257,8 @@ void compute_density_and_model(Workspace& ws, const PreprocessConfig& config, Su
         model.centre[o] = ws.xs[i].cast<float>();
         model.G[o] = ws.G[i].cast<float>();
         // Bounds of the kernel the renderer sees: float centre and float G.
-        model.bounds[o] = ellipsoid_bounds(model.centre[o].cast<double>(), model.G[o].cast<double>());
+        model.bounds[o] =
+            ellipsoid_bounds(model.centre[o].cast<double>(), model.G[o].cast<double>());
         // rho_i >= det(G_i) P(0) = det(G_i) > 0, so the coefficient is in (0, 1].
         model.coeff[o] = static_cast<float>(det[i] / ws.rho[i]);
         model.source_index[o] = i < ws.source.size() ? ws.source[i] : static_cast<uint32_t>(i);

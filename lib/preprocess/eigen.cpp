@@ -8,7 +8,9 @@ namespace fluidray::detail {
 
 namespace {
 
-bool finite(const Eigen::Matrix3d& m) { return m.allFinite(); }
+bool finite(const Eigen::Matrix3d& m) {
+    return m.allFinite();
+}
 
 // Eigen returns ascending eigenvalues; we want descending, a proper rotation and no
 // negative round-off.
@@ -27,7 +29,10 @@ void sort_descending(const Eigen::Vector3d& vals, const Eigen::Matrix3d& vecs,
 void orthonormalise(Eigen::Matrix3d& R) {
     Eigen::Vector3d a = R.col(0);
     const double na = a.norm();
-    if (!(na > 0.0)) a = Eigen::Vector3d::UnitX(); else a /= na;
+    if (!(na > 0.0))
+        a = Eigen::Vector3d::UnitX();
+    else
+        a /= na;
     Eigen::Vector3d b = R.col(1) - a.dot(R.col(1)) * a;
     double nb = b.norm();
     if (!(nb > 1e-8)) {

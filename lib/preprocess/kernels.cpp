@@ -57,7 +57,8 @@ double lattice_scaling() {
     return value;
 }
 
-Eigen::Matrix3d isolated_kernel(const Eigen::Vector3d& v, double h, const PreprocessConfig& config) {
+Eigen::Matrix3d isolated_kernel(const Eigen::Vector3d& v, double h,
+                                const PreprocessConfig& config) {
     // Direction and speed without overflow for huge components; non-finite v is no velocity.
     double speed = 0.0;
     Eigen::Vector3d dir = Eigen::Vector3d::UnitX();
@@ -71,7 +72,8 @@ Eigen::Matrix3d isolated_kernel(const Eigen::Vector3d& v, double h, const Prepro
         }
     }
     const double vn = std::min(speed / h, config.v_max);
-    const double m_a = 1.0 + config.stretch * (std::isfinite(vn) ? vn : config.v_max) / config.v_max;
+    const double m_a =
+        1.0 + config.stretch * (std::isfinite(vn) ? vn : config.v_max) / config.v_max;
     const double inv_m_b = std::sqrt(m_a); // m_b = 1/sqrt(m_a) keeps the volume
     // G = (1/h) R S^-1 R^T with R e_x = dir and S = k_n diag(m_a, m_b, m_b): only the first
     // column of R matters because the other two axes are equal.
@@ -94,14 +96,15 @@ void compute_kernels(Workspace& ws, const ScalingCurve& ks, const PreprocessConf
                                     "nb_index.size()");
     for (std::size_t i = 0; i < n; ++i) {
         if (!(ws.h[i] > 0.0) || !std::isfinite(ws.h[i]))
-            throw Error(Stage::Kernels, "h[" + std::to_string(i) + "] = " +
-                                            std::to_string(ws.h[i]) + " is not positive and finite");
+            throw Error(Stage::Kernels, "h[" + std::to_string(i) +
+                                            "] = " + std::to_string(ws.h[i]) +
+                                            " is not positive and finite");
         if (!ws.isolated(i)) {
             const double k = ks(ws.h[i]);
             if (!(k > 0.0) || !std::isfinite(k))
-                throw Error(Stage::Kernels, "ks(h) = " + std::to_string(k) + " at h[" +
-                                                std::to_string(i) + "] = " + std::to_string(ws.h[i]) +
-                                                " is not positive and finite");
+                throw Error(Stage::Kernels,
+                            "ks(h) = " + std::to_string(k) + " at h[" + std::to_string(i) +
+                                "] = " + std::to_string(ws.h[i]) + " is not positive and finite");
         }
     }
 

@@ -1,8 +1,8 @@
 // preprocess(): the stages of paper §4.2 in order, each timed, from a ParticleFrame to the
 // SurfaceModel; attach_attribute() swaps the colour-mapped attribute without re-running them.
+#include "core/timing.hpp"
 #include "fluidray/error.hpp"
 #include "fluidray/preprocess.hpp"
-#include "core/timing.hpp"
 #include "preprocess/boundary.hpp"
 #include "preprocess/components.hpp"
 #include "preprocess/grid.hpp"
@@ -88,7 +88,8 @@ const NamedArray& require_attribute(const ParticleFrame& frame, const std::strin
     std::ostringstream s;
     s << "attribute '" << name << "' not found in the frame (available:";
     if (frame.attributes.empty()) s << " none";
-    for (const auto& b : frame.attributes) s << " '" << b.name << "'";
+    for (const auto& b : frame.attributes)
+        s << " '" << b.name << "'";
     s << ")";
     throw Error(Stage::Input, s.str());
 }
@@ -138,7 +139,8 @@ void load(const ParticleFrame& frame, const PreprocessConfig& config, Workspace&
     } else {
         // Owned particles only: ghosts are counted by the rank that owns them.
         double s = 0.0;
-        for (std::size_t i = 0; i < owned; ++i) s += ws.h[i];
+        for (std::size_t i = 0; i < owned; ++i)
+            s += ws.h[i];
         ws.h_avg = s / static_cast<double>(owned);
     }
 }
@@ -157,7 +159,8 @@ void regroup(Workspace& ws, const std::vector<uint8_t>& thick, std::vector<uint3
         std::remove_reference_t<decltype(a)> b(n);
         const auto N = static_cast<int64_t>(n);
 #pragma omp parallel for schedule(static)
-        for (int64_t k = 0; k < N; ++k) b[static_cast<std::size_t>(k)] = a[perm[k]];
+        for (int64_t k = 0; k < N; ++k)
+            b[static_cast<std::size_t>(k)] = a[perm[k]];
         a.swap(b);
     };
     apply(ws.x);
@@ -168,7 +171,8 @@ void regroup(Workspace& ws, const std::vector<uint8_t>& thick, std::vector<uint3
     apply(ws.ghost);
     apply(ws.source);
     to_ws.assign(n, 0);
-    for (std::size_t k = 0; k < n; ++k) to_ws[ws.source[k]] = static_cast<uint32_t>(k);
+    for (std::size_t k = 0; k < n; ++k)
+        to_ws[ws.source[k]] = static_cast<uint32_t>(k);
 }
 
 // Up to scaling_samples owned inner particles: those with the smallest sample_key (a hash of
@@ -186,12 +190,14 @@ void scaling_sample(const Workspace& ws, const NeighbourSearch& search,
     const std::size_t want =
         std::min(pool.size(), static_cast<std::size_t>(std::max(0, config.scaling_samples)));
     if (want < pool.size())
-        std::nth_element(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(want), pool.end());
+        std::nth_element(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(want),
+                         pool.end());
     pool.resize(want);
     std::sort(pool.begin(), pool.end());
     sample.resize(want);
     keys.resize(want);
-    for (std::size_t k = 0; k < want; ++k) keys[k] = pool[k].first, sample[k] = pool[k].second;
+    for (std::size_t k = 0; k < want; ++k)
+        keys[k] = pool[k].first, sample[k] = pool[k].second;
 
     const std::size_t m = sample.size();
     std::vector<std::vector<uint32_t>> lists(m);
@@ -208,7 +214,8 @@ void scaling_sample(const Workspace& ws, const NeighbourSearch& search,
         offset[s + 1] = offset[s] + static_cast<uint32_t>(lists[s].size());
     index.clear();
     index.reserve(offset[m]);
-    for (const auto& l : lists) index.insert(index.end(), l.begin(), l.end());
+    for (const auto& l : lists)
+        index.insert(index.end(), l.begin(), l.end());
 }
 
 } // namespace
@@ -248,7 +255,8 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     // in every exchange the others make.
     if (frame.count == 0 && hooks == nullptr) {
         model.h_avg = static_cast<float>(config.h_avg > 0.0 ? config.h_avg : frame.constant_h);
-        for (const char* name : kStageNames) st.stage_s.push_back({name, 0.0});
+        for (const char* name : kStageNames)
+            st.stage_s.push_back({name, 0.0});
         if (!config.attribute.empty()) model.attribute_name = config.attribute;
         st.total_s = total.seconds();
         return model;
@@ -260,8 +268,8 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     validate(frame);
     if (frame.total() >= std::numeric_limits<uint32_t>::max())
         throw Error(Stage::Input, "frames hold at most 2^32-2 particles per rank");
-    const NamedArray* attr = config.attribute.empty() ? nullptr
-                                                      : &require_attribute(frame, config.attribute);
+    const NamedArray* attr =
+        config.attribute.empty() ? nullptr : &require_attribute(frame, config.attribute);
     Workspace ws;
     load(frame, config, ws);
     const std::size_t n = ws.size();
@@ -279,8 +287,9 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     std::vector<uint8_t> thick;
     {
         NeighbourSearch search(ws.x, grid.get());
-        if (rows) search.use_rows(frame.neighbour_offsets, frame.neighbour_indices, frame.count,
-                                  nullptr, nullptr);
+        if (rows)
+            search.use_rows(frame.neighbour_offsets, frame.neighbour_indices, frame.count, nullptr,
+                            nullptr);
         detail::classify_boundary(ws, search, st.kinds_from_solver, config, thick);
     }
     if (hooks) hooks->after_boundary(ws, thick);
@@ -290,12 +299,13 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     std::vector<uint32_t> to_ws;
     regroup(ws, thick, to_ws);
     // The cells do not change: renumber the grid instead of hashing again.
-    const HashGrid thick_grid = need_grid ? HashGrid(*grid, ws.x, to_ws, ws.n_thick)
-                                          : HashGrid(ws.x, ws.h_avg, ws.n_thick);
+    const HashGrid thick_grid =
+        need_grid ? HashGrid(*grid, ws.x, to_ws, ws.n_thick) : HashGrid(ws.x, ws.h_avg, ws.n_thick);
     if (need_grid) *grid = HashGrid(*grid, ws.x, to_ws, n);
     NeighbourSearch search(ws.x, grid.get());
-    if (rows) search.use_rows(frame.neighbour_offsets, frame.neighbour_indices, frame.count,
-                              ws.source.data(), to_ws.data());
+    if (rows)
+        search.use_rows(frame.neighbour_offsets, frame.neighbour_indices, frame.count,
+                        ws.source.data(), to_ws.data());
     timer.stage("regroup");
 
     // --- Connected components ---
@@ -315,7 +325,8 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     const std::vector<double> sample_ks =
         detail::sample_scaling_factors(ws, sample, sample_off, sample_idx);
     std::vector<double> sample_h(sample.size());
-    for (std::size_t k = 0; k < sample.size(); ++k) sample_h[k] = ws.h[sample[k]];
+    for (std::size_t k = 0; k < sample.size(); ++k)
+        sample_h[k] = ws.h[sample[k]];
     detail::ScalingCurve curve;
     if (hooks) {
         curve = hooks->fit_scaling(ws, sample_keys, sample_h, sample_ks, config);

@@ -13,12 +13,15 @@ namespace fluidray::detail {
 
 namespace {
 
-bool usable(double k) { return k > 0.0 && std::isfinite(k); }
+bool usable(double k) {
+    return k > 0.0 && std::isfinite(k);
+}
 
 // Binomial coefficients for expanding the fit in the centred variable back into powers of t.
 double binomial(int n, int k) {
     double r = 1.0;
-    for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
+    for (int i = 1; i <= k; ++i)
+        r = r * (n - k + i) / i;
     return r;
 }
 
@@ -41,8 +44,7 @@ std::vector<double> sample_scaling_factors(const Workspace& ws, const std::vecto
         (!sample.empty() && sample_nb_offset.back() != sample_nb_index.size()))
         throw Error(Stage::Scaling, "sample_nb_offset must have sample.size() + 1 entries ending "
                                     "at sample_nb_index.size()");
-    if (ws.h.size() != total)
-        throw Error(Stage::Scaling, "workspace h does not match x");
+    if (ws.h.size() != total) throw Error(Stage::Scaling, "workspace h does not match x");
     for (std::size_t s = 0; s < sample.size(); ++s)
         if (sample[s] >= total)
             throw Error(Stage::Scaling, "sample[" + std::to_string(s) + "] = " +
@@ -79,8 +81,8 @@ std::vector<double> sample_scaling_factors(const Workspace& ws, const std::vecto
         ksv[ss] = det > 0.0 ? std::pow(det, -1.0 / 3.0) : 0.0;
     }
     if (bad_index.load() >= 0)
-        throw Error(Stage::Scaling, "sample_nb_index[" + std::to_string(bad_index.load()) +
-                                        "] is out of range");
+        throw Error(Stage::Scaling,
+                    "sample_nb_index[" + std::to_string(bad_index.load()) + "] is out of range");
     return ksv;
 }
 
@@ -91,7 +93,8 @@ ScalingCurve fit_scaling(const Workspace& ws, const std::vector<uint32_t>& sampl
     const std::vector<double> ksv =
         sample_scaling_factors(ws, sample, sample_nb_offset, sample_nb_index);
     std::vector<double> hs(sample.size());
-    for (std::size_t s = 0; s < sample.size(); ++s) hs[s] = ws.h[sample[s]];
+    for (std::size_t s = 0; s < sample.size(); ++s)
+        hs[s] = ws.h[sample[s]];
     double h_min = std::numeric_limits<double>::infinity(), h_max = 0.0;
     for (double h : ws.h)
         if (h > 0.0 && std::isfinite(h)) h_min = std::min(h_min, h), h_max = std::max(h_max, h);
@@ -153,7 +156,8 @@ ScalingCurve fit_scaling_pairs(const std::vector<double>& hs, const std::vector<
     const int degree = std::min(std::max(config.scaling_degree, 0), nonempty - 1);
     if (one_h || degree == 0)
         return constant_curve(kmean, h_avg, ScalingFit::Constant,
-                              one_h ? "one distinct h: constant" : "one non-empty bucket: constant");
+                              one_h ? "one distinct h: constant"
+                                    : "one non-empty bucket: constant");
 
     // Least squares in the centred variable u = (t - c) / w in [-1, 1] (a well-conditioned
     // Vandermonde matrix), solved by column-pivoting QR, then expanded into powers of t.
@@ -163,7 +167,8 @@ ScalingCurve fit_scaling_pairs(const std::vector<double>& hs, const std::vector<
     for (int r = 0; r < nonempty; ++r) {
         const double u = (xt[r] - c) / w;
         double p = 1.0;
-        for (int k = 0; k <= degree; ++k, p *= u) A(r, k) = p;
+        for (int k = 0; k <= degree; ++k, p *= u)
+            A(r, k) = p;
         y(r) = yk[r];
     }
     const Eigen::VectorXd a = A.colPivHouseholderQr().solve(y);
@@ -181,8 +186,11 @@ ScalingCurve fit_scaling_pairs(const std::vector<double>& hs, const std::vector<
     // bucket values) over the sampled range and at every h of the frame (the curve clamps t
     // to the sampled range, so that covers all h).
     bool ok = a.allFinite();
-    const auto plausible = [&](double k) { return usable(k) && k >= 0.5 * kmin && k <= 2.0 * kmax; };
-    for (int s = 0; ok && s <= 256; ++s) ok = plausible(curve(h_avg * (t_lo + span * s / 256.0)));
+    const auto plausible = [&](double k) {
+        return usable(k) && k >= 0.5 * kmin && k <= 2.0 * kmax;
+    };
+    for (int s = 0; ok && s <= 256; ++s)
+        ok = plausible(curve(h_avg * (t_lo + span * s / 256.0)));
     if (ok && h_min > 0.0 && std::isfinite(h_min)) ok = plausible(curve(h_min));
     if (ok && h_max > 0.0 && std::isfinite(h_max)) ok = plausible(curve(h_max));
     if (!ok)

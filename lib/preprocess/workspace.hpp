@@ -20,19 +20,19 @@ struct Workspace {
     Eigen::Vector3d origin = Eigen::Vector3d::Zero();
     double h_avg = 0.0;
 
-    std::vector<Eigen::Vector3d> x;  // original positions
-    std::vector<Eigen::Vector3d> xs; // smoothed positions (== x for inner particles)
-    std::vector<Eigen::Vector3d> v;  // velocities (zero when the frame has none)
-    std::vector<double> h;           // smoothing lengths
-    std::vector<int32_t> kind;       // Kind codes after classification (isolated included)
+    std::vector<Eigen::Vector3d> x;     // original positions
+    std::vector<Eigen::Vector3d> xs;    // smoothed positions (== x for inner particles)
+    std::vector<Eigen::Vector3d> v;     // velocities (zero when the frame has none)
+    std::vector<double> h;              // smoothing lengths
+    std::vector<int32_t> kind;          // Kind codes after classification (isolated included)
     std::vector<uint32_t> neighbours_h; // N_i: other particles within h_i (for particles the
                                         // solver calls inner, counting stops at
                                         // isolated_neighbours: only N_i < that matters)
-    std::vector<uint8_t> ghost;      // 1 for ghosts
-    std::vector<uint32_t> source;    // regrouped index -> index in the input frame
-    std::size_t n_thick = 0;         // thick boundary particles are [0, n_thick)
+    std::vector<uint8_t> ghost;         // 1 for ghosts
+    std::vector<uint32_t> source;       // regrouped index -> index in the input frame
+    std::size_t n_thick = 0;            // thick boundary particles are [0, n_thick)
 
-    std::vector<int32_t> component;  // thick: component id; inner: -1 (matches every id)
+    std::vector<int32_t> component; // thick: component id; inner: -1 (matches every id)
 
     // Neighbours cached during smoothing: for each thick particle i, the particles j != i
     // within r_s = 1.25 h_i of x_i (original positions), CSR into regrouped indices.
@@ -61,7 +61,8 @@ struct ScalingCurve {
     double operator()(double h) const {
         const double t = std::min(std::max(h / h_avg, t_lo), t_hi);
         double r = 0.0;
-        for (std::size_t k = coeffs.size(); k-- > 0;) r = r * t + coeffs[k];
+        for (std::size_t k = coeffs.size(); k-- > 0;)
+            r = r * t + coeffs[k];
         return r;
     }
 };

@@ -33,7 +33,8 @@ std::string slurp(const fs::path& p) {
 
 int main(int argc, char** argv) {
     if (argc < 3) {
-        std::fprintf(stderr, "usage: mock_compare DIR_A DIR_B [TOLERANCE (0..255, default 1)] [MIN_FRAMES (default 1)]\n");
+        std::fprintf(stderr, "usage: mock_compare DIR_A DIR_B [TOLERANCE (0..255, default 1)] "
+                             "[MIN_FRAMES (default 1)]\n");
         return 2;
     }
     const fs::path a = argv[1], b = argv[2];
@@ -41,12 +42,13 @@ int main(int argc, char** argv) {
     const std::size_t min_frames = argc > 4 ? static_cast<std::size_t>(std::atoi(argv[4])) : 1;
     const std::set<std::string> fa = frames_in(a), fb = frames_in(b);
     if (fa != fb) {
-        std::fprintf(stderr, "mock_compare: %s has %zu frames, %s has %zu; the sets differ\n", a.c_str(),
-                     fa.size(), b.c_str(), fb.size());
+        std::fprintf(stderr, "mock_compare: %s has %zu frames, %s has %zu; the sets differ\n",
+                     a.c_str(), fa.size(), b.c_str(), fb.size());
         return 1;
     }
     if (fa.size() < min_frames) {
-        std::fprintf(stderr, "mock_compare: %zu frames, expected at least %zu\n", fa.size(), min_frames);
+        std::fprintf(stderr, "mock_compare: %zu frames, expected at least %zu\n", fa.size(),
+                     min_frames);
         return 1;
     }
     int failures = 0;
@@ -54,9 +56,10 @@ int main(int argc, char** argv) {
         try {
             const fluidray::Image ia = fluidray::read_image((a / name).string());
             const fluidray::Image ib = fluidray::read_image((b / name).string());
-            if (ia.width != ib.width || ia.height != ib.height || ia.rgba.size() != ib.rgba.size()) {
-                std::fprintf(stderr, "mock_compare: %s: sizes differ (%dx%d vs %dx%d)\n", name.c_str(),
-                             ia.width, ia.height, ib.width, ib.height);
+            if (ia.width != ib.width || ia.height != ib.height ||
+                ia.rgba.size() != ib.rgba.size()) {
+                std::fprintf(stderr, "mock_compare: %s: sizes differ (%dx%d vs %dx%d)\n",
+                             name.c_str(), ia.width, ia.height, ib.width, ib.height);
                 ++failures;
                 continue;
             }
@@ -68,11 +71,12 @@ int main(int argc, char** argv) {
                 differing += d > 0;
                 foreground += ia.rgba[i] != ia.rgba[i % 4]; // differs from the top-left pixel
             }
-            std::printf("%s: max channel difference %d/255, %zu channels differ, %zu foreground channels\n",
-                        name.c_str(), worst, differing, foreground);
+            std::printf(
+                "%s: max channel difference %d/255, %zu channels differ, %zu foreground channels\n",
+                name.c_str(), worst, differing, foreground);
             if (worst > tolerance) {
-                std::fprintf(stderr, "mock_compare: %s: difference %d exceeds tolerance %d\n", name.c_str(),
-                             worst, tolerance);
+                std::fprintf(stderr, "mock_compare: %s: difference %d exceeds tolerance %d\n",
+                             name.c_str(), worst, tolerance);
                 ++failures;
             }
             if (foreground == 0) {
@@ -88,7 +92,8 @@ int main(int argc, char** argv) {
     if (fs::exists(ca) && fs::exists(cb)) {
         const std::string sa = slurp(ca), sb = slurp(cb);
         if (sa.empty() || sa != sb) {
-            std::fprintf(stderr, "mock_compare: solver state checksums differ:\n%s---\n%s", sa.c_str(), sb.c_str());
+            std::fprintf(stderr, "mock_compare: solver state checksums differ:\n%s---\n%s",
+                         sa.c_str(), sb.c_str());
             ++failures;
         } else {
             std::printf("solver state checksums identical:\n%s", sa.c_str());

@@ -29,13 +29,14 @@ void expect(bool ok, const std::string& what) {
 }
 
 // The owned share of `all` on `rank`: particle indices of this rank, in ascending order.
-std::vector<std::size_t> share(const ParticleData& all, const std::string& split, int rank, int size,
-                               uint64_t seed) {
+std::vector<std::size_t> share(const ParticleData& all, const std::string& split, int rank,
+                               int size, uint64_t seed) {
     std::vector<std::size_t> mine;
     const std::size_t n = all.count();
     if (split == "onerank") { // everything on the last rank, the others own nothing
         if (rank == size - 1)
-            for (std::size_t i = 0; i < n; ++i) mine.push_back(i);
+            for (std::size_t i = 0; i < n; ++i)
+                mine.push_back(i);
         return mine;
     }
     if (split == "scatter") {
@@ -45,7 +46,8 @@ std::vector<std::size_t> share(const ParticleData& all, const std::string& split
         return mine;
     }
     double lo = 1e300, hi = -1e300;
-    for (std::size_t i = 0; i < n; ++i) lo = std::min(lo, all.position[3 * i]), hi = std::max(hi, all.position[3 * i]);
+    for (std::size_t i = 0; i < n; ++i)
+        lo = std::min(lo, all.position[3 * i]), hi = std::max(hi, all.position[3 * i]);
     for (std::size_t i = 0; i < n; ++i) {
         int r = static_cast<int>((all.position[3 * i] - lo) / (hi - lo + 1e-12) * size);
         if (std::min(r, size - 1) == rank) mine.push_back(i);
@@ -58,17 +60,22 @@ ParticleData subset(const ParticleData& all, const std::vector<std::size_t>& idx
     d.attribute_names = all.attribute_names;
     d.attributes.resize(all.attributes.size());
     for (std::size_t i : idx) {
-        for (int c = 0; c < 3; ++c) d.position.push_back(all.position[3 * i + c]);
+        for (int c = 0; c < 3; ++c)
+            d.position.push_back(all.position[3 * i + c]);
         if (!all.velocity.empty())
-            for (int c = 0; c < 3; ++c) d.velocity.push_back(all.velocity[3 * i + c]);
+            for (int c = 0; c < 3; ++c)
+                d.velocity.push_back(all.velocity[3 * i + c]);
         if (!all.smoothing_length.empty()) d.smoothing_length.push_back(all.smoothing_length[i]);
         if (!all.kind.empty()) d.kind.push_back(all.kind[i]);
-        for (std::size_t a = 0; a < all.attributes.size(); ++a) d.attributes[a].push_back(all.attributes[a][i]);
+        for (std::size_t a = 0; a < all.attributes.size(); ++a)
+            d.attributes[a].push_back(all.attributes[a][i]);
     }
     return d;
 }
 
-bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(float a, float b) {
+    return std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 } // namespace
 
@@ -82,7 +89,7 @@ int main(int argc, char** argv) {
         const uint64_t seed = 20261213;
         DamBreakOptions opt;
         opt.h = 0.05;
-        opt.h_variation = 0.3; // variable h: halo and scaling fit must cope
+        opt.h_variation = 0.3;        // variable h: halo and scaling fit must cope
         opt.kinds = split == "slabs"; // scatter: fluidray classifies
         const ParticleData all = generate_dam_break(40000, seed, opt);
         const std::vector<std::size_t> mine = share(all, split, comm.rank, comm.size, seed);
@@ -107,10 +114,13 @@ int main(int argc, char** argv) {
         expect(dist.stats.components == serial.stats.components, "component count");
         expect(dist.stats.scaling_fit == serial.stats.scaling_fit, "scaling fit path");
         // The sampled k_s are sums over neighbours in another order: equal to rounding.
-        double coeff_diff = dist.stats.scaling_coeffs.size() == serial.stats.scaling_coeffs.size() ? 0.0 : 1.0;
+        double coeff_diff =
+            dist.stats.scaling_coeffs.size() == serial.stats.scaling_coeffs.size() ? 0.0 : 1.0;
         for (std::size_t k = 0; coeff_diff < 1.0 && k < serial.stats.scaling_coeffs.size(); ++k)
-            coeff_diff = std::max(coeff_diff, std::abs(dist.stats.scaling_coeffs[k] - serial.stats.scaling_coeffs[k]) /
-                                                  (std::abs(serial.stats.scaling_coeffs[0]) + 1e-300));
+            coeff_diff =
+                std::max(coeff_diff,
+                         std::abs(dist.stats.scaling_coeffs[k] - serial.stats.scaling_coeffs[k]) /
+                             (std::abs(serial.stats.scaling_coeffs[0]) + 1e-300));
         std::printf("rank %d: scaling fit %s, relative coefficient difference %.3g\n", comm.rank,
                     scaling_fit_name(serial.stats.scaling_fit), coeff_diff);
         expect(coeff_diff <= 1e-10, "scaling coefficients agree to rounding");
@@ -127,7 +137,8 @@ int main(int argc, char** argv) {
             }
         }
         std::vector<long> serial_slot(all.count(), -1);
-        for (std::size_t k = 0; k < serial.thick_count(); ++k) serial_slot[serial.source_index[k]] = static_cast<long>(k);
+        for (std::size_t k = 0; k < serial.thick_count(); ++k)
+            serial_slot[serial.source_index[k]] = static_cast<long>(k);
         std::size_t unmatched = 0, differing_bits = 0;
         double max_rel = 0.0;
         if (dist.thick_count() == serial.thick_count())
@@ -140,16 +151,22 @@ int main(int argc, char** argv) {
                 const auto& a = dist;
                 const auto& b = serial;
                 bool bits = same_bits(a.coeff[k], b.coeff[s]);
-                for (int c = 0; c < 3; ++c) bits = bits && same_bits(a.centre[k][c], b.centre[s][c]);
-                for (int c = 0; c < 9; ++c) bits = bits && same_bits(a.G[k](c), b.G[s](c));
+                for (int c = 0; c < 3; ++c)
+                    bits = bits && same_bits(a.centre[k][c], b.centre[s][c]);
+                for (int c = 0; c < 9; ++c)
+                    bits = bits && same_bits(a.G[k](c), b.G[s](c));
                 differing_bits += !bits;
-                max_rel = std::max(max_rel, std::abs(double(a.coeff[k]) - b.coeff[s]) / std::abs(double(b.coeff[s])));
+                max_rel = std::max(max_rel, std::abs(double(a.coeff[k]) - b.coeff[s]) /
+                                                std::abs(double(b.coeff[s])));
                 max_rel = std::max(max_rel, double((a.G[k] - b.G[s]).norm() / b.G[s].norm()));
-                max_rel = std::max(max_rel, double((a.centre[k] - b.centre[s]).norm() / serial.h_avg));
-                expect(a.attribute[k] == b.attribute[s], "attribute of kernel " + std::to_string(k));
+                max_rel =
+                    std::max(max_rel, double((a.centre[k] - b.centre[s]).norm() / serial.h_avg));
+                expect(a.attribute[k] == b.attribute[s],
+                       "attribute of kernel " + std::to_string(k));
             }
-        std::printf("rank %d: kernels unmatched %zu, not bit-identical %zu, max relative difference %.3g\n",
-                    comm.rank, unmatched, differing_bits, max_rel);
+        std::printf(
+            "rank %d: kernels unmatched %zu, not bit-identical %zu, max relative difference %.3g\n",
+            comm.rank, unmatched, differing_bits, max_rel);
         expect(unmatched == 0, "every distributed kernel is a single-rank thick particle");
         expect(max_rel <= 1e-5, "kernels agree to float precision");
 
@@ -157,23 +174,25 @@ int main(int argc, char** argv) {
         // the distributed model rendered sort-first in bands and gathered at rank 0.
         Scene s1(serial), s2(dist);
         const AABB b = serial.bounds_all();
-        for (RenderMode mode : {RenderMode::Opaque, RenderMode::Shadows, RenderMode::AO,
-                                RenderMode::Transparent}) {
+        for (RenderMode mode :
+             {RenderMode::Opaque, RenderMode::Shadows, RenderMode::AO, RenderMode::Transparent}) {
             RenderConfig rc;
             rc.width = 96;
             rc.height = 64;
             rc.mode = mode;
             rc.colour_map = mode != RenderMode::AO;
-            const Camera cam = Camera::frame(serial.origin + b.lo.cast<double>(),
-                                             serial.origin + b.hi.cast<double>(),
-                                             double(rc.width) / rc.height);
+            const Camera cam =
+                Camera::frame(serial.origin + b.lo.cast<double>(),
+                              serial.origin + b.hi.cast<double>(), double(rc.width) / rc.height);
             const Image i1 = render(s1, cam, rc);
             const Image i2 = render_distributed(s2, cam, rc, comm, nullptr, true);
             if (comm.rank != 0) continue;
             std::size_t px = 0, dp = 0;
-            for (std::size_t k = 0; k < i1.rgba.size(); ++k) px += i1.rgba[k] != i2.rgba[k];
+            for (std::size_t k = 0; k < i1.rgba.size(); ++k)
+                px += i1.rgba[k] != i2.rgba[k];
             for (std::size_t k = 0; k < i1.depth.size(); ++k)
-                dp += !(i1.depth[k] == i2.depth[k] || (std::isinf(i1.depth[k]) && std::isinf(i2.depth[k])));
+                dp += !(i1.depth[k] == i2.depth[k] ||
+                        (std::isinf(i1.depth[k]) && std::isinf(i2.depth[k])));
             std::printf("rank 0: mode %d: channels differing %zu of %zu, depths differing %zu\n",
                         static_cast<int>(mode), px, i1.rgba.size(), dp);
             expect(px == 0 && dp == 0, "distributed image equals the single-rank image in mode " +

@@ -23,7 +23,8 @@ inline detail::Workspace make_workspace(const std::vector<Eigen::Vector3d>& pts,
     ws.h = h;
     ws.v = v.empty() ? std::vector<Eigen::Vector3d>(n, Eigen::Vector3d::Zero()) : v;
     double s = 0.0;
-    for (double x : h) s += x;
+    for (double x : h)
+        s += x;
     ws.h_avg = n ? s / n : 0.0;
     ws.kind.assign(n, static_cast<int32_t>(Kind::FreeSurface));
     ws.neighbours_h.assign(n, 0);
@@ -49,12 +50,14 @@ inline detail::Workspace make_workspace(const std::vector<Eigen::Vector3d>& pts,
 }
 
 // A block of nx * ny * nz simple-cubic lattice points at the given spacing, from `lo`.
-inline std::vector<Eigen::Vector3d> lattice_block(int nx, int ny, int nz, double spacing,
-                                                  const Eigen::Vector3d& lo = Eigen::Vector3d::Zero()) {
+inline std::vector<Eigen::Vector3d>
+lattice_block(int nx, int ny, int nz, double spacing,
+              const Eigen::Vector3d& lo = Eigen::Vector3d::Zero()) {
     std::vector<Eigen::Vector3d> p;
     for (int z = 0; z < nz; ++z)
         for (int y = 0; y < ny; ++y)
-            for (int x = 0; x < nx; ++x) p.push_back(lo + spacing * Eigen::Vector3d(x, y, z));
+            for (int x = 0; x < nx; ++x)
+                p.push_back(lo + spacing * Eigen::Vector3d(x, y, z));
     return p;
 }
 

@@ -29,7 +29,8 @@ Image pattern(int w, int h, uint32_t seed) {
     img.rgba.resize(4u * w * h);
     img.depth.resize(static_cast<std::size_t>(w) * h);
     std::mt19937 rng(seed);
-    for (auto& c : img.rgba) c = static_cast<uint8_t>(rng() & 0xff);
+    for (auto& c : img.rgba)
+        c = static_cast<uint8_t>(rng() & 0xff);
     std::uniform_real_distribution<float> u(0.0f, 100.0f);
     for (std::size_t i = 0; i < img.depth.size(); ++i)
         img.depth[i] = (i % 7 == 0) ? std::numeric_limits<float>::infinity() : u(rng);
@@ -88,7 +89,8 @@ TEST_CASE("image writes fail cleanly and leave no file", "[io][image][errors]") 
             CHECK(std::string(e.what()).find(needle) != std::string::npos);
         }
     };
-    require_error([&] { write_image((d / "missing_dir" / "a.png").string(), img); }, "does not exist");
+    require_error([&] { write_image((d / "missing_dir" / "a.png").string(), img); },
+                  "does not exist");
     require_error([&] { write_image((d / "a.unknownext").string(), img); }, "no image writer");
     Image bad = img;
     bad.rgba.resize(3);

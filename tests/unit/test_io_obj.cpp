@@ -7,10 +7,13 @@
 using namespace fluidray;
 
 namespace {
-std::string fixture(const std::string& name) { return std::string(FLUIDRAY_TEST_DATA) + "/io/" + name; }
+std::string fixture(const std::string& name) {
+    return std::string(FLUIDRAY_TEST_DATA) + "/io/" + name;
+}
 } // namespace
 
-TEST_CASE("OBJ triangle, quad (v/vt/vn) and pentagon (negative v//vn) fan-triangulate", "[io][obj]") {
+TEST_CASE("OBJ triangle, quad (v/vt/vn) and pentagon (negative v//vn) fan-triangulate",
+          "[io][obj]") {
     const TriangleMesh m = read_obj(fixture("quad.obj"));
     REQUIRE(m.vertices.size() == 9);
     REQUIRE(m.indices.size() == 3 * (1 + 2 + 3));

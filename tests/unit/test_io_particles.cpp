@@ -15,7 +15,9 @@ using namespace fluidray;
 
 namespace {
 
-std::string fixture(const std::string& name) { return std::string(FLUIDRAY_TEST_DATA) + "/io/" + name; }
+std::string fixture(const std::string& name) {
+    return std::string(FLUIDRAY_TEST_DATA) + "/io/" + name;
+}
 
 const double P[5][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1.5, -2.25, 3.125}};
 const double V[5][3] = {{1, 0, 0}, {0, 2, 0}, {0, 0, -3}, {3, 4, 0}, {0.5, 0.25, -0.125}};
@@ -35,31 +37,37 @@ constexpr double tol = 1e-6;
 void check_positions(const ParticleData& d) {
     REQUIRE(d.count() == 5);
     for (int i = 0; i < 5; ++i)
-        for (int c = 0; c < 3; ++c) CHECK(d.position[3 * i + c] == Approx(P[i][c]).margin(tol));
+        for (int c = 0; c < 3; ++c)
+            CHECK(d.position[3 * i + c] == Approx(P[i][c]).margin(tol));
 }
 void check_velocity(const ParticleData& d) {
     REQUIRE(d.velocity.size() == 15);
     for (int i = 0; i < 5; ++i)
-        for (int c = 0; c < 3; ++c) CHECK(d.velocity[3 * i + c] == Approx(V[i][c]).margin(tol));
+        for (int c = 0; c < 3; ++c)
+            CHECK(d.velocity[3 * i + c] == Approx(V[i][c]).margin(tol));
 }
 void check_h(const ParticleData& d) {
     REQUIRE(d.smoothing_length.size() == 5);
-    for (int i = 0; i < 5; ++i) CHECK(d.smoothing_length[i] == Approx(H[i]).epsilon(1e-6));
+    for (int i = 0; i < 5; ++i)
+        CHECK(d.smoothing_length[i] == Approx(H[i]).epsilon(1e-6));
 }
 void check_kind(const ParticleData& d) {
     REQUIRE(d.kind.size() == 5);
-    for (int i = 0; i < 5; ++i) CHECK(d.kind[i] == K[i]);
+    for (int i = 0; i < 5; ++i)
+        CHECK(d.kind[i] == K[i]);
 }
 void check_scalar(const ParticleData& d, const std::string& name, const double* expect) {
     const auto* a = attribute(d, name);
     INFO("attribute " << name);
     REQUIRE(a != nullptr);
     REQUIRE(a->size() == 5);
-    for (int i = 0; i < 5; ++i) CHECK((*a)[i] == Approx(expect[i]).epsilon(1e-6));
+    for (int i = 0; i < 5; ++i)
+        CHECK((*a)[i] == Approx(expect[i]).epsilon(1e-6));
 }
 void check_speed(const ParticleData& d, const std::string& name) {
     double speed[5];
-    for (int i = 0; i < 5; ++i) speed[i] = std::sqrt(V[i][0] * V[i][0] + V[i][1] * V[i][1] + V[i][2] * V[i][2]);
+    for (int i = 0; i < 5; ++i)
+        speed[i] = std::sqrt(V[i][0] * V[i][0] + V[i][1] * V[i][1] + V[i][2] * V[i][2]);
     check_scalar(d, name, speed);
 }
 
@@ -67,7 +75,8 @@ void require_io_error(const std::string& name, const std::string& needle) {
     const std::string path = fixture(name);
     try {
         read_particles(path);
-        FAIL("read_particles accepted " << name << "; expected an error mentioning '" << needle << "'");
+        FAIL("read_particles accepted " << name << "; expected an error mentioning '" << needle
+                                        << "'");
     } catch (const Error& e) {
         const std::string what = e.what();
         INFO(what);
@@ -114,7 +123,8 @@ TEST_CASE("VTK UNSTRUCTURED_GRID with FIELD blocks, in ASCII and BINARY", "[io][
         CHECK(d.kind.empty());
         CHECK(attribute(d, "cellid") == nullptr);
         CHECK(attribute(d, "TIME") == nullptr);
-        if (std::string(name) == "ugrid_ascii.vtk") check_speed(d, "force"); // SCALARS with 3 components
+        if (std::string(name) == "ugrid_ascii.vtk")
+            check_speed(d, "force"); // SCALARS with 3 components
     }
 }
 
@@ -149,7 +159,8 @@ TEST_CASE("VTK binary FIELD arrays of every scalar type are big-endian", "[io][v
         INFO(type);
         const auto* a = attribute(d, "a_" + type);
         REQUIRE(a != nullptr);
-        for (int i = 0; i < 5; ++i) CHECK((*a)[i] == Approx(values[i]).epsilon(1e-7));
+        for (int i = 0; i < 5; ++i)
+            CHECK((*a)[i] == Approx(values[i]).epsilon(1e-7));
     }
 }
 
@@ -176,7 +187,8 @@ TEST_CASE("CSV with x,y,z / position_x / ParaView Points:0 headers", "[io][csv]"
         check_h(d);
         check_kind(d);
         double p[5];
-        for (int i = 0; i < 5; ++i) p[i] = RHO[i] - 1000;
+        for (int i = 0; i < 5; ++i)
+            p[i] = RHO[i] - 1000;
         check_scalar(d, "pressure", p);
         check_speed(d, "v");
     }
@@ -296,12 +308,14 @@ TEST_CASE("the shared SPlisHSPlasH dam-break frame reads fast and plausibly", "[
     }
     const auto t0 = std::chrono::steady_clock::now();
     const ParticleData d = read_particles(path);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     INFO("read in " << seconds << " s");
     CHECK(seconds < 1.0);
     REQUIRE(d.count() == 226981);
     std::size_t non_finite = 0;
-    for (double x : d.position) non_finite += std::isfinite(x) ? 0 : 1;
+    for (double x : d.position)
+        non_finite += std::isfinite(x) ? 0 : 1;
     CHECK(non_finite == 0);
     REQUIRE(d.velocity.size() == 3 * 226981);
     const auto* rho = attribute(d, "density");

@@ -6,11 +6,11 @@
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <filesystem>
-#include <unistd.h>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
+#include <unistd.h>
 
 using namespace fluidray;
 
@@ -46,7 +46,8 @@ bool try_read(const std::string& bytes, const std::string& ext, std::string& wha
         REQUIRE((d.smoothing_length.empty() || d.smoothing_length.size() == d.count()));
         REQUIRE((d.kind.empty() || d.kind.size() == d.count()));
         REQUIRE(d.attributes.size() == d.attribute_names.size());
-        for (const auto& a : d.attributes) REQUIRE(a.size() == d.count());
+        for (const auto& a : d.attributes)
+            REQUIRE(a.size() == d.count());
         return true;
     } catch (const Error& e) {
         what = e.what();
@@ -58,11 +59,12 @@ bool try_read(const std::string& bytes, const std::string& ext, std::string& wha
 
 } // namespace
 
-TEST_CASE("truncated and corrupted particle files read consistently or fail cleanly", "[io][errors]") {
-    const char* fixtures[] = {"poly_ascii.vtk", "poly_binary.vtk", "ugrid_ascii.vtk", "ugrid_binary.vtk",
-                              "ugrid_v51_binary.vtk", "ugrid_v51_ascii.vtk", "types_binary.vtk",
-                              "points_ascii.ply", "points_le.ply", "points_be.ply", "points.csv",
-                              "paraview.csv"};
+TEST_CASE("truncated and corrupted particle files read consistently or fail cleanly",
+          "[io][errors]") {
+    const char* fixtures[] = {"poly_ascii.vtk",   "poly_binary.vtk",      "ugrid_ascii.vtk",
+                              "ugrid_binary.vtk", "ugrid_v51_binary.vtk", "ugrid_v51_ascii.vtk",
+                              "types_binary.vtk", "points_ascii.ply",     "points_le.ply",
+                              "points_be.ply",    "points.csv",           "paraview.csv"};
     const uint32_t seed = 20261213;
     std::mt19937 rng(seed);
     for (const char* name : fixtures) {
@@ -83,25 +85,30 @@ TEST_CASE("truncated and corrupted particle files read consistently or fail clea
         for (int k = 0; k < 100; ++k) {
             std::string bad = full;
             const int flips = 1 + static_cast<int>(rng() % 4);
-            for (int f = 0; f < flips; ++f) bad[rng() % bad.size()] = static_cast<char>(rng() & 0xff);
+            for (int f = 0; f < flips; ++f)
+                bad[rng() % bad.size()] = static_cast<char>(rng() & 0xff);
             INFO(name << " corruption " << k << " (seed " << seed << ")");
             try_read(bad, ext, what);
         }
     }
-    for (const char* ext : {".vtk", ".ply", ".csv"}) std::remove(probe_path(ext).c_str());
+    for (const char* ext : {".vtk", ".ply", ".csv"})
+        std::remove(probe_path(ext).c_str());
 }
 
 TEST_CASE("huge announced counts fail without allocating", "[io][errors]") {
     std::string what;
-    const std::string vtk = "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET POLYDATA\nPOINTS 999999999999 float\n";
+    const std::string vtk =
+        "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET POLYDATA\nPOINTS 999999999999 float\n";
     CHECK_FALSE(try_read(vtk, ".vtk", what));
     CHECK(what.find("truncated") != std::string::npos);
     const std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex 999999999999\n"
                             "property float x\nproperty float y\nproperty float z\nend_header\n";
     CHECK_FALSE(try_read(ply, ".ply", what));
     CHECK(what.find("truncated") != std::string::npos);
-    const std::string field = "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET POLYDATA\nPOINTS 1 float\n"
-                              "\0\0\0\0\0\0\0\0\0\0\0\0\nPOINT_DATA 1\nFIELD f 1\nbig 1000000 1 float\n";
+    const std::string field =
+        "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET POLYDATA\nPOINTS 1 float\n"
+        "\0\0\0\0\0\0\0\0\0\0\0\0\nPOINT_DATA 1\nFIELD f 1\nbig 1000000 1 float\n";
     CHECK_FALSE(try_read(field, ".vtk", what));
-    for (const char* ext : {".vtk", ".ply"}) std::remove(probe_path(ext).c_str());
+    for (const char* ext : {".vtk", ".ply"})
+        std::remove(probe_path(ext).c_str());
 }

@@ -13,7 +13,8 @@ namespace {
 Eigen::Matrix3d random_spd(std::mt19937_64& rng) {
     std::normal_distribution<double> N;
     Eigen::Matrix3d A;
-    for (int k = 0; k < 9; ++k) A(k) = N(rng);
+    for (int k = 0; k < 9; ++k)
+        A(k) = N(rng);
     Eigen::HouseholderQR<Eigen::Matrix3d> qr(A);
     Eigen::Matrix3d Q = qr.householderQ();
     std::uniform_real_distribution<double> U(0.2, 5.0);
@@ -30,7 +31,10 @@ struct Block {
 
 Block lattice_model(int n, double h) {
     const PreprocessConfig cfg;
-    Block b{make_workspace(lattice_block(n, n, n, 0.4 * h), std::vector<double>(n * n * n, h), cfg), {}, n, h};
+    Block b{make_workspace(lattice_block(n, n, n, 0.4 * h), std::vector<double>(n * n * n, h), cfg),
+            {},
+            n,
+            h};
     detail::compute_kernels(b.ws, constant_scaling(detail::lattice_scaling(), h), cfg);
     detail::compute_density_and_model(b.ws, cfg, b.model);
     return b;
@@ -38,7 +42,8 @@ Block lattice_model(int n, double h) {
 
 } // namespace
 
-TEST_CASE("ellipsoid bounds are tight: the extreme points touch every face", "[preprocess][density]") {
+TEST_CASE("ellipsoid bounds are tight: the extreme points touch every face",
+          "[preprocess][density]") {
     const uint64_t seed = 5;
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> U(-10, 10);
@@ -107,11 +112,13 @@ TEST_CASE("lattice block: phi = 1 deep inside, 0 outside every support", "[prepr
         REQUIRE(field_brute_force(m, Eigen::Vector3d(far, 0.5 * far, 0.5 * far)) == 0.0);
         REQUIRE(field_brute_force(m, Eigen::Vector3d(-1.01 * h, 0, 0)) == 0.0);
         const AABB all = m.bounds_all();
-        REQUIRE(field_brute_force(m, all.hi.cast<double>() + Eigen::Vector3d::Constant(1e-3 * h)) == 0.0);
+        REQUIRE(field_brute_force(m, all.hi.cast<double>() + Eigen::Vector3d::Constant(1e-3 * h)) ==
+                0.0);
     }
 }
 
-TEST_CASE("density: rho is the sum over containing ellipsoids, brute force agrees", "[preprocess][density]") {
+TEST_CASE("density: rho is the sum over containing ellipsoids, brute force agrees",
+          "[preprocess][density]") {
     const PreprocessConfig cfg;
     const uint64_t seed = 9;
     INFO("seed " << seed);
@@ -120,13 +127,16 @@ TEST_CASE("density: rho is the sum over containing ellipsoids, brute force agree
     std::uniform_real_distribution<double> H(0.5, 1.5);
     std::vector<Eigen::Vector3d> pts(600);
     std::vector<double> h(pts.size());
-    for (auto& p : pts) p = Eigen::Vector3d(U(rng), U(rng), U(rng));
-    for (auto& x : h) x = H(rng);
+    for (auto& p : pts)
+        p = Eigen::Vector3d(U(rng), U(rng), U(rng));
+    for (auto& x : h)
+        x = H(rng);
     auto ws = make_workspace(pts, h, cfg);
     // Variable h: the gather radius must still find every containing ellipsoid.
     detail::compute_kernels(ws, constant_scaling(detail::lattice_scaling()), cfg);
     // Half of them ghosts: they count for rho but are not in the model.
-    for (std::size_t i = 0; i < ws.size(); i += 2) ws.ghost[i] = 1;
+    for (std::size_t i = 0; i < ws.size(); i += 2)
+        ws.ghost[i] = 1;
     SurfaceModel m;
     detail::compute_density_and_model(ws, cfg, m);
     REQUIRE(m.thick_count() == pts.size() / 2);

@@ -12,12 +12,15 @@ using namespace fluidray::test;
 namespace {
 
 // Index of the lattice point (x, y, z) in lattice_block order.
-std::size_t at(int x, int y, int z, int n) { return (static_cast<std::size_t>(z) * n + y) * n + x; }
+std::size_t at(int x, int y, int z, int n) {
+    return (static_cast<std::size_t>(z) * n + y) * n + x;
+}
 
 Eigen::Matrix3d random_rotation(std::mt19937_64& rng) {
     std::normal_distribution<double> N;
     Eigen::Matrix3d A;
-    for (int k = 0; k < 9; ++k) A(k) = N(rng);
+    for (int k = 0; k < 9; ++k)
+        A(k) = N(rng);
     Eigen::HouseholderQR<Eigen::Matrix3d> qr(A);
     Eigen::Matrix3d Q = qr.householderQ();
     if (Q.determinant() < 0) Q.col(0) = -Q.col(0);
@@ -34,12 +37,14 @@ TEST_CASE("lattice k_s is a fixed number", "[preprocess][kernels]") {
     REQUIRE(ks == Approx(6.45909).epsilon(1e-5));
 }
 
-TEST_CASE("lattice block: interior kernels are I/h, top-face kernels flatten", "[preprocess][kernels]") {
+TEST_CASE("lattice block: interior kernels are I/h, top-face kernels flatten",
+          "[preprocess][kernels]") {
     const PreprocessConfig cfg;
     for (double h : {1e-6, 0.01, 1.0, 1e3}) {
         INFO("h = " << h);
         const int n = 12;
-        auto ws = make_workspace(lattice_block(n, n, n, 0.4 * h), std::vector<double>(n * n * n, h), cfg);
+        auto ws =
+            make_workspace(lattice_block(n, n, n, 0.4 * h), std::vector<double>(n * n * n, h), cfg);
         detail::compute_kernels(ws, constant_scaling(detail::lattice_scaling(), h), cfg);
         // Interior: a full neighbourhood within h (depth >= 3 spacings = 1.2 h).
         for (int z = 3; z < n - 3; ++z)
@@ -70,7 +75,8 @@ TEST_CASE("lattice block: interior kernels are I/h, top-face kernels flatten", "
     }
 }
 
-TEST_CASE("isolated kernel: semi-axes k_n h m_a along v and k_n h m_b across", "[preprocess][kernels]") {
+TEST_CASE("isolated kernel: semi-axes k_n h m_a along v and k_n h m_b across",
+          "[preprocess][kernels]") {
     const PreprocessConfig cfg;
     const uint64_t seed = 7;
     std::mt19937_64 rng(seed);
@@ -99,13 +105,15 @@ TEST_CASE("isolated kernel: semi-axes k_n h m_a along v and k_n h m_b across", "
         const double inf = std::numeric_limits<double>::infinity();
         REQUIRE(positive_definite(detail::isolated_kernel(Eigen::Vector3d(inf, 0, 0), 1.0, cfg)));
         REQUIRE(positive_definite(detail::isolated_kernel(Eigen::Vector3d(NAN, 1, 0), 1.0, cfg)));
-        const Eigen::Matrix3d G = detail::isolated_kernel(Eigen::Vector3d(1e300, 1e300, 0), 1.0, cfg);
+        const Eigen::Matrix3d G =
+            detail::isolated_kernel(Eigen::Vector3d(1e300, 1e300, 0), 1.0, cfg);
         REQUIRE(positive_definite(G));
         // Clamped at v_max: m_a = 1 + d.
         REQUIRE(semi_axes(G)(0) == Approx(cfg.k_n * (1 + cfg.stretch)).epsilon(1e-9));
     }
     SECTION("compute_kernels uses it for N_i < 20") {
-        auto ws = make_workspace({Eigen::Vector3d(1, 2, 3)}, {0.5}, cfg, {Eigen::Vector3d(0, 10, 0)});
+        auto ws =
+            make_workspace({Eigen::Vector3d(1, 2, 3)}, {0.5}, cfg, {Eigen::Vector3d(0, 10, 0)});
         REQUIRE(ws.isolated(0));
         detail::compute_kernels(ws, constant_scaling(1.0), cfg);
         REQUIRE(ws.degenerate[0] == 0);
@@ -113,13 +121,14 @@ TEST_CASE("isolated kernel: semi-axes k_n h m_a along v and k_n h m_b across", "
     }
 }
 
-TEST_CASE("symmetric_eigen: sorted, orthonormal, accurate on degenerate input", "[preprocess][kernels]") {
+TEST_CASE("symmetric_eigen: sorted, orthonormal, accurate on degenerate input",
+          "[preprocess][kernels]") {
     const uint64_t seed = 11;
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> U(0, 1);
     const std::vector<Eigen::Vector3d> spectra = {
-        {1, 0.5, 0.25}, {1, 0, 0}, {1, 1, 0}, {1, 1, 1}, {1, 1 - 1e-9, 1 - 2e-9},
-        {1, 1e-10, 0}, {0, 0, 0}, {1e-20, 1e-21, 0}, {1e12, 1, 1e-3}};
+        {1, 0.5, 0.25}, {1, 0, 0}, {1, 1, 0},         {1, 1, 1},      {1, 1 - 1e-9, 1 - 2e-9},
+        {1, 1e-10, 0},  {0, 0, 0}, {1e-20, 1e-21, 0}, {1e12, 1, 1e-3}};
     for (auto solver : {EigenSolver::Iterative, EigenSolver::Direct})
         for (const auto& sp : spectra)
             for (int trial = 0; trial < 20; ++trial) {

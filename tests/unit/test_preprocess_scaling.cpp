@@ -18,7 +18,8 @@ void sample_all(const detail::Workspace& ws, const std::vector<uint32_t>& sample
     idx.clear();
     for (uint32_t i : sample) {
         for (std::size_t j = 0; j < ws.size(); ++j)
-            if (j != i && (ws.x[j] - ws.x[i]).norm() <= ws.h[i]) idx.push_back(static_cast<uint32_t>(j));
+            if (j != i && (ws.x[j] - ws.x[i]).norm() <= ws.h[i])
+                idx.push_back(static_cast<uint32_t>(j));
         off.push_back(static_cast<uint32_t>(idx.size()));
     }
 }
@@ -28,7 +29,8 @@ std::vector<uint32_t> interior(int n, int depth) {
     std::vector<uint32_t> s;
     for (int z = depth; z < n - depth; ++z)
         for (int y = depth; y < n - depth; ++y)
-            for (int x = depth; x < n - depth; ++x) s.push_back(static_cast<uint32_t>((z * n + y) * n + x));
+            for (int x = depth; x < n - depth; ++x)
+                s.push_back(static_cast<uint32_t>((z * n + y) * n + x));
     return s;
 }
 
@@ -44,12 +46,14 @@ TEST_CASE("scaling: no inner particles gives the lattice value", "[preprocess][s
     REQUIRE_FALSE(c.note.empty());
 }
 
-TEST_CASE("scaling: one h gives a constant equal to the lattice value on a lattice", "[preprocess][scaling]") {
+TEST_CASE("scaling: one h gives a constant equal to the lattice value on a lattice",
+          "[preprocess][scaling]") {
     const PreprocessConfig cfg;
     for (double h : {1e-6, 1.0, 1e3}) {
         INFO("h = " << h);
         const int n = 9;
-        auto ws = make_workspace(lattice_block(n, n, n, 0.4 * h), std::vector<double>(n * n * n, h), cfg);
+        auto ws =
+            make_workspace(lattice_block(n, n, n, 0.4 * h), std::vector<double>(n * n * n, h), cfg);
         const auto s = interior(n, 3);
         std::vector<uint32_t> off, idx;
         sample_all(ws, s, off, idx);
@@ -60,7 +64,8 @@ TEST_CASE("scaling: one h gives a constant equal to the lattice value on a latti
     }
 }
 
-TEST_CASE("scaling: variable h gives a positive polynomial close to the samples", "[preprocess][scaling]") {
+TEST_CASE("scaling: variable h gives a positive polynomial close to the samples",
+          "[preprocess][scaling]") {
     PreprocessConfig cfg;
     const uint64_t seed = 3;
     INFO("seed " << seed);
@@ -73,9 +78,11 @@ TEST_CASE("scaling: variable h gives a positive polynomial close to the samples"
     const int n = 14;
     auto pts = lattice_block(n, n, n, 0.4);
     std::normal_distribution<double> N(0.0, 0.02);
-    for (auto& p : pts) p += Eigen::Vector3d(N(rng), N(rng), N(rng));
+    for (auto& p : pts)
+        p += Eigen::Vector3d(N(rng), N(rng), N(rng));
     std::vector<double> h(pts.size());
-    for (auto& x : h) x = U(rng);
+    for (auto& x : h)
+        x = U(rng);
     auto ws = make_workspace(pts, h, cfg);
     const auto s = interior(n, 4);
     std::vector<uint32_t> off, idx;
@@ -105,7 +112,8 @@ TEST_CASE("scaling: variable h gives a positive polynomial close to the samples"
     // Clamped outside the sampled range, positive over and beyond the frame's h.
     REQUIRE(c(0.01) == Approx(c(c.t_lo * c.h_avg)));
     REQUIRE(c(100.0) == Approx(c(c.t_hi * c.h_avg)));
-    for (double x = 0.5; x < 2.0; x += 0.01) REQUIRE(c(x) > 0.0);
+    for (double x = 0.5; x < 2.0; x += 0.01)
+        REQUIRE(c(x) > 0.0);
 }
 
 TEST_CASE("scaling: degenerate samples and bad CSR", "[preprocess][scaling]") {
@@ -113,7 +121,8 @@ TEST_CASE("scaling: degenerate samples and bad CSR", "[preprocess][scaling]") {
     // Samples whose neighbourhoods are coplanar: det(C) = 0, unusable -> lattice fallback.
     std::vector<Eigen::Vector3d> pts;
     for (int y = 0; y < 6; ++y)
-        for (int x = 0; x < 6; ++x) pts.emplace_back(0.4 * x, 0.4 * y, 0.0);
+        for (int x = 0; x < 6; ++x)
+            pts.emplace_back(0.4 * x, 0.4 * y, 0.0);
     auto ws = make_workspace(pts, std::vector<double>(pts.size(), 1.0), cfg);
     std::vector<uint32_t> s = {14, 15}, off, idx;
     sample_all(ws, s, off, idx);
@@ -121,7 +130,9 @@ TEST_CASE("scaling: degenerate samples and bad CSR", "[preprocess][scaling]") {
     REQUIRE(c.fit == ScalingFit::Lattice);
     REQUIRE(std::isfinite(c(1.0)));
     REQUIRE(c(1.0) > 0.0);
-    REQUIRE_THROWS_WITH(detail::fit_scaling(ws, s, {0}, idx, cfg), Catch::Contains("sample_nb_offset"));
+    REQUIRE_THROWS_WITH(detail::fit_scaling(ws, s, {0}, idx, cfg),
+                        Catch::Contains("sample_nb_offset"));
     idx[0] = 999;
-    REQUIRE_THROWS_WITH(detail::fit_scaling(ws, s, off, idx, cfg), Catch::Contains("sample_nb_index"));
+    REQUIRE_THROWS_WITH(detail::fit_scaling(ws, s, off, idx, cfg),
+                        Catch::Contains("sample_nb_index"));
 }

@@ -17,8 +17,10 @@ struct Frame {
     ParticleFrame frame;
     explicit Frame(const std::vector<Eigen::Vector3d>& p, double hh,
                    const std::vector<Eigen::Vector3d>& v = {}) {
-        for (const auto& x : p) pos.insert(pos.end(), {x.x(), x.y(), x.z()});
-        for (const auto& x : v) vel.insert(vel.end(), {x.x(), x.y(), x.z()});
+        for (const auto& x : p)
+            pos.insert(pos.end(), {x.x(), x.y(), x.z()});
+        for (const auto& x : v)
+            vel.insert(vel.end(), {x.x(), x.y(), x.z()});
         h.assign(p.size(), hh);
         frame.count = p.size();
         frame.position = ArrayView::of(pos.data(), 3);
@@ -47,7 +49,8 @@ void require_sound(const SurfaceModel& m) {
 }
 
 std::vector<Eigen::Vector3d> offset(std::vector<Eigen::Vector3d> p, const Eigen::Vector3d& o) {
-    for (auto& x : p) x += o;
+    for (auto& x : p)
+        x += o;
     return p;
 }
 
@@ -61,7 +64,8 @@ TEST_CASE("stability: empty frame", "[preprocess][stability]") {
     REQUIRE(m.inner_count() == 0);
 }
 
-TEST_CASE("stability: one particle, two coincident, collinear, coplanar", "[preprocess][stability]") {
+TEST_CASE("stability: one particle, two coincident, collinear, coplanar",
+          "[preprocess][stability]") {
     SECTION("one particle") {
         Frame f({Eigen::Vector3d(1, 2, 3)}, 0.5, {Eigen::Vector3d(5, 0, 0)});
         const SurfaceModel m = preprocess(f.frame);
@@ -79,7 +83,8 @@ TEST_CASE("stability: one particle, two coincident, collinear, coplanar", "[prep
     }
     SECTION("collinear") {
         std::vector<Eigen::Vector3d> p;
-        for (int k = 0; k < 60; ++k) p.emplace_back(0.05 * k, 0.05 * k, 0.0);
+        for (int k = 0; k < 60; ++k)
+            p.emplace_back(0.05 * k, 0.05 * k, 0.0);
         Frame f(p, 1.0);
         const SurfaceModel m = preprocess(f.frame);
         require_sound(m);
@@ -90,7 +95,8 @@ TEST_CASE("stability: one particle, two coincident, collinear, coplanar", "[prep
     SECTION("coplanar") {
         std::vector<Eigen::Vector3d> p;
         for (int y = 0; y < 20; ++y)
-            for (int x = 0; x < 20; ++x) p.emplace_back(0.2 * x, 0.3 * y, 0.1 * x);
+            for (int x = 0; x < 20; ++x)
+                p.emplace_back(0.2 * x, 0.3 * y, 0.1 * x);
         Frame f(p, 1.0);
         const SurfaceModel m = preprocess(f.frame);
         REQUIRE(m.thick_count() > 0);
@@ -111,7 +117,8 @@ TEST_CASE("stability: 10 000 duplicates of one point", "[preprocess][stability]"
     }
 }
 
-TEST_CASE("stability: huge offsets and tiny or huge h leave the kernels unchanged", "[preprocess][stability]") {
+TEST_CASE("stability: huge offsets and tiny or huge h leave the kernels unchanged",
+          "[preprocess][stability]") {
     // Jittered so that no distance ties with r_b or r_cc: rounding at 1e6 must not flip a
     // classification.
     const uint64_t seed = 13;
@@ -119,7 +126,8 @@ TEST_CASE("stability: huge offsets and tiny or huge h leave the kernels unchange
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> J(-0.01, 0.01);
     auto block = lattice_block(9, 9, 9, 0.4);
-    for (auto& x : block) x += Eigen::Vector3d(J(rng), J(rng), J(rng));
+    for (auto& x : block)
+        x += Eigen::Vector3d(J(rng), J(rng), J(rng));
     Frame ref(block, 1.0);
     const SurfaceModel m0 = preprocess(ref.frame);
     require_sound(m0);
@@ -135,18 +143,21 @@ TEST_CASE("stability: huge offsets and tiny or huge h leave the kernels unchange
     for (double s : {1e-6, 1e-3, 1e3}) {
         DYNAMIC_SECTION("h scaled by " << s) {
             std::vector<Eigen::Vector3d> p = block;
-            for (auto& x : p) x *= s;
+            for (auto& x : p)
+                x *= s;
             Frame f(p, s);
             const SurfaceModel m = preprocess(f.frame);
             require_sound(m);
             REQUIRE(m.thick_count() == m0.thick_count());
             for (std::size_t i = 0; i < m.thick_count(); ++i)
-                REQUIRE((m.G[i] * static_cast<float>(s) - m0.G[i]).norm() <= 1e-4f * m0.G[i].norm());
+                REQUIRE((m.G[i] * static_cast<float>(s) - m0.G[i]).norm() <=
+                        1e-4f * m0.G[i].norm());
         }
     }
 }
 
-TEST_CASE("stability: constant h and no inner particles pick the documented fits", "[preprocess][stability]") {
+TEST_CASE("stability: constant h and no inner particles pick the documented fits",
+          "[preprocess][stability]") {
     SECTION("constant h with inner particles: constant fit") {
         Frame f(lattice_block(10, 10, 10, 0.4), 1.0);
         const SurfaceModel m = preprocess(f.frame);
@@ -169,14 +180,16 @@ TEST_CASE("stability: constant h and no inner particles pick the documented fits
         std::mt19937_64 rng(seed);
         std::uniform_real_distribution<double> U(0.8, 1.3);
         Frame f(lattice_block(14, 14, 14, 0.4), 1.0);
-        for (auto& x : f.h) x = U(rng);
+        for (auto& x : f.h)
+            x = U(rng);
         const SurfaceModel m = preprocess(f.frame);
         require_sound(m);
         REQUIRE(m.stats.scaling_fit == ScalingFit::Polynomial);
     }
 }
 
-TEST_CASE("stability: the pipeline's lattice block has I/h-like kernels and phi above iso", "[preprocess][stability]") {
+TEST_CASE("stability: the pipeline's lattice block has I/h-like kernels and phi above iso",
+          "[preprocess][stability]") {
     const int n = 12;
     Frame f(lattice_block(n, n, n, 0.4), 1.0);
     const SurfaceModel m = preprocess(f.frame);

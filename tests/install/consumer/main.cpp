@@ -1,6 +1,6 @@
 // Consumer of the installed C++ API: preprocess a small lattice block and check the model.
-#include <fluidray/preprocess.hpp>
 #include <cstdio>
+#include <fluidray/preprocess.hpp>
 #include <vector>
 
 int main() {
