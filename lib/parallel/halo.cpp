@@ -51,21 +51,6 @@ enum Field {
 
 } // namespace
 
-ParticleFrame HaloFrame::frame() const {
-    ParticleFrame f;
-    f.count = owned;
-    f.ghost_count = halo;
-    f.position = ArrayView::of(position.data(), 3);
-    if (!velocity.empty()) f.velocity = ArrayView::of(velocity.data(), 3);
-    if (!smoothing_length.empty()) f.smoothing_length = ArrayView::of(smoothing_length.data(), 1);
-    f.constant_h = constant_h;
-    if (!kind.empty()) f.kind = ArrayView::of(kind.data(), 1);
-    if (!attribute_name.empty())
-        f.attributes.push_back(
-            {attribute_name, ArrayView::of(attribute.data(), attribute_components)});
-    return f;
-}
-
 GlobalFrameInfo global_frame_info(const ParticleFrame& local, const std::string& attribute,
                                   const Communicator& comm) {
     const std::size_t n = local.count;
@@ -190,7 +175,7 @@ HaloFrame build_halo(const ParticleFrame& local, const std::string& attribute,
 
     // 2. What goes where.
     HaloFrame hf;
-    hf.owned = n;
+    hf.count = n;
     hf.send.assign(static_cast<std::size_t>(size), {});
     for (int q = 0; q < size; ++q) {
         if (q == rank) continue;
@@ -299,7 +284,7 @@ void halo_update(const HaloFrame& hf, std::size_t bytes,
                         MPI_BYTE, comm.comm),
           "MPI_Alltoallv of halo values");
     for (std::size_t h = 0; h < hf.halo; ++h)
-        unpack(hf.owned + h, &in[h * bytes]);
+        unpack(hf.count + h, &in[h * bytes]);
 }
 
 } // namespace fluidray

@@ -3,6 +3,7 @@
 // per-particle values of those copies from their owners (the owners' values are exact).
 #pragma once
 #include "communicator.hpp"
+#include "distributed.hpp"
 #include "fluidray/frame.hpp"
 #include <Eigen/Core>
 #include <cstdint>
@@ -12,26 +13,22 @@
 
 namespace fluidray {
 
-// This rank's owned particles followed by its halo copies, in its own arrays (double).
-struct HaloFrame {
-    std::size_t owned = 0;                // owned particles, frame indices [0, owned)
-    std::size_t halo = 0;                 // halo copies, frame indices [owned, owned + halo)
-    std::vector<double> position;         // 3 per particle
-    std::vector<double> velocity;         // 3 per particle, or empty
-    std::vector<double> smoothing_length; // 1 per particle, or empty (then constant_h)
-    double constant_h = 0.0;
-    std::vector<int32_t> kind;  // or empty
-    std::string attribute_name; // "" = none
-    int attribute_components = 1;
-    std::vector<double> attribute; // attribute_components per particle
+// This rank's owned particles (count, frame indices [0, count)) followed by its halo copies
+// (frame indices [count, count + halo)), in the arrays of GatheredFrame.
+struct HaloFrame : GatheredFrame {
+    std::size_t halo = 0; // halo copies
     // send[q]: owned frame indices whose copies rank q holds, ascending; recv_begin[q]: where
-    // the copies from rank q start among this rank's halo (frame index owned + recv_begin[q]).
+    // the copies from rank q start among this rank's halo (frame index count + recv_begin[q]).
     std::vector<std::vector<uint32_t>> send;
     std::vector<std::size_t> recv_begin, recv_count;
     double exchange_s = 0.0; // wall-clock seconds spent building the halo
 
-    // Zero-copy views of the arrays above: count = owned, ghost_count = halo.
-    ParticleFrame frame() const;
+    // Zero-copy views of the arrays: count owned, ghost_count = halo.
+    ParticleFrame frame() const {
+        ParticleFrame f = GatheredFrame::frame();
+        f.ghost_count = halo;
+        return f;
+    }
 };
 
 // What the distributed frame looks like over all ranks, agreed collectively.

@@ -100,7 +100,7 @@ class MpiHooks final : public detail::PreprocessHooks {
         };
         std::vector<uint64_t> pairs;
         for (int q = 0; q < comm_.size; ++q) {
-            const std::size_t b = halo_.owned + halo_.recv_begin[static_cast<std::size_t>(q)];
+            const std::size_t b = halo_.count + halo_.recv_begin[static_cast<std::size_t>(q)];
             for (std::size_t f = b; f < b + halo_.recv_count[static_cast<std::size_t>(q)]; ++f) {
                 const uint32_t k = to_ws_[f];
                 if (k >= ws.n_thick) continue;
