@@ -6,24 +6,6 @@
 
 namespace fluidray::detail {
 
-namespace {
-
-const char* mode_name(RenderMode m) {
-    switch (m) {
-    case RenderMode::Opaque:
-        return "opaque";
-    case RenderMode::Shadows:
-        return "shadows";
-    case RenderMode::AO:
-        return "ao";
-    case RenderMode::Transparent:
-        return "transparent";
-    }
-    return "unknown";
-}
-
-} // namespace
-
 std::string stats_line(const FrameStats& s) {
     nlohmann::json j;
     j["step"] = s.step;

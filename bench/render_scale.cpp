@@ -63,7 +63,7 @@ Timing timed(const fluidray::Scene& scene, const fluidray::Camera& cam,
     return t;
 }
 
-const char* mode_name(fluidray::RenderMode m) {
+const char* paper_mode_name(fluidray::RenderMode m) {
     switch (m) {
     case fluidray::RenderMode::Opaque:
         return "opaque";
@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
                 const std::string key =
                     std::to_string(res.first) + "x" + std::to_string(res.second);
                 nlohmann::json r = {{"view", view.first},
-                                    {"mode", mode_name(mode)},
+                                    {"mode", paper_mode_name(mode)},
                                     {"resolution", key},
                                     {"render_s", t.wall},
                                     {"render_cpu_s", t.cpu},
@@ -156,9 +156,9 @@ int main(int argc, char** argv) {
                                     {"extrapolated", t.fraction < 1.0},
                                     {"kernels_per_ray", t.st.kernels_per_ray_mean},
                                     {"secondary_rays_rendered", t.st.secondary_rays}};
-                if (paper.contains(mode_name(mode)))
-                    r["paper_desktop_s"] = paper[mode_name(mode)][key];
-                std::cerr << view.first << " " << mode_name(mode) << " " << key << " wall "
+                if (paper.contains(paper_mode_name(mode)))
+                    r["paper_desktop_s"] = paper[paper_mode_name(mode)][key];
+                std::cerr << view.first << " " << paper_mode_name(mode) << " " << key << " wall "
                           << t.wall << " cpu " << t.cpu << (t.fraction < 1 ? " (extrapolated)" : "")
                           << "\n";
                 runs.push_back(r);

@@ -56,20 +56,6 @@ void positive(const std::string& option, double v) {
 
 } // namespace
 
-const char* mode_name(RenderMode m) {
-    switch (m) {
-    case RenderMode::Opaque:
-        return "opaque";
-    case RenderMode::Shadows:
-        return "shadows";
-    case RenderMode::AO:
-        return "ao";
-    case RenderMode::Transparent:
-        return "transparent";
-    }
-    return "unknown";
-}
-
 bool parse_render_args(int argc, char** argv, RenderJob& job) {
     CLI::App app{"fluidray-render: direct ray tracing of a particle fluid's free surface "
                  "(anisotropic kernels, no mesh) from a particle file.",

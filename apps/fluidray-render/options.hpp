@@ -49,6 +49,5 @@ void run(const RenderJob& job);
 int compare_main(int argc, char** argv);
 
 // Lower-case name of a mode ("opaque", "shadows", "ao", "transparent").
-const char* mode_name(RenderMode m);
 
 } // namespace fluidray::cli

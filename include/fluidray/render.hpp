@@ -17,6 +17,9 @@ enum class RenderMode : int {
     Transparent = 3, // see-through, Beer–Lambert absorption, Fresnel-weighted reflection
 };
 
+// Lower-case name of a mode as the command lines and stats spell it ("opaque", "ao", ...).
+const char* mode_name(RenderMode m) noexcept;
+
 // Transfer functions for colour mapping; values match the C ABI's fluidray_colormap.
 enum class Colormap : int { Viridis = 0, Coolwarm = 1, Greyscale = 2 };
 

@@ -13,6 +13,20 @@
 #include <unistd.h>
 
 namespace fluidray {
+
+const char* mode_name(RenderMode m) noexcept {
+    switch (m) {
+    case RenderMode::Opaque:
+        return "opaque";
+    case RenderMode::Shadows:
+        return "shadows";
+    case RenderMode::AO:
+        return "ao";
+    case RenderMode::Transparent:
+        return "transparent";
+    }
+    return "unknown";
+}
 namespace {
 
 void validate_config(const RenderConfig& c) {
