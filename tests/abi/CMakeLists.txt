@@ -64,21 +64,22 @@ target_link_libraries(abi_stub PRIVATE fluidray_stub m)
 add_test(NAME abi.stub COMMAND abi_stub)
 fluidray_abi_test(abi.stub UNIT)
 
-# Fortran: the shipped module and a program compiled with mpifort at test time.
-find_program(FLUIDRAY_MPIFORT NAMES mpifort mpif90)
-if(FLUIDRAY_MPIFORT)
-  foreach(lib ${_abi_libs})
-    add_test(NAME abi.fortran.${lib}
-      COMMAND ${CMAKE_COMMAND} -DFC=${FLUIDRAY_MPIFORT}
-              -DMODULE=${PROJECT_SOURCE_DIR}/include/fluidray/fluidray.f90
-              -DPROGRAM=${CMAKE_CURRENT_SOURCE_DIR}/fortran_frame.f90
-              -DLIBDIR=$<TARGET_FILE_DIR:${lib}> -DLIB=${lib}
-              -DWORK=${CMAKE_CURRENT_BINARY_DIR}/fortran_${lib}
-              -DMPIEXEC=${MPIEXEC_EXECUTABLE} "-DMPIEXEC_FLAGS=${MPIEXEC_FLAGS}"
-              -P ${CMAKE_CURRENT_SOURCE_DIR}/fortran.cmake)
-    fluidray_abi_test(abi.fortran.${lib})
-  endforeach()
-endif()
+# Fortran: the shipped module and a program compiled with mpifort at test time. Both the
+# wrapper and the compiler under it are required (scripts/setup installs gfortran): a missing
+# one stops the configure with its name rather than skipping the tests.
+find_program(FLUIDRAY_MPIFORT NAMES mpifort mpif90 REQUIRED)
+find_program(FLUIDRAY_GFORTRAN NAMES gfortran REQUIRED)
+foreach(lib ${_abi_libs})
+  add_test(NAME abi.fortran.${lib}
+    COMMAND ${CMAKE_COMMAND} -DFC=${FLUIDRAY_MPIFORT}
+            -DMODULE=${PROJECT_SOURCE_DIR}/include/fluidray/fluidray.f90
+            -DPROGRAM=${CMAKE_CURRENT_SOURCE_DIR}/fortran_frame.f90
+            -DLIBDIR=$<TARGET_FILE_DIR:${lib}> -DLIB=${lib}
+            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/fortran_${lib}
+            -DMPIEXEC=${MPIEXEC_EXECUTABLE} "-DMPIEXEC_FLAGS=${MPIEXEC_FLAGS}"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/fortran.cmake)
+  fluidray_abi_test(abi.fortran.${lib})
+endforeach()
 
 # The K-rank image equals the 1-rank image, pixel for pixel.
 if(TARGET fluidray)
