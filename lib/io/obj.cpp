@@ -1,14 +1,16 @@
 // Wavefront OBJ reader for static scene geometry: vertices and faces only.
 #include "fluidray/error.hpp"
 #include "fluidray/io.hpp"
+#include "io/readers.hpp"
 #include "io/source.hpp"
 #include <charconv>
 #include <cmath>
 
 namespace fluidray {
 
-TriangleMesh read_obj(const std::string& path) {
-    detail::Source s(path);
+namespace detail {
+
+TriangleMesh read_obj(Source s) {
     TriangleMesh mesh;
     std::size_t line_no = 0;
     std::vector<std::string_view> t;
@@ -16,21 +18,13 @@ TriangleMesh read_obj(const std::string& path) {
     while (!s.at_end()) {
         const std::string_view l = s.line();
         ++line_no;
-        t.clear();
-        for (std::size_t i = 0; i < l.size();) {
-            while (i < l.size() && (l[i] == ' ' || l[i] == '\t'))
-                ++i;
-            const std::size_t b = i;
-            while (i < l.size() && l[i] != ' ' && l[i] != '\t')
-                ++i;
-            if (i > b) t.push_back(l.substr(b, i - b));
-        }
+        split_words(l, t);
         if (t.empty() || t[0].front() == '#') continue;
         if (t[0] == "v") {
             if (t.size() < 4) fail("a vertex needs x y z");
             double c[3];
             for (int k = 0; k < 3; ++k)
-                if (!detail::parse_number(t[static_cast<std::size_t>(k) + 1], c[k]) ||
+                if (!parse_number(t[static_cast<std::size_t>(k) + 1], c[k]) ||
                     !std::isfinite(c[k]))
                     fail("vertex coordinate '" + std::string(t[static_cast<std::size_t>(k) + 1]) +
                          "' is not a finite number");
@@ -59,6 +53,12 @@ TriangleMesh read_obj(const std::string& path) {
     }
     if (mesh.indices.empty()) s.fail("no faces");
     return mesh;
+}
+
+} // namespace detail
+
+TriangleMesh read_obj(const std::string& path) {
+    return detail::read_obj(detail::Source(path));
 }
 
 } // namespace fluidray

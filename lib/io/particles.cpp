@@ -231,11 +231,11 @@ ParticleData read_particles(const std::string& path) {
             : detail::lower(path.substr(dot));
     detail::RawParticles raw;
     if (ext == ".vtk")
-        raw = detail::read_vtk(path);
+        raw = detail::read_vtk(detail::Source(path));
     else if (ext == ".ply")
-        raw = detail::read_ply(path);
+        raw = detail::read_ply(detail::Source(path));
     else if (ext == ".csv")
-        raw = detail::read_csv(path);
+        raw = detail::read_csv(detail::Source(path));
     else
         throw Error(Stage::IO, path + ": unknown particle file format '" + ext +
                                    "' (expected .vtk, .ply or .csv)");

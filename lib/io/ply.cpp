@@ -3,7 +3,6 @@
 #include "io/readers.hpp"
 #include "io/source.hpp"
 #include <algorithm>
-#include <charconv>
 #include <sstream>
 
 namespace fluidray::detail {
@@ -23,24 +22,9 @@ struct Element {
     std::vector<Property> properties;
 };
 
-std::vector<std::string_view> split(std::string_view line) {
-    std::vector<std::string_view> out;
-    std::size_t i = 0;
-    while (i < line.size()) {
-        while (i < line.size() && (line[i] == ' ' || line[i] == '\t'))
-            ++i;
-        const std::size_t b = i;
-        while (i < line.size() && line[i] != ' ' && line[i] != '\t')
-            ++i;
-        if (i > b) out.push_back(line.substr(b, i - b));
-    }
-    return out;
-}
-
 } // namespace
 
-RawParticles read_ply(const std::string& path) {
-    Source s(path);
+RawParticles read_ply(Source s) {
     auto header_fail = [&](const std::string& m) { s.fail("malformed PLY header: " + m); };
     if (!iequals(s.line(), "ply")) header_fail("the first line must be 'ply'");
     enum class Format { Ascii, Little, Big } format = Format::Ascii;
@@ -48,7 +32,7 @@ RawParticles read_ply(const std::string& path) {
     std::vector<Element> elements;
     for (;;) {
         if (s.at_end()) header_fail("no end_header line");
-        const std::vector<std::string_view> t = split(s.line());
+        const std::vector<std::string_view> t = split_words(s.line());
         if (t.empty()) continue;
         const std::string kw = lower(t[0]);
         if (kw == "end_header") break;
@@ -69,9 +53,7 @@ RawParticles read_ply(const std::string& path) {
             if (t.size() < 3) header_fail("element line needs a name and a count");
             Element e;
             e.name = std::string(t[1]);
-            const auto r = std::from_chars(t[2].data(), t[2].data() + t[2].size(), e.count);
-            if (r.ec != std::errc() || r.ptr != t[2].data() + t[2].size() ||
-                e.count > (std::size_t(1) << 40))
+            if (!parse_count(t[2], std::size_t(1) << 40, e.count))
                 header_fail("element '" + e.name + "' has a bad count '" + std::string(t[2]) + "'");
             elements.push_back(std::move(e));
         } else if (kw == "property") {
@@ -174,7 +156,7 @@ RawParticles read_ply(const std::string& path) {
             }
     }
     if (!have_vertex) s.fail("no vertex element");
-    return table_to_raw(path, names, columns);
+    return table_to_raw(s.path(), names, columns);
 }
 
 } // namespace fluidray::detail

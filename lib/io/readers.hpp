@@ -2,6 +2,7 @@
 // the step that assigns them to roles (position, velocity, h, kind, attributes) by name.
 #pragma once
 #include "fluidray/io.hpp"
+#include "io/source.hpp"
 #include <string>
 #include <vector>
 
@@ -20,9 +21,12 @@ struct RawParticles {
     std::vector<RawArray> arrays;
 };
 
-RawParticles read_vtk(const std::string& path);
-RawParticles read_ply(const std::string& path);
-RawParticles read_csv(const std::string& path);
+// The readers, on a file already in memory (read_particles() opens it; the fuzz targets in
+// tests/fuzz/ hand bytes over directly). Errors name s.path().
+RawParticles read_vtk(Source s);
+RawParticles read_ply(Source s);
+RawParticles read_csv(Source s);
+TriangleMesh read_obj(Source s);
 
 // Columns of a table (PLY properties, CSV header) grouped into arrays: x/y/z-like triples
 // with a common prefix become one 3-component array named by the prefix ("" for plain x,y,z).

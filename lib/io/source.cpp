@@ -3,8 +3,6 @@
 #include "io/source.hpp"
 #include "fluidray/error.hpp"
 #include <algorithm>
-#include <cctype>
-#include <charconv>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -13,10 +11,6 @@
 namespace fluidray::detail {
 
 namespace {
-
-bool is_space(char c) {
-    return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
-}
 
 constexpr bool host_little() {
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
@@ -117,27 +111,6 @@ bool ply_value_type(std::string_view name, ValueType& out) {
     return false;
 }
 
-std::string lower(std::string_view s) {
-    std::string r(s);
-    for (char& c : r)
-        c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    return r;
-}
-
-bool iequals(std::string_view a, std::string_view b) {
-    return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
-               return std::tolower(static_cast<unsigned char>(x)) ==
-                      std::tolower(static_cast<unsigned char>(y));
-           });
-}
-
-bool parse_number(std::string_view s, double& out) {
-    if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-    if (s.empty()) return false;
-    const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
-    return r.ec == std::errc() && r.ptr == s.data() + s.size();
-}
-
 Source::Source(const std::string& path) : path_(path) {
     struct stat st {};
     if (::stat(path.c_str(), &st) != 0) fail("file not found");
@@ -149,21 +122,24 @@ Source::Source(const std::string& path) : path_(path) {
     if (static_cast<std::size_t>(in.gcount()) != data_.size()) fail("read error");
 }
 
+Source Source::from_memory(std::string name, std::string bytes) {
+    Source s;
+    s.path_ = std::move(name);
+    s.data_ = std::move(bytes);
+    return s;
+}
+
 void Source::fail(const std::string& message) const {
     throw Error(Stage::IO, path_ + ": " + message);
 }
 
 void Source::skip_space() {
-    while (pos_ < data_.size() && is_space(data_[pos_]))
+    while (pos_ < data_.size() && is_blank(data_[pos_]))
         ++pos_;
 }
 
 std::string_view Source::token() {
-    skip_space();
-    const std::size_t b = pos_;
-    while (pos_ < data_.size() && !is_space(data_[pos_]))
-        ++pos_;
-    return std::string_view(data_).substr(b, pos_ - b);
+    return next_word(data_, pos_);
 }
 
 std::string_view Source::line() {
@@ -178,12 +154,12 @@ std::string_view Source::line() {
 
 bool Source::accept_word(std::string_view word) {
     std::size_t p = pos_;
-    while (p < data_.size() && is_space(data_[p]))
+    while (p < data_.size() && is_blank(data_[p]))
         ++p;
     if (data_.size() - p < word.size()) return false;
     if (!iequals(std::string_view(data_).substr(p, word.size()), word)) return false;
     const std::size_t e = p + word.size();
-    if (e < data_.size() && !is_space(data_[e])) return false;
+    if (e < data_.size() && !is_blank(data_[e])) return false;
     pos_ = e;
     return true;
 }
@@ -191,7 +167,7 @@ bool Source::accept_word(std::string_view word) {
 void Source::skip_until_blank_line() {
     while (!at_end()) {
         const std::string_view l = line();
-        if (std::all_of(l.begin(), l.end(), is_space)) return;
+        if (std::all_of(l.begin(), l.end(), is_blank)) return;
     }
 }
 

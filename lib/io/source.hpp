@@ -1,8 +1,10 @@
-// A particle file held in memory with a read cursor: the tokens, lines and (byte-swapped)
-// binary blocks the VTK, PLY and CSV readers share. Every error names the file.
+// A particle file held in memory with a read cursor: the words (io/tokens.hpp), lines and
+// (byte-swapped) binary blocks the VTK, PLY, CSV and OBJ readers share. Every error names
+// the file.
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include "io/tokens.hpp"
 #include <string>
 #include <string_view>
 #include <vector>
@@ -31,14 +33,12 @@ bool ply_value_type(std::string_view name, ValueType& out);
 
 enum class Endian { Little, Big };
 
-// Lower-case copy (ASCII).
-std::string lower(std::string_view s);
-bool iequals(std::string_view a, std::string_view b);
-
 class Source {
   public:
     // Reads the whole file; throws Error(Stage::IO) if it cannot be opened or read.
     explicit Source(const std::string& path);
+    // The bytes of a file already in memory (fuzzing, tests); `name` stands for its path.
+    static Source from_memory(std::string name, std::string bytes);
 
     const std::string& path() const { return path_; }
     std::size_t pos() const { return pos_; }
@@ -47,7 +47,7 @@ class Source {
 
     // Skips spaces, tabs, CR and LF.
     void skip_space();
-    // Next whitespace-separated token ("" at the end of the file).
+    // Next word (next_word: blank-separated; "" at the end of the file).
     std::string_view token();
     // Rest of the current line without its CR/LF; the cursor moves past the LF.
     std::string_view line();
@@ -75,6 +75,7 @@ class Source {
     [[noreturn]] void fail(const std::string& message) const;
 
   private:
+    Source() = default;
     std::string path_;
     std::string data_;
     std::size_t pos_ = 0;
@@ -82,9 +83,5 @@ class Source {
 
 // One binary value at `src`, converted to double.
 double decode_value(ValueType t, Endian e, const char* src);
-
-// Parses a decimal number (leading '+' allowed; "nan"/"inf" accepted). False if `s` is not
-// entirely a number.
-bool parse_number(std::string_view s, double& out);
 
 } // namespace fluidray::detail

@@ -12,20 +12,6 @@ namespace {
 
 enum class Section { None, Points, Cells };
 
-std::vector<std::string_view> split(std::string_view line) {
-    std::vector<std::string_view> out;
-    std::size_t i = 0;
-    while (i < line.size()) {
-        while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r'))
-            ++i;
-        const std::size_t b = i;
-        while (i < line.size() && !(line[i] == ' ' || line[i] == '\t' || line[i] == '\r'))
-            ++i;
-        if (i > b) out.push_back(line.substr(b, i - b));
-    }
-    return out;
-}
-
 // Legacy writers encode spaces and other special characters in names as %XX.
 std::string decode_name(std::string_view s) {
     std::string out;
@@ -44,7 +30,7 @@ std::string decode_name(std::string_view s) {
 
 class VtkReader {
   public:
-    explicit VtkReader(const std::string& path) : s_(path) {}
+    explicit VtkReader(Source&& s) : s_(std::move(s)) {}
 
     RawParticles read() {
         read_header();
@@ -53,7 +39,7 @@ class VtkReader {
             s_.skip_space();
             if (s_.at_end()) break;
             const std::size_t at = s_.pos();
-            const std::vector<std::string_view> t = split(s_.line());
+            const std::vector<std::string_view> t = split_words(s_.line());
             if (t.empty()) continue;
             const std::string kw = lower(t[0]);
             if (kw == "dataset") {
@@ -152,7 +138,7 @@ class VtkReader {
             s_.fail("malformed header: the first line must be '# vtk DataFile Version x.x'");
         if (s_.at_end()) s_.fail("malformed header: no title line");
         s_.line(); // title
-        const std::vector<std::string_view> t = split(s_.line());
+        const std::vector<std::string_view> t = split_words(s_.line());
         if (t.size() == 1 && iequals(t[0], "ascii"))
             binary_ = false;
         else if (t.size() == 1 && iequals(t[0], "binary"))
@@ -169,14 +155,11 @@ class VtkReader {
     }
 
     std::size_t count(std::string_view t, std::string_view kw) {
-        std::size_t v = 0;
-        const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
-        if (r.ec != std::errc() || r.ptr != t.data() + t.size())
-            s_.fail("malformed " + std::string(kw) + " line: '" + std::string(t.substr(0, 40)) +
-                    "' is not a count");
         // Larger counts cannot come from a real file and would overflow the size products.
-        if (v > (std::size_t(1) << 40))
-            s_.fail("malformed " + std::string(kw) + " line: implausible count " + std::string(t));
+        std::size_t v = 0;
+        if (!parse_count(t, std::size_t(1) << 40, v))
+            s_.fail("malformed " + std::string(kw) + " line: '" + std::string(t.substr(0, 40)) +
+                    "' is not a count (0 to 2^40)");
         return v;
     }
 
@@ -218,13 +201,13 @@ class VtkReader {
     // Cells: the classic layout (size int32 values) or VTK 5's OFFSETS / CONNECTIVITY pair.
     void skip_cells(const std::string& kw, std::size_t n, std::size_t size) {
         if (s_.accept_word("OFFSETS")) {
-            const std::vector<std::string_view> ot = split(s_.line());
+            const std::vector<std::string_view> ot = split_words(s_.line());
             if (ot.empty()) bad_line("OFFSETS", "a type");
             skip(type_of(ot[0], "OFFSETS"), n, kw + " OFFSETS");
             s_.skip_space();
             if (!s_.accept_word("CONNECTIVITY"))
                 s_.fail("malformed " + kw + " block: no CONNECTIVITY after OFFSETS");
-            const std::vector<std::string_view> ct = split(s_.line());
+            const std::vector<std::string_view> ct = split_words(s_.line());
             if (ct.empty()) bad_line("CONNECTIVITY", "a type");
             skip(type_of(ct[0], "CONNECTIVITY"), size, kw + " CONNECTIVITY");
         } else {
@@ -251,7 +234,7 @@ class VtkReader {
     void field(std::size_t arrays) {
         for (std::size_t k = 0; k < arrays; ++k) {
             s_.skip_space();
-            const std::vector<std::string_view> t = split(s_.line());
+            const std::vector<std::string_view> t = split_words(s_.line());
             if (t.empty())
                 s_.fail("unexpected end of file in FIELD (array " + std::to_string(k) + ")");
             if (iequals(t[0], "NULL_ARRAY")) continue;
@@ -297,8 +280,8 @@ class VtkReader {
 
 } // namespace
 
-RawParticles read_vtk(const std::string& path) {
-    return VtkReader(path).read();
+RawParticles read_vtk(Source s) {
+    return VtkReader(std::move(s)).read();
 }
 
 } // namespace fluidray::detail
