@@ -1,13 +1,13 @@
 # fluidray — in-situ direct ray tracing of particle-based fluid surfaces.
 cmake_minimum_required(VERSION 3.20)
-project(fluidray VERSION 0.1.0 LANGUAGES C CXX)
+project(fluidray VERSION 0.2.0 LANGUAGES C CXX)
 
 # API version: the C++/C interface as seen in the headers; ABI version: the shared
 # library's binary interface (its SONAME). Bump them separately.
 set(FLUIDRAY_API_VERSION_MAJOR 0)
-set(FLUIDRAY_API_VERSION_MINOR 1)
+set(FLUIDRAY_API_VERSION_MINOR 2)
 set(FLUIDRAY_API_VERSION_PATCH 0)
-set(FLUIDRAY_ABI_VERSION 1)
+set(FLUIDRAY_ABI_VERSION 2)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

@@ -29,7 +29,8 @@ class Backend {
   public:
     virtual ~Backend() = default;
     // Checks, preprocesses, renders and writes one frame; collective. Throws fluidray::Error.
-    virtual void execute(const fluidray_frame* frame) = 0;
+    // `frame` is the caller's struct already read to this library's size (struct_size checked).
+    virtual void execute(const fluidray_frame& frame) = 0;
     // Renders the last model again with the current settings; collective.
     virtual void render_again() = 0;
     // The last image on rank 0 (rgba NULL on other ranks). Throws when there is none.

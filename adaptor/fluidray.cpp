@@ -4,6 +4,7 @@
 #include "backend.hpp"
 #include "fluidray/error.hpp"
 #include "settings.hpp"
+#include "structs.hpp"
 #include "views.hpp"
 #include <cstdint>
 #include <cstring>
@@ -22,6 +23,8 @@ struct fluidray_context_impl {
     void* error_user = nullptr;
     std::string last_error; // kept until read
     std::string read_error; // what fluidray_get_last_error returned last; owns the pointer
+    fluidray_status last_status = FLUIDRAY_SUCCESS; // of the last execute or render_again
+    int64_t frames_failed = 0;                      // execute and render_again calls that failed
 };
 
 namespace fluidray::detail {
@@ -118,8 +121,12 @@ fluidray_status record(fluidray_context ctx, fluidray_status status, const std::
 
 // Runs body on a live context under its lock; every exception becomes a status and a message
 // "<function>: <what went wrong>". ctx is checked first so a bad handle never gets dereferenced.
+// Frame calls (execute, render_again) also record their status for fluidray_get_info.
+enum class Track { No, FrameCall };
+
 template <class Body>
-fluidray_status guarded(const char* function, fluidray_context ctx, Body&& body) noexcept {
+fluidray_status guarded(const char* function, fluidray_context ctx, Body&& body,
+                        Track track = Track::No) noexcept {
     try {
         if (ctx == nullptr)
             return record(nullptr, FLUIDRAY_ERROR_INVALID_ARGUMENT,
@@ -133,14 +140,19 @@ fluidray_status guarded(const char* function, fluidray_context ctx, Body&& body)
     }
     try {
         std::lock_guard<std::recursive_mutex> lock(ctx->mutex);
+        fluidray_status status = FLUIDRAY_SUCCESS;
+        std::string message;
         try {
             body(*ctx);
-            return FLUIDRAY_SUCCESS;
         } catch (...) {
-            std::string message;
-            const fluidray_status status = fluidray::detail::current_exception_status(message);
-            return record(ctx, status, std::string(function) + ": " + message);
+            status = fluidray::detail::current_exception_status(message);
         }
+        if (track == Track::FrameCall) {
+            ctx->last_status = status;
+            if (status != FLUIDRAY_SUCCESS) ++ctx->frames_failed;
+        }
+        if (status == FLUIDRAY_SUCCESS) return status;
+        return record(ctx, status, std::string(function) + ": " + message);
     } catch (...) {
         return FLUIDRAY_ERROR_UNKNOWN; // locking failed
     }
@@ -220,18 +232,23 @@ FLUIDRAY_API const char* fluidray_status_string(fluidray_status status) {
     return "FLUIDRAY_STATUS_INVALID";
 }
 
-FLUIDRAY_API fluidray_status fluidray_config_init(fluidray_config* config) {
+FLUIDRAY_API fluidray_status fluidray_config_init_sized(fluidray_config* config,
+                                                        uint32_t struct_size) {
     return guarded_free("fluidray_config_init", [&] {
         if (config == nullptr) invalid("config is NULL");
-        *config = fluidray::detail::default_config();
+        fluidray::detail::write_struct(config, struct_size, fluidray::detail::default_config(),
+                                       fluidray::detail::config_size_v2, "struct_size",
+                                       "fluidray_config_init");
     });
 }
 
-FLUIDRAY_API fluidray_status fluidray_frame_init(fluidray_frame* frame) {
+FLUIDRAY_API fluidray_status fluidray_frame_init_sized(fluidray_frame* frame,
+                                                       uint32_t struct_size) {
     return guarded_free("fluidray_frame_init", [&] {
         if (frame == nullptr) invalid("frame is NULL");
-        *frame = fluidray_frame{};
-        frame->solver_step_s = -1.0;
+        fluidray::detail::write_struct(frame, struct_size, fluidray::detail::default_frame(),
+                                       fluidray::detail::frame_size_v2, "struct_size",
+                                       "fluidray_frame_init");
     });
 }
 
@@ -242,7 +259,9 @@ FLUIDRAY_API fluidray_status fluidray_context_create(const fluidray_config* conf
         *out = nullptr;
         if (config == nullptr) invalid("config is NULL");
         auto ctx = std::make_unique<fluidray_context_impl>();
-        ctx->settings = fluidray::detail::settings_from_config(*config);
+        ctx->settings = fluidray::detail::settings_from_config(fluidray::detail::read_struct(
+            config, fluidray::detail::default_config(), fluidray::detail::config_size_v2,
+            "config->struct_size", "fluidray_config_init"));
         ctx->backend = fluidray::detail::make_backend(ctx->settings);
         {
             std::lock_guard<std::mutex> lock(registry_mutex);
@@ -294,13 +313,22 @@ FLUIDRAY_API fluidray_status fluidray_set_error_callback(fluidray_context ctx,
 }
 
 FLUIDRAY_API fluidray_status fluidray_execute(fluidray_context ctx, const fluidray_frame* frame) {
-    return guarded("fluidray_execute", ctx,
-                   [&](fluidray_context_impl& c) { c.backend->execute(frame); });
+    return guarded(
+        "fluidray_execute", ctx,
+        [&](fluidray_context_impl& c) {
+            if (frame == nullptr) invalid("frame is NULL");
+            const fluidray_frame known = fluidray::detail::read_struct(
+                frame, fluidray::detail::default_frame(), fluidray::detail::frame_size_v2,
+                "frame->struct_size", "fluidray_frame_init");
+            c.backend->execute(known);
+        },
+        Track::FrameCall);
 }
 
 FLUIDRAY_API fluidray_status fluidray_render_again(fluidray_context ctx) {
-    return guarded("fluidray_render_again", ctx,
-                   [&](fluidray_context_impl& c) { c.backend->render_again(); });
+    return guarded(
+        "fluidray_render_again", ctx, [&](fluidray_context_impl& c) { c.backend->render_again(); },
+        Track::FrameCall);
 }
 
 FLUIDRAY_API fluidray_status fluidray_get_image(fluidray_context ctx, const uint8_t** rgba,
@@ -323,10 +351,15 @@ FLUIDRAY_API fluidray_status fluidray_write_image(fluidray_context ctx, const ch
     });
 }
 
-FLUIDRAY_API fluidray_status fluidray_get_info(fluidray_context ctx, fluidray_info* info) {
+FLUIDRAY_API fluidray_status fluidray_get_info_sized(fluidray_context ctx, fluidray_info* info,
+                                                     uint32_t struct_size) {
     return guarded("fluidray_get_info", ctx, [&](fluidray_context_impl& c) {
         if (info == nullptr) invalid("info is NULL");
-        *info = c.backend->info();
+        fluidray_info current = c.backend->info();
+        current.last_status = c.last_status;
+        current.frames_failed = c.frames_failed;
+        fluidray::detail::write_struct(info, struct_size, current, fluidray::detail::info_size_v2,
+                                       "struct_size", "fluidray_get_info");
     });
 }
 
@@ -408,6 +441,14 @@ FLUIDRAY_API fluidray_status fluidray_clear_triangles(fluidray_context ctx) {
     return guarded("fluidray_clear_triangles", ctx, [&](fluidray_context_impl& c) {
         c.settings.meshes.clear();
         ++c.settings.meshes_revision;
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_set_distribution(fluidray_context ctx,
+                                                       fluidray_distribution distribution) {
+    return guarded("fluidray_set_distribution", ctx, [&](fluidray_context_impl& c) {
+        c.settings.distribution =
+            fluidray::detail::checked_distribution(raw_value(distribution), "distribution");
     });
 }
 

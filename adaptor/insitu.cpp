@@ -11,8 +11,6 @@
 #include "stats_line.hpp"
 #include "views.hpp"
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <system_error>
@@ -21,23 +19,10 @@ namespace fluidray::detail {
 
 namespace {
 
-// How several ranks build the model. Default: per-rank preprocessing with halos
-// (lib/parallel/preprocess_mpi), falling back to the baseline when some rank owns no particles
-// (the halo path hangs there). FLUIDRAY_DISTRIBUTION=gather forces the baseline: every rank
-// gathers all particles and preprocesses them. Both are pixel-identical to one rank (tested).
-enum class Distribution { Halo, Gather };
-
-Distribution distribution_from_environment() {
-    const char* v = std::getenv("FLUIDRAY_DISTRIBUTION");
-    return v != nullptr && std::strcmp(v, "gather") == 0 ? Distribution::Gather
-                                                         : Distribution::Halo;
-}
-
 class InSituBackend final : public Backend {
   public:
     explicit InSituBackend(const Settings& settings)
-        : settings_(settings), comm_(Communicator::from_fortran(settings.comm)),
-          distribution_(distribution_from_environment()) {
+        : settings_(settings), comm_(Communicator::from_fortran(settings.comm)) {
         info_.last_step = -1;
         info_.rank = comm_.rank;
         info_.size = comm_.size;
@@ -49,7 +34,7 @@ class InSituBackend final : public Backend {
         model_.reset();
     }
 
-    void execute(const fluidray_frame* frame) override;
+    void execute(const fluidray_frame& frame) override;
     void render_again() override;
     void image(const uint8_t** rgba, int32_t* width, int32_t* height) override;
     void write_image(const std::string& path) override;
@@ -65,7 +50,6 @@ class InSituBackend final : public Backend {
 
     const Settings& settings_;
     Communicator comm_;
-    Distribution distribution_;
     std::unique_ptr<SurfaceModel> model_;
     std::unique_ptr<Scene> scene_; // built from *model_ and settings_.meshes
     uint64_t scene_meshes_revision_ = 0;
@@ -129,7 +113,8 @@ DistributedRenderStats InSituBackend::render_now() {
     return stats;
 }
 
-void InSituBackend::execute(const fluidray_frame* frame) {
+void InSituBackend::execute(const fluidray_frame& f) {
+    const fluidray_frame* frame = &f;
     // Stage 0: the arguments. Shape checks are cheap and done on every call, data checks only
     // on frames that are processed.
     ParticleFrame local;
@@ -192,7 +177,7 @@ void InSituBackend::execute(const fluidray_frame* frame) {
     std::unique_ptr<SurfaceModel> model;
     double gather_particles_s = 0.0;
     DistributedPreprocessStats ds;
-    const bool halo = comm_.parallel() && distribution_ == Distribution::Halo;
+    const bool halo = comm_.parallel() && settings_.distribution != Distribution::Gather;
     if (!comm_.parallel()) {
         collective([&] { model = std::make_unique<SurfaceModel>(preprocess(local, pc)); });
     } else if (halo) {

@@ -1,5 +1,6 @@
 // Defaults and checks of fluidray_config and of the setters; every error names the field.
 #include "settings.hpp"
+#include "structs.hpp"
 #include "fluidray/error.hpp"
 #include <Eigen/Geometry>
 #include <cmath>
@@ -24,8 +25,26 @@ std::string vec_text(const double v[3]) {
 
 } // namespace
 
+void check_struct_size(uint32_t size, uint32_t first, const char* what, const char* init) {
+    if (size == 0)
+        fail(std::string(what) + " is 0: fill the struct with " + init + " first");
+    if (size < first || size > FLUIDRAY_STRUCT_SIZE_MAX || size % 8 != 0)
+        fail(std::string(what) + " is " + std::to_string(size) + ", not a struct size this ABI " +
+             "accepts (" + std::to_string(first) + ".." +
+             std::to_string(FLUIDRAY_STRUCT_SIZE_MAX) + " bytes, a multiple of 8): fill the " +
+             "struct with " + init + " first");
+}
+
+fluidray_frame default_frame() {
+    fluidray_frame f{};
+    f.struct_size = static_cast<uint32_t>(sizeof f);
+    f.solver_step_s = -1.0;
+    return f;
+}
+
 fluidray_config default_config() {
     fluidray_config c{};
+    c.struct_size = static_cast<uint32_t>(sizeof c);
     c.comm = FLUIDRAY_COMM_NONE;
     c.width = 1920;
     c.height = 1080;
@@ -36,6 +55,7 @@ fluidray_config default_config() {
     c.write_stats = 1;
     c.keep_image = 0;
     c.colormap = FLUIDRAY_COLORMAP_VIRIDIS;
+    c.distribution = FLUIDRAY_DISTRIBUTION_AUTO;
     c.out_dir = nullptr;
     c.color_by = nullptr;
     c.range_min = 0.0;
@@ -61,6 +81,13 @@ Colormap checked_colormap(int32_t colormap, const char* what) {
         fail(std::string(what) + " is " + std::to_string(colormap) +
              ", not a fluidray_colormap (0 viridis, 1 coolwarm, 2 greyscale)");
     return static_cast<Colormap>(colormap);
+}
+
+Distribution checked_distribution(int32_t distribution, const char* what) {
+    if (distribution < FLUIDRAY_DISTRIBUTION_AUTO || distribution > FLUIDRAY_DISTRIBUTION_GATHER)
+        fail(std::string(what) + " is " + std::to_string(distribution) +
+             ", not a fluidray_distribution (0 auto, 1 halo, 2 gather)");
+    return static_cast<Distribution>(distribution);
 }
 
 void check_image_size(int32_t width, int32_t height, const char* what_w, const char* what_h) {
@@ -130,6 +157,7 @@ Settings settings_from_config(const fluidray_config& c) {
     s.write_stats = checked_flag(c.write_stats, "config->write_stats");
     s.keep_image = checked_flag(c.keep_image, "config->keep_image");
     s.colormap = checked_colormap(c.colormap, "config->colormap");
+    s.distribution = checked_distribution(c.distribution, "config->distribution");
     if (c.out_dir != nullptr) s.out_dir = c.out_dir;
     if (c.color_by != nullptr) s.color_by = c.color_by;
     s.auto_range = checked_flag(c.auto_range, "config->auto_range");

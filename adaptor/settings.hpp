@@ -2,6 +2,7 @@
 // full and the stub backend. Strings are copied so the solver's buffers can go away.
 #pragma once
 #include "fluidray/fluidray.h"
+#include "fluidray/insitu.hpp"
 #include "fluidray/render.hpp"
 #include <cstdint>
 #include <string>
@@ -26,6 +27,7 @@ struct Settings {
     bool auto_range = true;
     bool camera_auto = true;
     Camera camera;                    // used when camera_auto is false
+    Distribution distribution = Distribution::Auto;
     std::vector<TriangleMesh> meshes; // static geometry, copied
     uint64_t meshes_revision = 0;     // bumped on every change, so the scene is rebuilt
 
@@ -35,8 +37,9 @@ struct Settings {
     bool needs_render() const { return writes_images() || writes_stats() || keep_image; }
 };
 
-// The documented defaults of fluidray_config.
+// The documented defaults of fluidray_config and fluidray_frame (struct_size = sizeof).
 fluidray_config default_config();
+fluidray_frame default_frame();
 
 // Checks *config and copies it; throws Error(Stage::Adaptor) naming the offending field.
 Settings settings_from_config(const fluidray_config& config);
@@ -44,6 +47,7 @@ Settings settings_from_config(const fluidray_config& config);
 // Individual checks shared by fluidray_config and the setters; `what` names the argument.
 RenderMode checked_mode(int32_t mode, const char* what);
 Colormap checked_colormap(int32_t colormap, const char* what);
+Distribution checked_distribution(int32_t distribution, const char* what);
 void check_image_size(int32_t width, int32_t height, const char* what_w, const char* what_h);
 Camera checked_camera(const double eye[3], const double target[3], const double up[3],
                       double fov_deg, const char* prefix);

@@ -41,8 +41,8 @@ class StubBackend final : public Backend {
         }
     }
 
-    void execute(const fluidray_frame* frame) override {
-        if (frame == nullptr) throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame is NULL");
+    void execute(const fluidray_frame& f) override {
+        const fluidray_frame* frame = &f;
         if (frame->step % settings_.every == 0) {
             const ParticleFrame p = checked_frame(frame);
             ++info_.frames_processed;

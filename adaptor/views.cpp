@@ -88,6 +88,8 @@ ArrayView array_view(const fluidray_array& a, const std::string& name, int64_t c
 
 ParticleFrame frame_views(const fluidray_frame* f) {
     if (f == nullptr) fail("frame is NULL");
+    if (f->reserved != 0)
+        fail("frame->reserved is " + std::to_string(f->reserved) + ", must be 0");
     if (f->owned_count < 0)
         fail("frame->owned_count is " + std::to_string(f->owned_count) + ", must be >= 0");
     if (f->ghost_count < 0)

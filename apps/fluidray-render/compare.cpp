@@ -4,6 +4,7 @@
 #include "fluidray/io.hpp"
 #include "options.hpp"
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -48,11 +49,13 @@ int compare_main(int argc, char** argv) {
         } catch (const std::exception&) {
             throw RunError(stats + ": not a stats.json with an 'h_avg' number");
         }
+        if (!(h_avg > 0.0) || !std::isfinite(h_avg))
+            throw RunError(stats + ": h_avg must be a positive number");
     } else if (app.count("--h-avg") == 0) {
         throw UsageError("give --h-avg X or --stats stats.json (errors are in units of h_avg)");
+    } else if (!(h_avg > 0.0) || !std::isfinite(h_avg)) {
+        throw UsageError("--h-avg must be a positive number");
     }
-    if (!(h_avg > 0.0) || !std::isfinite(h_avg))
-        throw UsageError("h_avg must be a positive number");
     const Image da = read_depth(a), db = read_depth(b);
     if (da.width != db.width || da.height != db.height)
         throw RunError("images differ in size: " + a + " is " + std::to_string(da.width) + "x" +

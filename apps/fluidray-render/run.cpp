@@ -1,8 +1,10 @@
 // The offline pipeline: read -> validate -> preprocess -> Scene -> render -> write. Every
-// output is checked for writability before the work starts and written atomically after.
+// output's path is checked before the work starts; the outputs are written under temporary
+// names and renamed together at the end (PendingOutputs), so a failed run leaves none.
 #include "fluidray/error.hpp"
 #include "fluidray/io.hpp"
 #include "options.hpp"
+#include "outputs.hpp"
 #include <chrono>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -27,6 +29,18 @@ void check_folder(const std::string& path) {
     std::error_code ec;
     if (!std::filesystem::is_directory(dir, ec))
         throw RunError(path + ": folder '" + dir.string() + "' does not exist");
+    if (std::filesystem::is_directory(p, ec)) throw RunError(path + ": is a directory");
+}
+
+// A write into a staged temporary file fails only late (a full disk, a size limit): say
+// which output it was, since the library's message names the temporary file.
+template <class Write>
+void write_output(const char* option, const std::string& path, Write&& write) {
+    try {
+        write();
+    } catch (const Error& e) {
+        throw RunError(std::string(option) + " " + path + ": " + e.what());
+    }
 }
 
 } // namespace
@@ -44,6 +58,10 @@ void run(const RenderJob& job) {
         throw RunError(e.what());
     }
     if (!job.stats.empty()) check_folder(job.stats);
+    PendingOutputs outputs;
+    const std::string out_temp = job.out.empty() ? "" : outputs.stage(job.out);
+    const std::string depth_temp = job.depth_out.empty() ? "" : outputs.stage(job.depth_out);
+    const std::string stats_temp = job.stats.empty() ? "" : outputs.stage(job.stats);
 
     // Read and validate.
     auto t0 = std::chrono::steady_clock::now();
@@ -102,10 +120,13 @@ void run(const RenderJob& job) {
     if (!job.depth_out.empty() && image.depth.size() != image.rgba.size() / 4)
         throw RunError("the renderer returned no depth for --depth-out");
 
-    // Write: images first, stats last (they describe the written images).
+    // Write: images first, stats last (they describe the written images); nothing appears
+    // under its final name before every output has been written.
     t0 = std::chrono::steady_clock::now();
-    if (!job.out.empty()) write_image(job.out, image);
-    if (!job.depth_out.empty()) write_depth(job.depth_out, image);
+    if (!job.out.empty())
+        write_output("--out", job.out, [&] { write_image(out_temp, image); });
+    if (!job.depth_out.empty())
+        write_output("--depth-out", job.depth_out, [&] { write_depth(depth_temp, image); });
     const double write_s = seconds_since(t0);
 
     if (!job.stats.empty()) {
@@ -153,8 +174,9 @@ void run(const RenderJob& job) {
                        {"fov_deg", camera.fov_deg}};
         if (!job.out.empty()) s["out"] = job.out;
         if (!job.depth_out.empty()) s["depth_out"] = job.depth_out;
-        write_text(job.stats, s.dump(2) + "\n");
+        write_output("--stats", job.stats, [&] { write_text(stats_temp, s.dump(2) + "\n"); });
     }
+    outputs.commit();
 }
 
 } // namespace fluidray::cli

@@ -38,6 +38,10 @@ module fluidray
   integer(c_int), parameter :: FLUIDRAY_COLORMAP_VIRIDIS = 0
   integer(c_int), parameter :: FLUIDRAY_COLORMAP_COOLWARM = 1
   integer(c_int), parameter :: FLUIDRAY_COLORMAP_GREYSCALE = 2
+  ! fluidray_distribution
+  integer(c_int32_t), parameter :: FLUIDRAY_DISTRIBUTION_AUTO = 0
+  integer(c_int32_t), parameter :: FLUIDRAY_DISTRIBUTION_HALO = 1
+  integer(c_int32_t), parameter :: FLUIDRAY_DISTRIBUTION_GATHER = 2
 
   ! fluidray_array: a strided view of solver memory (data = c_loc(first element)).
   type, bind(c) :: fluidray_array
@@ -53,10 +57,12 @@ module fluidray
     type(fluidray_array) :: array
   end type
 
-  ! fluidray_config: call fluidray_config_init first; set strings with the setters below.
+  ! fluidray_config: call fluidray_config_init first (it sets struct_size); set strings with the
+  ! setters below.
   type, bind(c) :: fluidray_config
+    integer(c_int32_t) :: struct_size
     integer(c_int32_t) :: comm, width, height, mode, threads, every
-    integer(c_int32_t) :: write_images, write_stats, keep_image, colormap
+    integer(c_int32_t) :: write_images, write_stats, keep_image, colormap, distribution
     type(c_ptr) :: out_dir, color_by
     real(c_double) :: range_min, range_max
     integer(c_int32_t) :: auto_range, camera_auto
@@ -64,8 +70,9 @@ module fluidray
     real(c_double) :: fov_deg
   end type
 
-  ! fluidray_frame: call fluidray_frame_init first.
+  ! fluidray_frame: call fluidray_frame_init first (it sets struct_size).
   type, bind(c) :: fluidray_frame
+    integer(c_int32_t) :: struct_size, reserved
     integer(c_int64_t) :: step
     real(c_double) :: time, solver_step_s
     integer(c_int64_t) :: owned_count, ghost_count
@@ -78,7 +85,8 @@ module fluidray
 
   ! fluidray_info: counters and timings of a context.
   type, bind(c) :: fluidray_info
-    integer(c_int64_t) :: execute_calls, frames_processed, frames_rendered, last_step
+    integer(c_int32_t) :: struct_size, last_status
+    integer(c_int64_t) :: execute_calls, frames_processed, frames_rendered, frames_failed, last_step
     real(c_double) :: last_time
     integer(c_int64_t) :: last_owned, last_ghosts, last_particles, thick_particles
     real(c_double) :: preprocess_s, render_s, gather_s
@@ -96,17 +104,26 @@ module fluidray
       import :: c_int32_t
       integer(c_int32_t), intent(out) :: major, minor, patch
     end subroutine
-    ! Fills config with the documented defaults.
-    function fluidray_config_init(config) bind(c, name="fluidray_config_init")
-      import :: c_int, fluidray_config
+    ! The sized C calls behind fluidray_config_init, fluidray_frame_init and fluidray_get_info.
+    function fluidray_config_init_sized(config, struct_size) &
+        bind(c, name="fluidray_config_init_sized")
+      import :: c_int, c_int32_t, fluidray_config
       type(fluidray_config), intent(out) :: config
-      integer(c_int) :: fluidray_config_init
+      integer(c_int32_t), value :: struct_size
+      integer(c_int) :: fluidray_config_init_sized
     end function
-    ! Fills frame with zeros, absent arrays and solver_step_s = -1.
-    function fluidray_frame_init(frame) bind(c, name="fluidray_frame_init")
-      import :: c_int, fluidray_frame
+    function fluidray_frame_init_sized(frame, struct_size) bind(c, name="fluidray_frame_init_sized")
+      import :: c_int, c_int32_t, fluidray_frame
       type(fluidray_frame), intent(out) :: frame
-      integer(c_int) :: fluidray_frame_init
+      integer(c_int32_t), value :: struct_size
+      integer(c_int) :: fluidray_frame_init_sized
+    end function
+    function fluidray_get_info_sized(ctx, info, struct_size) bind(c, name="fluidray_get_info_sized")
+      import :: c_int, c_int32_t, c_ptr, fluidray_info
+      type(c_ptr), value :: ctx
+      type(fluidray_info), intent(out) :: info
+      integer(c_int32_t), value :: struct_size
+      integer(c_int) :: fluidray_get_info_sized
     end function
     ! Creates a context (collective over config%comm).
     function fluidray_context_create(config, ctx) bind(c, name="fluidray_context_create")
@@ -141,13 +158,6 @@ module fluidray
       type(c_ptr), intent(out) :: rgba
       integer(c_int32_t), intent(out) :: width, height
       integer(c_int) :: fluidray_get_image
-    end function
-    ! Counters and last timings.
-    function fluidray_get_info(ctx, info) bind(c, name="fluidray_get_info")
-      import :: c_int, c_ptr, fluidray_info
-      type(c_ptr), value :: ctx
-      type(fluidray_info), intent(out) :: info
-      integer(c_int) :: fluidray_get_info
     end function
     ! Explicit pinhole camera (world units, vertical fov in degrees).
     function fluidray_set_camera(ctx, eye, target, up, fov_deg) bind(c, name="fluidray_set_camera")
@@ -189,6 +199,13 @@ module fluidray
       import :: c_int, c_ptr
       type(c_ptr), value :: ctx
       integer(c_int) :: fluidray_clear_triangles
+    end function
+    ! How several ranks build the model from the next frame on (FLUIDRAY_DISTRIBUTION_*).
+    function fluidray_set_distribution(ctx, distribution) bind(c, name="fluidray_set_distribution")
+      import :: c_int, c_int32_t, c_ptr
+      type(c_ptr), value :: ctx
+      integer(c_int32_t), value :: distribution
+      integer(c_int) :: fluidray_set_distribution
     end function
     ! Static triangles (vertices 3 x real, indices 3 x integer per triangle, 0-based); copied.
     function fluidray_add_triangles(ctx, vertices, vertex_count, indices, triangle_count, rgb) &
@@ -243,6 +260,28 @@ module fluidray
   end interface
 
 contains
+
+  ! Fills config with the documented defaults and struct_size = c_sizeof(config).
+  function fluidray_config_init(config) result(status)
+    type(fluidray_config), intent(out) :: config
+    integer(c_int) :: status
+    status = fluidray_config_init_sized(config, int(c_sizeof(config), c_int32_t))
+  end function
+
+  ! Fills frame with zeros, absent arrays, solver_step_s = -1 and struct_size.
+  function fluidray_frame_init(frame) result(status)
+    type(fluidray_frame), intent(out) :: frame
+    integer(c_int) :: status
+    status = fluidray_frame_init_sized(frame, int(c_sizeof(frame), c_int32_t))
+  end function
+
+  ! Counters and last timings (last_status says whether the last frame call failed).
+  function fluidray_get_info(ctx, info) result(status)
+    type(c_ptr), intent(in) :: ctx
+    type(fluidray_info), intent(out) :: info
+    integer(c_int) :: status
+    status = fluidray_get_info_sized(ctx, info, int(c_sizeof(info), c_int32_t))
+  end function
 
   ! Fortran string -> NUL-terminated C string.
   pure function c_string(s) result(c)

@@ -1,5 +1,6 @@
 /* fluidray.h — the C99 ABI of fluidray: an MPI solver hands its particle arrays to the
- * in-situ renderer every N steps. Stable: only additions (see docs/ABI.md, "Changes"). */
+ * in-situ renderer every N steps. Stable: only additions (see docs/ABI.md, "Changes"); the
+ * structs grow at their end, behind their struct_size. */
 #ifndef FLUIDRAY_H
 #define FLUIDRAY_H
 
@@ -87,58 +88,78 @@ typedef struct fluidray_attribute {
     fluidray_array array; /* 1 to 4 components, owned + ghost elements */
 } fluidray_attribute;
 
+/* How several ranks build the surface model; values match fluidray::Distribution. */
+typedef enum fluidray_distribution {
+    FLUIDRAY_DISTRIBUTION_AUTO = 0,  /* halo with several ranks, the solver's memory with one */
+    FLUIDRAY_DISTRIBUTION_HALO = 1,  /* per-rank preprocessing with halos, model all-gathered */
+    FLUIDRAY_DISTRIBUTION_GATHER = 2 /* every rank gathers all particles and preprocesses them */
+} fluidray_distribution;
+
+/* Extensible structs (fluidray_config, fluidray_frame, fluidray_info) begin with struct_size,
+ * which the init functions below set to the caller's sizeof. The library reads only the bytes
+ * that size covers and defaults the rest, so a program built against an older header keeps
+ * working; fields are only ever appended, and every appended field means "default" when 0. */
+#define FLUIDRAY_STRUCT_SIZE_MAX 1024 /* larger struct_size values are rejected as garbage */
+
 /* Creation settings; fill with fluidray_config_init, then change fields. Strings are copied. */
 typedef struct fluidray_config {
+    uint32_t struct_size; /* sizeof(fluidray_config) as the caller knows it; set by init */
     int32_t comm;         /* MPI_Comm_c2f(communicator); default FLUIDRAY_COMM_NONE (no MPI) */
-    int32_t width;        /* image width in pixels; default 1920 */
-    int32_t height;       /* image height in pixels; default 1080 */
+    int32_t width;        /* image width in pixels, 1..16384; default 1920 */
+    int32_t height;       /* image height in pixels, 1..16384; default 1080 */
     int32_t mode;         /* a fluidray_mode value; default FLUIDRAY_MODE_OPAQUE */
-    int32_t threads;      /* OpenMP threads per rank; default 0 = cores / ranks per node */
-    int32_t every;        /* work only on steps with step % every == 0; default 1 = every call */
+    int32_t threads;      /* OpenMP threads per rank, >= 0; default 0 = cores / ranks per node */
+    int32_t every;        /* work only on steps with step % every == 0, >= 1; default 1 */
     int32_t write_images; /* 1: rank 0 writes <out_dir>/frame_%06d.png (step); default 1 */
     int32_t write_stats;  /* 1: rank 0 appends a JSON line to <out_dir>/stats.jsonl; default 1 */
     int32_t keep_image;   /* 1: render for fluidray_get_image even with no output; default 0 */
     int32_t colormap;     /* a fluidray_colormap value; default FLUIDRAY_COLORMAP_VIRIDIS */
+    int32_t distribution; /* a fluidray_distribution value; default FLUIDRAY_DISTRIBUTION_AUTO */
     const char* out_dir;  /* output folder (created if missing); default NULL = write nothing */
     const char* color_by; /* attribute name to colour map; default NULL = uniform surface colour */
-    double range_min;     /* lower end of the colour range, attribute units; default 0 */
-    double range_max;     /* upper end of the colour range, attribute units; default 1 */
+    double range_min;     /* lower end of the colour range, attribute units, finite; default 0 */
+    double range_max;     /* upper end, > range_min when auto_range is 0; default 1 */
     int32_t auto_range;   /* 1: colour range from the attribute's min/max per frame; default 1 */
-    int32_t camera_auto;  /* 1: frame the fluid's bounds; 0: eye/target/up/fov; default 1 */
-    double eye[3];        /* camera position, world units; default (0, 0, 5) */
-    double target[3];     /* point looked at, world units; default (0, 0, 0) */
-    double up[3];         /* up direction; default (0, 1, 0) */
-    double fov_deg;       /* vertical field of view in degrees; default 45 */
+    int32_t camera_auto;  /* 1: frame the fluid's bounds with fov_deg; 0: eye/target/up/fov */
+    double eye[3];        /* camera position, world units, finite; default (0, 0, 5) */
+    double target[3];     /* point looked at, world units, not eye; default (0, 0, 0) */
+    double up[3];         /* up direction, not along the view; default (0, 1, 0) */
+    double fov_deg;       /* vertical field of view in degrees, (0, 180); default 45 */
 } fluidray_config;
 
 /* One timestep of particles as the solver holds them: owned particles first, then ghosts. */
 typedef struct fluidray_frame {
+    uint32_t struct_size;                 /* sizeof(fluidray_frame) as the caller knows it */
+    uint32_t reserved;                    /* 0 */
     int64_t step;                         /* solver step number; names frame_%06d.png */
-    double time;                          /* simulation time, solver units */
-    double solver_step_s;                 /* solver wall-clock seconds per step; < 0 unknown */
-    int64_t owned_count;                  /* particles owned by this rank, >= 0 */
+    double time;                          /* simulation time, solver units, finite */
+    double solver_step_s;                 /* solver wall-clock seconds per step, finite; < 0 unknown */
+    int64_t owned_count;                  /* particles owned by this rank, >= 0 (0: an empty rank) */
     int64_t ghost_count;                  /* ghost copies stored after the owned ones, >= 0 */
-    double constant_h;                    /* h of all particles if smoothing_length is absent */
-    fluidray_array position;              /* 3 x float32/float64, required */
-    fluidray_array velocity;              /* 3 x float32/float64, optional */
-    fluidray_array smoothing_length;      /* 1 x float32/float64, optional when constant_h > 0 */
-    fluidray_array kind;                  /* 1 x int32/int64 fluidray_kind codes, optional */
+    double constant_h;                    /* h of all particles if smoothing_length is absent, > 0 */
+    fluidray_array position;              /* 3 x float32/float64, finite; required if any particles */
+    fluidray_array velocity;              /* 3 x float32/float64, finite, optional */
+    fluidray_array smoothing_length;      /* 1 x float32/float64, > 0, optional if constant_h > 0 */
+    fluidray_array kind;                  /* 1 x int32/int64 fluidray_kind codes 0..3, optional */
     const fluidray_attribute* attributes; /* attribute_count named attributes, optional */
-    int64_t attribute_count;              /* number of entries in attributes, >= 0 */
-    fluidray_array neighbour_offsets;     /* CSR offsets, owned_count + 1 int32/int64, optional */
-    fluidray_array neighbour_indices;     /* CSR column indices into owned + ghosts, optional */
+    int64_t attribute_count;              /* entries in attributes, 0..1024; names non-empty */
+    fluidray_array neighbour_offsets;     /* CSR offsets, owned_count + 1 int32/int64, with indices */
+    fluidray_array neighbour_indices;     /* CSR column indices into owned + ghosts, with offsets */
 } fluidray_frame;
 
 /* What a context has done so far; for tests, the stub backend and the solver's own logs. */
 typedef struct fluidray_info {
+    uint32_t struct_size;     /* sizeof(fluidray_info) as the caller knows it; set by get_info */
+    int32_t last_status;      /* fluidray_status of the last execute or render_again; 0 = none */
     int64_t execute_calls;    /* successful fluidray_execute calls, skipped steps included */
     int64_t frames_processed; /* frames that were not skipped by `every` */
     int64_t frames_rendered;  /* frames (and render_again calls) that produced an image */
+    int64_t frames_failed;    /* execute and render_again calls that returned an error */
     int64_t last_step;        /* step of the last successful execute; -1 before any */
     double last_time;         /* time of the last successful execute */
-    int64_t last_owned;       /* owned particles of this rank in the last frame */
-    int64_t last_ghosts;      /* ghosts of this rank in the last frame */
-    int64_t last_particles;   /* particles of the last frame over all ranks */
+    int64_t last_owned;       /* owned particles of this rank in the last successful frame */
+    int64_t last_ghosts;      /* ghosts of this rank in the last successful frame */
+    int64_t last_particles;   /* particles of the last successful frame over all ranks */
     int64_t thick_particles;  /* thick-boundary particles of the last model */
     double preprocess_s;      /* seconds of the last preprocessing */
     double render_s;          /* seconds of the last render */
@@ -162,10 +183,20 @@ FLUIDRAY_API int32_t fluidray_abi_version(void);
 /* Name of a status value ("FLUIDRAY_ERROR_INVALID_ARGUMENT"); never NULL. */
 FLUIDRAY_API const char* fluidray_status_string(fluidray_status status);
 
-/* Fills *config with the defaults documented on fluidray_config. */
-FLUIDRAY_API fluidray_status fluidray_config_init(fluidray_config* config);
+/* Fills the struct_size bytes at config with the defaults documented on fluidray_config. */
+FLUIDRAY_API fluidray_status fluidray_config_init_sized(fluidray_config* config,
+                                                        uint32_t struct_size);
+/* Fills the struct_size bytes at frame with zeros, absent arrays and solver_step_s = -1. */
+FLUIDRAY_API fluidray_status fluidray_frame_init_sized(fluidray_frame* frame,
+                                                       uint32_t struct_size);
+/* Fills *config with the defaults (the caller's sizeof, so a newer library never overruns). */
+static inline fluidray_status fluidray_config_init(fluidray_config* config) {
+    return fluidray_config_init_sized(config, (uint32_t)sizeof(fluidray_config));
+}
 /* Fills *frame with zeros, absent arrays, packed strides and solver_step_s = -1. */
-FLUIDRAY_API fluidray_status fluidray_frame_init(fluidray_frame* frame);
+static inline fluidray_status fluidray_frame_init(fluidray_frame* frame) {
+    return fluidray_frame_init_sized(frame, (uint32_t)sizeof(fluidray_frame));
+}
 
 /* Creates a context from *config, collective over config->comm; *out is NULL on failure. */
 FLUIDRAY_API fluidray_status fluidray_context_create(const fluidray_config* config,
@@ -189,18 +220,23 @@ FLUIDRAY_API fluidray_status fluidray_get_image(fluidray_context ctx, const uint
                                                 int32_t* width, int32_t* height);
 /* Writes the last image to path on rank 0 (PNG, or any format its extension names). */
 FLUIDRAY_API fluidray_status fluidray_write_image(fluidray_context ctx, const char* path);
+/* Copies the context's counters and last timings into the struct_size bytes at info. */
+FLUIDRAY_API fluidray_status fluidray_get_info_sized(fluidray_context ctx, fluidray_info* info,
+                                                     uint32_t struct_size);
 /* Copies the context's counters and last timings into *info. */
-FLUIDRAY_API fluidray_status fluidray_get_info(fluidray_context ctx, fluidray_info* info);
+static inline fluidray_status fluidray_get_info(fluidray_context ctx, fluidray_info* info) {
+    return fluidray_get_info_sized(ctx, info, (uint32_t)sizeof(fluidray_info));
+}
 
 /* Sets an explicit pinhole camera: world units, vertical field of view in degrees. */
 FLUIDRAY_API fluidray_status fluidray_set_camera(fluidray_context ctx, const double eye[3],
                                                  const double target[3], const double up[3],
                                                  double fov_deg);
-/* Goes back to the automatic camera that frames the fluid's bounds. */
+/* Goes back to the automatic camera: the fluid's bounds framed with the configured fov_deg. */
 FLUIDRAY_API fluidray_status fluidray_set_camera_auto(fluidray_context ctx);
 /* Sets the render mode. */
 FLUIDRAY_API fluidray_status fluidray_set_mode(fluidray_context ctx, fluidray_mode mode);
-/* Sets the image size in pixels. */
+/* Sets the image size in pixels, each side 1..16384. */
 FLUIDRAY_API fluidray_status fluidray_set_image_size(fluidray_context ctx, int32_t width,
                                                      int32_t height);
 /* Colour maps attribute name (NULL or "" = off) over [min, max], or the data range if auto. */
@@ -220,6 +256,9 @@ FLUIDRAY_API fluidray_status fluidray_add_triangles(fluidray_context ctx,
                                                     int64_t triangle_count, const float rgb[3]);
 /* Removes all static triangles. */
 FLUIDRAY_API fluidray_status fluidray_clear_triangles(fluidray_context ctx);
+/* Sets how several ranks build the model from the next frame on (a fluidray_distribution). */
+FLUIDRAY_API fluidray_status fluidray_set_distribution(fluidray_context ctx,
+                                                       fluidray_distribution distribution);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -87,15 +87,15 @@ if(TARGET fluidray)
   target_compile_options(abi_mpi_image PRIVATE ${_c99_flags})
   set_target_properties(abi_mpi_image PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
   target_link_libraries(abi_mpi_image PRIVATE fluidray MPI::MPI_C m)
-  # Both distributions: per-rank halos (the default; frames with empty ranks fall back to the
-  # baseline) and the gather-everything baseline.
+  # Both distributions (config.distribution, the program's argument): per-rank halos (what
+  # auto picks with several ranks, empty ranks included) and the gather-everything baseline.
   foreach(np 2 3)
     foreach(dist halo gather)
       add_test(NAME abi.mpi_image.np${np}.${dist}
-        COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS} -x FLUIDRAY_DISTRIBUTION -np ${np}
-                $<TARGET_FILE:abi_mpi_image>)
-      fluidray_abi_test(abi.mpi_image.np${np}.${dist} PROCESSORS 2
-                        ENVIRONMENT FLUIDRAY_DISTRIBUTION=${dist})
+        COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS} -np ${np}
+                $<TARGET_FILE:abi_mpi_image> ${dist})
+      fluidray_abi_test(abi.mpi_image.np${np}.${dist} PROCESSORS 2)
     endforeach()
   endforeach()
 endif()
+

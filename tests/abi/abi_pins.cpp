@@ -2,6 +2,7 @@
 // Only add assertions: changing or removing one means the ABI changed (bump FLUIDRAY_ABI_VERSION).
 #include "fluidray/fluidray.h"
 #include "fluidray/frame.hpp"
+#include "fluidray/insitu.hpp"
 #include "fluidray/render.hpp"
 #include <cstddef>
 #include <cstdio>
@@ -28,6 +29,11 @@ static_assert(FLUIDRAY_MODE_OPAQUE == 0 && FLUIDRAY_MODE_SHADOWS == 1, "");
 static_assert(FLUIDRAY_MODE_AO == 2 && FLUIDRAY_MODE_TRANSPARENT == 3, "");
 static_assert(FLUIDRAY_COLORMAP_VIRIDIS == 0 && FLUIDRAY_COLORMAP_COOLWARM == 1, "");
 static_assert(FLUIDRAY_COLORMAP_GREYSCALE == 2, "");
+static_assert(FLUIDRAY_DISTRIBUTION_AUTO == 0 && FLUIDRAY_DISTRIBUTION_HALO == 1, "");
+static_assert(FLUIDRAY_DISTRIBUTION_GATHER == 2, "");
+static_assert(sizeof(fluidray_distribution) == 4, "");
+static_assert(FLUIDRAY_STRUCT_SIZE_MAX == 1024, "");
+static_assert(FLUIDRAY_ABI_VERSION == 2, "ABI 2: the structs carry struct_size");
 static_assert(sizeof(fluidray_status) == 4 && sizeof(fluidray_mode) == 4, "");
 static_assert(sizeof(fluidray_colormap) == 4 && sizeof(fluidray_type) == 4, "");
 
@@ -47,6 +53,10 @@ static_assert(static_cast<int>(fluidray::RenderMode::Transparent) == FLUIDRAY_MO
 static_assert(static_cast<int>(fluidray::Colormap::Viridis) == FLUIDRAY_COLORMAP_VIRIDIS, "");
 static_assert(static_cast<int>(fluidray::Colormap::Coolwarm) == FLUIDRAY_COLORMAP_COOLWARM, "");
 static_assert(static_cast<int>(fluidray::Colormap::Greyscale) == FLUIDRAY_COLORMAP_GREYSCALE, "");
+static_assert(static_cast<int>(fluidray::Distribution::Auto) == FLUIDRAY_DISTRIBUTION_AUTO, "");
+static_assert(static_cast<int>(fluidray::Distribution::Halo) == FLUIDRAY_DISTRIBUTION_HALO, "");
+static_assert(static_cast<int>(fluidray::Distribution::Gather) == FLUIDRAY_DISTRIBUTION_GATHER,
+              "");
 
 // --- signatures ---
 #define PIN(fn, type) static_assert(std::is_same<decltype(&fn), type>::value, #fn)
@@ -56,8 +66,10 @@ PIN(fluidray_version_string, const char* (*)(void));
 PIN(fluidray_api_version, void (*)(int32_t*, int32_t*, int32_t*));
 PIN(fluidray_abi_version, int32_t (*)(void));
 PIN(fluidray_status_string, const char* (*)(fluidray_status));
-PIN(fluidray_config_init, st (*)(fluidray_config*));
-PIN(fluidray_frame_init, st (*)(fluidray_frame*));
+PIN(fluidray_config_init_sized, st (*)(fluidray_config*, uint32_t));
+PIN(fluidray_frame_init_sized, st (*)(fluidray_frame*, uint32_t));
+PIN(fluidray_config_init, st (*)(fluidray_config*)); // static inline in the header
+PIN(fluidray_frame_init, st (*)(fluidray_frame*));   // static inline in the header
 PIN(fluidray_context_create, st (*)(const fluidray_config*, ctx_t*));
 PIN(fluidray_context_destroy, st (*)(ctx_t));
 PIN(fluidray_get_last_error, const char* (*)(ctx_t));
@@ -66,7 +78,8 @@ PIN(fluidray_execute, st (*)(ctx_t, const fluidray_frame*));
 PIN(fluidray_render_again, st (*)(ctx_t));
 PIN(fluidray_get_image, st (*)(ctx_t, const uint8_t**, int32_t*, int32_t*));
 PIN(fluidray_write_image, st (*)(ctx_t, const char*));
-PIN(fluidray_get_info, st (*)(ctx_t, fluidray_info*));
+PIN(fluidray_get_info_sized, st (*)(ctx_t, fluidray_info*, uint32_t));
+PIN(fluidray_get_info, st (*)(ctx_t, fluidray_info*)); // static inline in the header
 PIN(fluidray_set_camera, st (*)(ctx_t, const double*, const double*, const double*, double));
 PIN(fluidray_set_camera_auto, st (*)(ctx_t));
 PIN(fluidray_set_mode, st (*)(ctx_t, fluidray_mode));
@@ -77,6 +90,7 @@ PIN(fluidray_set_output, st (*)(ctx_t, const char*, int32_t, int32_t));
 PIN(fluidray_add_triangles,
     st (*)(ctx_t, const fluidray_array*, int64_t, const fluidray_array*, int64_t, const float*));
 PIN(fluidray_clear_triangles, st (*)(ctx_t));
+PIN(fluidray_set_distribution, st (*)(ctx_t, fluidray_distribution));
 static_assert(
     std::is_same<fluidray_error_function, void (*)(void*, fluidray_status, const char*)>::value,
     "");
@@ -93,61 +107,73 @@ static_assert(sizeof(fluidray_attribute) == 32, "");
 AT(fluidray_attribute, name, 0);
 AT(fluidray_attribute, array, 8);
 
-static_assert(sizeof(fluidray_config) == 160, "");
-AT(fluidray_config, comm, 0);
-AT(fluidray_config, width, 4);
-AT(fluidray_config, height, 8);
-AT(fluidray_config, mode, 12);
-AT(fluidray_config, threads, 16);
-AT(fluidray_config, every, 20);
-AT(fluidray_config, write_images, 24);
-AT(fluidray_config, write_stats, 28);
-AT(fluidray_config, keep_image, 32);
-AT(fluidray_config, colormap, 36);
-AT(fluidray_config, out_dir, 40);
-AT(fluidray_config, color_by, 48);
-AT(fluidray_config, range_min, 56);
-AT(fluidray_config, range_max, 64);
-AT(fluidray_config, auto_range, 72);
-AT(fluidray_config, camera_auto, 76);
-AT(fluidray_config, eye, 80);
-AT(fluidray_config, target, 104);
-AT(fluidray_config, up, 128);
-AT(fluidray_config, fov_deg, 152);
+// ABI 2: struct_size first in every struct the library reads or fills; the first sizes with it
+// are the minimum struct_size the library accepts (adaptor/structs.hpp).
+static_assert(sizeof(fluidray_config) == 168, "");
+AT(fluidray_config, struct_size, 0);
+static_assert(sizeof(fluidray_config::struct_size) == 4, "");
+AT(fluidray_config, comm, 4);
+AT(fluidray_config, width, 8);
+AT(fluidray_config, height, 12);
+AT(fluidray_config, mode, 16);
+AT(fluidray_config, threads, 20);
+AT(fluidray_config, every, 24);
+AT(fluidray_config, write_images, 28);
+AT(fluidray_config, write_stats, 32);
+AT(fluidray_config, keep_image, 36);
+AT(fluidray_config, colormap, 40);
+AT(fluidray_config, distribution, 44);
+AT(fluidray_config, out_dir, 48);
+AT(fluidray_config, color_by, 56);
+AT(fluidray_config, range_min, 64);
+AT(fluidray_config, range_max, 72);
+AT(fluidray_config, auto_range, 80);
+AT(fluidray_config, camera_auto, 84);
+AT(fluidray_config, eye, 88);
+AT(fluidray_config, target, 112);
+AT(fluidray_config, up, 136);
+AT(fluidray_config, fov_deg, 160);
 
-static_assert(sizeof(fluidray_frame) == 208, "");
-AT(fluidray_frame, step, 0);
-AT(fluidray_frame, time, 8);
-AT(fluidray_frame, solver_step_s, 16);
-AT(fluidray_frame, owned_count, 24);
-AT(fluidray_frame, ghost_count, 32);
-AT(fluidray_frame, constant_h, 40);
-AT(fluidray_frame, position, 48);
-AT(fluidray_frame, velocity, 72);
-AT(fluidray_frame, smoothing_length, 96);
-AT(fluidray_frame, kind, 120);
-AT(fluidray_frame, attributes, 144);
-AT(fluidray_frame, attribute_count, 152);
-AT(fluidray_frame, neighbour_offsets, 160);
-AT(fluidray_frame, neighbour_indices, 184);
+static_assert(sizeof(fluidray_frame) == 216, "");
+AT(fluidray_frame, struct_size, 0);
+static_assert(sizeof(fluidray_frame::struct_size) == 4, "");
+AT(fluidray_frame, reserved, 4);
+AT(fluidray_frame, step, 8);
+AT(fluidray_frame, time, 16);
+AT(fluidray_frame, solver_step_s, 24);
+AT(fluidray_frame, owned_count, 32);
+AT(fluidray_frame, ghost_count, 40);
+AT(fluidray_frame, constant_h, 48);
+AT(fluidray_frame, position, 56);
+AT(fluidray_frame, velocity, 80);
+AT(fluidray_frame, smoothing_length, 104);
+AT(fluidray_frame, kind, 128);
+AT(fluidray_frame, attributes, 152);
+AT(fluidray_frame, attribute_count, 160);
+AT(fluidray_frame, neighbour_offsets, 168);
+AT(fluidray_frame, neighbour_indices, 192);
 
-static_assert(sizeof(fluidray_info) == 112, "");
-AT(fluidray_info, execute_calls, 0);
-AT(fluidray_info, frames_processed, 8);
-AT(fluidray_info, frames_rendered, 16);
-AT(fluidray_info, last_step, 24);
-AT(fluidray_info, last_time, 32);
-AT(fluidray_info, last_owned, 40);
-AT(fluidray_info, last_ghosts, 48);
-AT(fluidray_info, last_particles, 56);
-AT(fluidray_info, thick_particles, 64);
-AT(fluidray_info, preprocess_s, 72);
-AT(fluidray_info, render_s, 80);
-AT(fluidray_info, gather_s, 88);
-AT(fluidray_info, rank, 96);
-AT(fluidray_info, size, 100);
-AT(fluidray_info, is_stub, 104);
-AT(fluidray_info, reserved, 108);
+static_assert(sizeof(fluidray_info) == 128, "");
+AT(fluidray_info, struct_size, 0);
+static_assert(sizeof(fluidray_info::struct_size) == 4, "");
+AT(fluidray_info, last_status, 4);
+AT(fluidray_info, execute_calls, 8);
+AT(fluidray_info, frames_processed, 16);
+AT(fluidray_info, frames_rendered, 24);
+AT(fluidray_info, frames_failed, 32);
+AT(fluidray_info, last_step, 40);
+AT(fluidray_info, last_time, 48);
+AT(fluidray_info, last_owned, 56);
+AT(fluidray_info, last_ghosts, 64);
+AT(fluidray_info, last_particles, 72);
+AT(fluidray_info, thick_particles, 80);
+AT(fluidray_info, preprocess_s, 88);
+AT(fluidray_info, render_s, 96);
+AT(fluidray_info, gather_s, 104);
+AT(fluidray_info, rank, 112);
+AT(fluidray_info, size, 116);
+AT(fluidray_info, is_stub, 120);
+AT(fluidray_info, reserved, 124);
 
 static_assert(std::is_standard_layout<fluidray_frame>::value, "");
 static_assert(std::is_trivially_copyable<fluidray_config>::value, "");
@@ -191,6 +217,17 @@ int main() {
                         fluidray_status_string(static_cast<fluidray_status>(values[i])));
             ++failures;
         }
+    // The init functions set struct_size to the caller's sizeof.
+    fluidray_config config;
+    fluidray_frame frame;
+    std::memset(&config, 0xab, sizeof config);
+    std::memset(&frame, 0xab, sizeof frame);
+    if (fluidray_config_init(&config) != FLUIDRAY_SUCCESS || config.struct_size != 168 ||
+        fluidray_frame_init(&frame) != FLUIDRAY_SUCCESS || frame.struct_size != 216 ||
+        frame.reserved != 0) {
+        std::printf("init: struct_size %u / %u\n", config.struct_size, frame.struct_size);
+        ++failures;
+    }
     std::printf("%s: %s\n", fluidray_version_string(), failures == 0 ? "ABI pins hold" : "FAILED");
     return failures == 0 ? 0 : 1;
 }

@@ -20,6 +20,11 @@ program fortran_frame
   print '(a, a)', 'fluidray ', fluidray_version_string()
 
   status = fluidray_config_init(cfg)
+  ! The module's init passes c_sizeof(cfg), which must be the C struct's size (ABI 2).
+  if (cfg%struct_size /= 168 .or. cfg%distribution /= FLUIDRAY_DISTRIBUTION_AUTO) then
+    print '(a, i0)', 'config struct_size ', cfg%struct_size
+    failures = failures + 1
+  end if
   cfg%comm = MPI_COMM_WORLD
   cfg%width = 48
   cfg%height = 32
@@ -44,6 +49,10 @@ program fortran_frame
   end do
 
   status = fluidray_frame_init(frame)
+  if (frame%struct_size /= 216) then
+    print '(a, i0)', 'frame struct_size ', frame%struct_size
+    failures = failures + 1
+  end if
   frame%step = 7
   frame%time = 0.7d0
   frame%solver_step_s = 0.01d0
@@ -74,6 +83,14 @@ program fortran_frame
   message = fluidray_get_last_error(ctx)
   if (status /= FLUIDRAY_ERROR_INVALID_ARGUMENT .or. index(message, 'frame->owned_count') == 0) then
     print '(a, i0, a, a)', 'expected an invalid argument, got ', status, ': ', message
+    failures = failures + 1
+  end if
+  ! fluidray_get_info says that the last frame failed.
+  status = fluidray_get_info(ctx, info)
+  if (info%last_status /= FLUIDRAY_ERROR_INVALID_ARGUMENT .or. info%frames_failed /= 1 .or. &
+      info%struct_size /= 128) then
+    print '(a, i0, a, i0)', 'info after a failure: last_status ', info%last_status, &
+      ', frames_failed ', info%frames_failed
     failures = failures + 1
   end if
   frame%owned_count = n

@@ -5,6 +5,7 @@
 #include "particles.h"
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <string>
@@ -132,6 +133,9 @@ TEST_CASE("creation checks config and out, naming the field", "[abi][misuse]") {
              c.auto_range = 0;
              c.range_min = 2.0;
          }},
+        {"config->distribution", [](fluidray_config& c) { c.distribution = 3; }},
+        {"config->struct_size is 0", [](fluidray_config& c) { c.struct_size = 0; }},
+        {"config->struct_size is 160", [](fluidray_config& c) { c.struct_size = 160; }},
     };
     for (const Case& k : cases) {
         fluidray_config c;
@@ -402,3 +406,112 @@ TEST_CASE("a failing frame between good ones leaves the context working", "[abi]
     CHECK(std::vector<uint8_t>(rgba, rgba + 4 * w * h) == first);
 }
 #endif
+
+// A caller's struct with room for fields a newer header would add after the known ones.
+template <class T> struct Grown {
+    T known;
+    uint64_t newer[2];
+};
+
+TEST_CASE("struct_size: init sets it, garbage is refused, a newer struct's zero tail is fine",
+          "[abi][misuse][struct_size]") {
+    Fixture f;
+    std::string message;
+    auto fails = [&](fluidray_status s) {
+        message = f.error();
+        return s == FLUIDRAY_ERROR_INVALID_ARGUMENT;
+    };
+    SECTION("frame") {
+        for (uint32_t bad : {0u, 8u, 208u, 217u, 1032u, 0xabababab}) {
+            f.frame.struct_size = bad;
+            CHECK(fails(fluidray_execute(f.ctx, &f.frame)));
+            INFO("struct_size " << bad << ": " << message);
+            CHECK(message.find("fluidray_execute: frame->struct_size is " + std::to_string(bad)) ==
+                  0);
+            CHECK(message.find("fluidray_frame_init") != std::string::npos);
+        }
+        f.reset();
+        // A newer header's frame: its unknown fields at 0 mean their defaults.
+        Grown<fluidray_frame> g;
+        std::memset(&g, 0xcd, sizeof g);
+        REQUIRE(fluidray_frame_init_sized(&g.known, sizeof g) == FLUIDRAY_SUCCESS);
+        CHECK(g.known.struct_size == sizeof g);
+        CHECK(g.newer[0] == 0);
+        CHECK(g.newer[1] == 0);
+        CHECK(g.known.solver_step_s == -1.0);
+        const uint32_t size = g.known.struct_size;
+        g.known = f.frame;
+        g.known.struct_size = size;
+        CHECK(fluidray_execute(f.ctx, &g.known) == FLUIDRAY_SUCCESS);
+        g.newer[1] = 1;
+        CHECK(fails(fluidray_execute(f.ctx, &g.known)));
+        CHECK(message.find("newer fields must stay 0") != std::string::npos);
+        // init refuses sizes it cannot fill and writes nothing then.
+        fluidray_frame untouched;
+        std::memset(&untouched, 0x5a, sizeof untouched);
+        CHECK(fluidray_frame_init_sized(&untouched, 100) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+        CHECK(untouched.struct_size == 0x5a5a5a5a);
+        f.frame.reserved = 3;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->reserved is 3, must be 0");
+    }
+    SECTION("config and info") {
+        Grown<fluidray_config> g;
+        REQUIRE(fluidray_config_init_sized(&g.known, sizeof g) == FLUIDRAY_SUCCESS);
+        CHECK(g.known.width == 1920);
+        fluidray_context ctx = nullptr;
+        CHECK(fluidray_context_create(&g.known, &ctx) == FLUIDRAY_SUCCESS);
+        Grown<fluidray_info> info;
+        std::memset(&info, 0xee, sizeof info);
+        REQUIRE(fluidray_get_info_sized(ctx, &info.known, sizeof info) == FLUIDRAY_SUCCESS);
+        CHECK(info.known.struct_size == sizeof info);
+        CHECK(info.known.last_step == -1);
+        CHECK(info.newer[0] == 0);
+        CHECK(fluidray_get_info_sized(ctx, &info.known, 64) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+        CHECK(std::string(fluidray_get_last_error(ctx)).find("struct_size is 64") !=
+              std::string::npos);
+        CHECK(fluidray_context_destroy(ctx) == FLUIDRAY_SUCCESS);
+        g.newer[0] = 7;
+        ctx = nullptr;
+        CHECK(fluidray_context_create(&g.known, &ctx) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+        CHECK(ctx == nullptr);
+        CHECK(std::string(fluidray_get_last_error(nullptr)).find("config->struct_size") !=
+              std::string::npos);
+        CHECK(fluidray_config_init_sized(&g.known, 4) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    }
+}
+
+TEST_CASE("the distribution is a setting, checked like the others", "[abi][misuse]") {
+    Fixture f;
+    using Fn = fluidray_status (*)(fluidray_context, int32_t);
+    const Fn set_int = reinterpret_cast<Fn>(&fluidray_set_distribution);
+    CHECK(set_int(f.ctx, 3) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error() == "fluidray_set_distribution: distribution is 3, not a fluidray_distribution "
+                       "(0 auto, 1 halo, 2 gather)");
+    for (fluidray_distribution d : {FLUIDRAY_DISTRIBUTION_GATHER, FLUIDRAY_DISTRIBUTION_HALO,
+                                    FLUIDRAY_DISTRIBUTION_AUTO}) {
+        CHECK(fluidray_set_distribution(f.ctx, d) == FLUIDRAY_SUCCESS);
+        CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    }
+}
+
+TEST_CASE("fluidray_get_info says when the last frame failed", "[abi][misuse]") {
+    Fixture f;
+    fluidray_info info;
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_status == FLUIDRAY_SUCCESS);
+    CHECK(info.frames_failed == 0);
+    f.frame.step = 5;
+    f.frame.owned_count = -1;
+    CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_status == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(info.frames_failed == 1);
+    CHECK(info.last_step == 0); // the last successful frame's, not the failed one's
+    CHECK(info.execute_calls == 1);
+    f.reset();
+    CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_status == FLUIDRAY_SUCCESS);
+    CHECK(info.frames_failed == 1);
+}

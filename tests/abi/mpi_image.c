@@ -1,6 +1,7 @@
 /* Under mpirun -np K: each rank owns a contiguous share of the same particles; the K-rank image
- * (allgather, row bands, pixel gather) must be pixel-identical to the image rank 0 renders alone
- * on MPI_COMM_SELF, for a frame and for a re-render with another camera and mode. */
+ * (halo or gather distribution, row bands, pixel gather) must be pixel-identical to the image
+ * rank 0 renders alone on MPI_COMM_SELF, for a frame and for a re-render with another camera and
+ * mode. argv[1] names config.distribution: auto (default), halo or gather. */
 #include "fluidray/fluidray.h"
 #include "particles.h"
 #include <mpi.h>
@@ -12,6 +13,7 @@
 #define H 40
 
 static int failures = 0;
+static int32_t distribution = FLUIDRAY_DISTRIBUTION_AUTO;
 
 static fluidray_context make(MPI_Comm comm) {
     fluidray_config c;
@@ -23,6 +25,7 @@ static fluidray_context make(MPI_Comm comm) {
     c.keep_image = 1;
     c.color_by = "pressure";
     c.mode = FLUIDRAY_MODE_SHADOWS;
+    c.distribution = distribution;
     if (fluidray_context_create(&c, &ctx) != FLUIDRAY_SUCCESS) {
         printf("create: %s\n", fluidray_get_last_error(NULL));
         ++failures;
@@ -76,6 +79,14 @@ int main(int argc, char** argv) {
     MPI_Init(&argc, &argv);
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &size);
+    if (argc > 1 && strcmp(argv[1], "halo") == 0) distribution = FLUIDRAY_DISTRIBUTION_HALO;
+    else if (argc > 1 && strcmp(argv[1], "gather") == 0)
+        distribution = FLUIDRAY_DISTRIBUTION_GATHER;
+    else if (argc > 1 && strcmp(argv[1], "auto") != 0) {
+        if (rank == 0) printf("unknown distribution '%s' (auto, halo or gather)\n", argv[1]);
+        MPI_Finalize();
+        return 2;
+    }
     n = test_block(p, 14, 9, 7, 1.0);
     lo = n * rank / size;
     hi = n * (rank + 1) / size;
