@@ -6,3 +6,13 @@ foreach(src ${_benches})
   target_include_directories(bench_${name} PRIVATE ${PROJECT_SOURCE_DIR}/lib ${PROJECT_SOURCE_DIR}/bench)
   target_link_libraries(bench_${name} PRIVATE fluidray_cxx nlohmann_json::nlohmann_json CLI11::CLI11)
 endforeach()
+
+# docs/BENCHMARKS.md is generated from bench/results/*.json by bench/report.py; this test
+# regenerates it and fails (with a diff) when the committed file differs.
+if(FLUIDRAY_BUILD_TESTS)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME docs.benchmarks
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/report.py --check
+                   --out ${PROJECT_SOURCE_DIR}/docs/BENCHMARKS.md)
+  set_tests_properties(docs.benchmarks PROPERTIES LABELS docs TIMEOUT 60)
+endif()

@@ -1,18 +1,14 @@
 // Benchmark: symmetric 3x3 eigen-decomposition, Eigen's iterative vs closed-form solver (raw
-// and as fluidray wraps them), on well-conditioned and near-degenerate covariances.
+// and as fluidray wraps them, timed interleaved), on well-conditioned and near-degenerate
+// covariances.
+#include "bench_common.hpp"
 #include "preprocess/eigen.hpp"
 #include <CLI/CLI.hpp>
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
-#include <chrono>
-#include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <nlohmann/json.hpp>
 #include <random>
 
 using namespace fluidray;
-using Clock = std::chrono::steady_clock;
 
 namespace {
 
@@ -46,50 +42,83 @@ Eigen::Matrix3d covariance_of(const std::vector<Eigen::Vector3d>& p, const Eigen
 }
 
 struct Result {
-    double ns = 0, err = 0, orth = 0;
+    double ns = 0, cpu_ns = 0, err = 0, orth = 0;
 };
 
-template <class F> Result measure(const std::vector<Eigen::Matrix3d>& Cs, F&& solve) {
-    Result r;
+using Solve = void (*)(const Eigen::Matrix3d&, Eigen::Vector3d&, Eigen::Matrix3d&);
+
+void iterative(const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
+    detail::symmetric_eigen(C, EigenSolver::Iterative, s, R);
+}
+void direct(const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
+    detail::symmetric_eigen(C, EigenSolver::Direct, s, R);
+}
+void raw_compute(const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+    es.compute(C);
+    s = es.eigenvalues();
+    R = es.eigenvectors();
+}
+void raw_direct(const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+    es.computeDirect(C);
+    s = es.eigenvalues();
+    R = es.eigenvectors();
+}
+
+// Times the solvers interleaved: each round runs every solver once over all matrices
+// (A B C D A B C D ...), so a change of machine load hits them alike; ns per decomposition by
+// the wall clock and by this thread's CPU clock. Then the accuracy of each.
+std::vector<Result> measure(const std::vector<Eigen::Matrix3d>& Cs, const std::vector<Solve>& fs) {
+    std::vector<Result> r(fs.size());
+    std::vector<double> wall(fs.size(), 0.0), cpu(fs.size(), 0.0);
     Eigen::Vector3d s;
     Eigen::Matrix3d R;
     double sink = 0.0;
-    const int reps = std::max<int>(1, static_cast<int>(400000 / Cs.size()));
-    const auto t0 = Clock::now();
-    for (int rep = 0; rep < reps; ++rep)
-        for (const auto& C : Cs) {
-            solve(C, s, R);
-            sink += s(0) + R(0, 0);
+    const int rounds = std::max<int>(1, static_cast<int>(400000 / Cs.size()));
+    for (int round = 0; round < rounds; ++round)
+        for (std::size_t k = 0; k < fs.size(); ++k) {
+            const double w0 = bench::wall_s(), c0 = bench::thread_cpu_s();
+            for (const auto& C : Cs) {
+                fs[k](C, s, R);
+                sink += s(0) + R(0, 0);
+            }
+            wall[k] += bench::wall_s() - w0;
+            cpu[k] += bench::thread_cpu_s() - c0;
         }
-    const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
-    r.ns = 1e9 * secs / (static_cast<double>(reps) * Cs.size());
-    for (const auto& C : Cs) {
-        solve(C, s, R);
-        const double scale = std::max(C.cwiseAbs().maxCoeff(), 1e-300);
-        const double e = (C * R - R * s.asDiagonal()).cwiseAbs().maxCoeff() / scale;
-        const double o = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-        r.err = std::max(r.err, std::isfinite(e) ? e : 1e300);
-        r.orth = std::max(r.orth, std::isfinite(o) ? o : 1e300);
+    const double calls = static_cast<double>(rounds) * static_cast<double>(Cs.size());
+    for (std::size_t k = 0; k < fs.size(); ++k) {
+        r[k].ns = 1e9 * wall[k] / calls;
+        r[k].cpu_ns = 1e9 * cpu[k] / calls;
+        for (const auto& C : Cs) {
+            fs[k](C, s, R);
+            const double scale = std::max(C.cwiseAbs().maxCoeff(), 1e-300);
+            const double e = (C * R - R * s.asDiagonal()).cwiseAbs().maxCoeff() / scale;
+            const double o =
+                (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+            r[k].err = std::max(r[k].err, std::isfinite(e) ? e : 1e300);
+            r[k].orth = std::max(r[k].orth, std::isfinite(o) ? o : 1e300);
+        }
     }
     if (sink == 12345.678) std::cerr << sink; // keep the work
     return r;
 }
 
 nlohmann::json to_json(const Result& r) {
-    return {{"ns", r.ns}, {"error", r.err}, {"orthogonality", r.orth}};
+    return {{"ns", r.ns}, {"cpu_ns", r.cpu_ns}, {"error", r.err}, {"orthogonality", r.orth}};
 }
 
 } // namespace
 
 int main(int argc, char** argv) {
+    bench::Session session;
     CLI::App app{"Symmetric 3x3 eigen solvers: time and accuracy"};
-    std::string out =
-        (std::filesystem::path(__FILE__).parent_path() / "results" / "eigen.json").string();
+    std::string out = bench::results_path("eigen.json");
     uint64_t seed = 1;
     int count = 20000;
     app.add_option("--out", out, "JSON output file");
     app.add_option("--seed", seed, "random seed");
-    app.add_option("--count", count, "matrices per case");
+    app.add_option("--count", count, "matrices per case")->check(CLI::Range(1, 10000000));
     CLI11_PARSE(app, argc, argv);
 
     std::mt19937_64 rng(seed);
@@ -165,43 +194,17 @@ int main(int argc, char** argv) {
     j["offset_1e6_covariance_error"] = {{"naive_absolute_one_pass", naive_err},
                                         {"relative_units_of_h", relative_err}};
     for (const auto& [name, Cs] : cases) {
-        const Result it =
-            measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
-                detail::symmetric_eigen(C, EigenSolver::Iterative, s, R);
-            });
-        const Result di =
-            measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
-                detail::symmetric_eigen(C, EigenSolver::Direct, s, R);
-            });
-        const Result raw_it =
-            measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
-                Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-                es.compute(C);
-                s = es.eigenvalues();
-                R = es.eigenvectors();
-            });
-        const Result raw_di =
-            measure(Cs, [](const Eigen::Matrix3d& C, Eigen::Vector3d& s, Eigen::Matrix3d& R) {
-                Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-                es.computeDirect(C);
-                s = es.eigenvalues();
-                R = es.eigenvectors();
-            });
+        const std::vector<Result> r = measure(Cs, {iterative, direct, raw_compute, raw_direct});
         j["cases"].push_back({{"name", name},
-                              {"iterative", to_json(it)},
-                              {"direct", to_json(di)},
-                              {"eigen_compute_raw", to_json(raw_it)},
-                              {"eigen_computeDirect_raw", to_json(raw_di)},
-                              {"time_ratio_iterative_over_direct", it.ns / di.ns},
-                              {"time_ratio_raw", raw_it.ns / raw_di.ns}});
+                              {"iterative", to_json(r[0])},
+                              {"direct", to_json(r[1])},
+                              {"eigen_compute_raw", to_json(r[2])},
+                              {"eigen_computeDirect_raw", to_json(r[3])},
+                              {"time_ratio_iterative_over_direct", r[0].ns / r[1].ns},
+                              {"cpu_ratio_iterative_over_direct", r[0].cpu_ns / r[1].cpu_ns},
+                              {"time_ratio_raw", r[2].ns / r[3].ns},
+                              {"cpu_ratio_raw", r[2].cpu_ns / r[3].cpu_ns}});
     }
-    const std::string text = j.dump(2);
-    std::cout << text << "\n";
-    std::ofstream f(out);
-    if (!f) {
-        std::cerr << "bench_eigen: cannot write " << out << "\n";
-        return 1;
-    }
-    f << text << "\n";
-    return 0;
+    j["machine"] = session.machine();
+    return bench::emit(j, out) ? 0 : 1;
 }

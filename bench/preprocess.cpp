@@ -1,42 +1,22 @@
 // Preprocessing benchmark: the paper's Dam Break size (586 000 particles, ~49 % thick) through
 // preprocess(), a warm-up then the best of several runs, per-stage seconds as JSON.
-#include "fluidray/preprocess.hpp"
+#include "bench_common.hpp"
 #include "fluidray/generate.hpp"
+#include "fluidray/preprocess.hpp"
 #include <CLI/CLI.hpp>
-#include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <nlohmann/json.hpp>
-#include <omp.h>
-#include <sys/resource.h>
-
-namespace {
-// CPU seconds (user + system) of this process: with other jobs on the machine, wall time
-// over-states our cost, CPU time divided by the thread count does much less.
-double cpu_seconds() {
-    rusage u{};
-    getrusage(RUSAGE_SELF, &u);
-    return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-double load_average() {
-    std::ifstream f("/proc/loadavg");
-    double l = -1.0;
-    f >> l;
-    return l;
-}
-} // namespace
 
 int main(int argc, char** argv) {
+    bench::Session session;
     CLI::App app{"bench_preprocess: preprocess() on a generated dam break"};
     std::size_t particles = 586000;
     int runs = 3, threads = 0;
     uint64_t seed = 1;
     bool no_kinds = false;
     double h_variation = 0.0;
-    std::string out =
-        (std::filesystem::path(__FILE__).parent_path() / "results" / "preprocess.json").string();
+    std::string out = bench::results_path("preprocess.json");
     app.add_option("--particles", particles, "approximate particle count");
-    app.add_option("--runs", runs, "timed runs after the warm-up (best is reported)");
+    app.add_option("--runs", runs, "timed runs after the warm-up (best is reported)")
+        ->check(CLI::Range(1, 1000));
     app.add_option("--threads", threads, "OpenMP threads (0 = default)");
     app.add_option("--seed", seed, "generator seed");
     app.add_flag("--no-kinds", no_kinds, "omit kinds: classify from the neighbourhood");
@@ -54,14 +34,14 @@ int main(int argc, char** argv) {
 
     fluidray::SurfaceModel best;
     double best_s = 1e300, best_cpu = 1e300;
-    std::vector<double> totals;
-    const double load_before = load_average();
-    for (int r = 0; r <= std::max(runs, 0); ++r) {
-        const double c0 = cpu_seconds();
+    std::vector<double> totals, cpus;
+    for (int r = 0; r <= runs; ++r) {
+        const double c0 = bench::process_cpu_s();
         fluidray::SurfaceModel m = fluidray::preprocess(frame, config);
-        const double cpu = cpu_seconds() - c0;
-        if (r == 0 && runs > 0) continue; // warm-up: page faults, allocator, thread pool
+        const double cpu = bench::process_cpu_s() - c0;
+        if (r == 0) continue; // warm-up: page faults, allocator, thread pool
         totals.push_back(m.stats.total_s);
+        cpus.push_back(cpu);
         best_cpu = std::min(best_cpu, cpu);
         if (m.stats.total_s < best_s) {
             best_s = m.stats.total_s;
@@ -84,20 +64,14 @@ int main(int argc, char** argv) {
     j["threads"] = threads > 0 ? threads : omp_get_max_threads();
     j["scaling_fit"] = fluidray::scaling_fit_name(st.scaling_fit);
     j["total_s"] = st.total_s;
-    j["cpu_s"] = best_cpu;           // least CPU time of one run, all threads together
-    j["load_average"] = load_before; // 1-minute load when the runs started (2 cores)
+    j["cpu_s"] = best_cpu; // least CPU time of one run, all threads together
     j["runs_total_s"] = totals;
+    j["runs_cpu_s"] = cpus;
     nlohmann::json stages = nlohmann::json::object();
     for (const auto& s : st.stage_s)
         stages[s.name] = s.seconds;
     j["preprocess_s"] = stages;
     j["target_s"] = 2.0;
-    const std::string text = j.dump(2);
-    std::cout << text << std::endl;
-    if (!out.empty()) {
-        std::filesystem::create_directories(std::filesystem::path(out).parent_path());
-        std::ofstream f(out);
-        f << text << "\n";
-    }
-    return 0;
+    j["machine"] = session.machine();
+    return bench::emit(j, out) ? 0 : 1;
 }

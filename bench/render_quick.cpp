@@ -16,18 +16,18 @@ int main(int argc, char** argv) {
     app.add_option("--width", width);
     app.add_option("--height", height);
     app.add_option("--repeat", repeat);
-    app.add_option("--mode", mode);
+    app.add_option("--mode", mode, "0 opaque, 1 shadows, 2 AO, 3 transparent")
+        ->check(CLI::Range(0, 3));
     app.add_flag("--no-culling", no_culling);
     app.add_flag("--reference", reference);
     app.add_option("--out-png", png);
     CLI11_PARSE(app, argc, argv);
-    double pre = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    const fluidray::SurfaceModel m = bench::cached_dam_break_model(particles, &pre);
-    const double gen = bench::seconds_since(t0);
-    const auto t1 = std::chrono::steady_clock::now();
+    bench::Session session;
+    nlohmann::json build;
+    const fluidray::SurfaceModel m = bench::dam_break_model(particles, &build);
+    const double t1 = bench::wall_s();
     fluidray::Scene scene(m);
-    const double build = bench::seconds_since(t1);
+    const double scene_s = bench::wall_s() - t1;
     fluidray::RenderConfig cfg;
     cfg.width = width;
     cfg.height = height;
@@ -51,16 +51,16 @@ int main(int argc, char** argv) {
     }
     nlohmann::json j = {{"thick", m.thick_count()},
                         {"inner", m.inner_count()},
-                        {"generate_preprocess_s", gen},
-                        {"preprocess_s", pre},
-                        {"scene_build_s", build},
+                        {"model_build", build},
+                        {"scene_build_s", scene_s},
                         {"render_s", runs},
                         {"render_cpu_s", cpu},
                         {"kernels_per_ray", st.kernels_per_ray_mean},
                         {"samples_per_ray", st.samples_per_ray_mean},
                         {"full_pass_rays", st.full_pass_rays},
                         {"rays", st.rays},
-                        {"secondary_rays", st.secondary_rays}};
+                        {"secondary_rays", st.secondary_rays},
+                        {"machine", session.machine()}};
     bench::emit(j, "");
     if (!png.empty()) fluidray::write_image(png, img);
     return 0;

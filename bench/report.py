@@ -1,0 +1,534 @@
+#!/usr/bin/python3
+"""Writes docs/BENCHMARKS.md from bench/results/*.json and the prose in bench/BENCHMARKS.md.in.
+
+Every figure in the document comes from a JSON file; the template holds @@name@@ placeholders
+that the functions below fill. `--check` regenerates into memory and exits 1 with a diff when
+docs/BENCHMARKS.md differs (the ctest docs.benchmarks). Standard library only.
+"""
+import argparse
+import difflib
+import json
+import os
+import re
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+RESULTS = os.path.join(HERE, "results")
+TEMPLATE = os.path.join(HERE, "BENCHMARKS.md.in")
+DOC = os.path.join(ROOT, "docs", "BENCHMARKS.md")
+NA = "–"
+
+
+def load(name):
+    path = os.path.join(RESULTS, name)
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        return json.load(f)
+
+
+def missing(name):
+    return f"*No results: bench/results/{name} is missing.*"
+
+
+def f(x, digits=2):
+    return NA if x is None else f"{x:.{digits}f}"
+
+
+def e(x):
+    return NA if x is None else f"{x:.1e}"
+
+
+def g(x):
+    """A ratio or a small setting in plain notation: 12, 1.7, 0.98, 0.05."""
+    if x is None:
+        return NA
+    return f"{x:.0f}" if x >= 10 else f"{x:.1f}" if x >= 1 else f"{x:.2g}"
+
+
+def n(x):
+    """Integer with thin-space thousands, as the prose writes them (590 770)."""
+    return NA if x is None else f"{int(x):,}".replace(",", " ")
+
+
+def pct(x, digits=0):
+    return NA if x is None else f"{100 * x:.{digits}f} %"
+
+
+def table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def load_pair(m):
+    a, b = m.get("load_average_start"), m.get("load_average_end")
+    return f"{a[0]:.1f} → {b[0]:.1f}" if a and b else NA
+
+
+# --- machine table ---------------------------------------------------------------------------
+
+FILES = ["render_error.json", "render_scale.json", "render_complexity.json",
+         "render_complexity_5m.json", "preprocess.json", "eigen.json", "io_read.json",
+         "insitu.json"]
+
+
+def machine_table(data):
+    rows = []
+    for name in FILES:
+        j = data.get(name)
+        if j is None:
+            continue
+        m = j.get("machine", {})
+        if "load_average_start" not in m:
+            old = j.get("load_average")  # bench_preprocess before the machine facts
+            rows.append([f"`{name}`", "not recorded", NA, m.get("cpu", NA),
+                         f"{old:.1f} (start)" if old is not None else "not recorded", NA, NA])
+            continue
+        rows.append([f"`{name}`", m.get("started_utc", NA), m.get("nproc", NA),
+                     m.get("cpu_model", NA), load_pair(m), f(m.get("benchmark_wall_s"), 0),
+                     f(m.get("benchmark_cpu_s"), 0)])
+    return table(["result", "started (UTC)", "nproc", "CPU", "1-min load start → end",
+                  "run wall s", "run CPU s"], rows)
+
+
+# --- rendering -------------------------------------------------------------------------------
+
+def scene_counts(scale, err):
+    j = scale or err
+    if j is None:
+        return "no render results"
+    p, t, i = j["particles"], j["thick_particles"], j["inner_particles"]
+    return f"{n(p)} particles, {n(t)} thick = {pct(t / p)}, {n(i)} inner spheres"
+
+
+def error_section(j):
+    if j is None:
+        return {k: missing("render_error.json") if k != "error_reading" else ""
+                for k in ["error_setup", "error_table", "culling_table", "error_reading"]}
+    zoom = j.get("zoom")
+    if zoom is None:  # older files spell it in the camera string
+        m = re.search(r"eye at ([0-9.]+)", j.get("camera", ""))
+        zoom = float(m.group(1)) if m else None
+    repeat = j.get("repeat", 3)
+    setup = (f"{j['width']}×{j['height']}, close view (auto camera, eye at {g(zoom)} of its "
+             f"distance); error = |depth − reference depth| / h_avg over pixels both hit; "
+             f"reference = all kernels, no culling, no interval skipping, step 0.005 h_avg, 40 "
+             f"bisections, double ({f(j['reference_cpu_s'])} s CPU here). Time = fastest of "
+             f"{repeat} renders, CPU seconds.")
+    pts = sorted(j["points"], key=lambda p: (not p["offset_culling"], p["step"], p["bisection"]))
+    rows = [["on" if p["offset_culling"] else "off", g(p["step"]), p["bisection"],
+             f(p["render_cpu_s"], 3), e(p["median"]), e(p["p99"]),
+             pct(p["mismatch_fraction"], 2), f(p["kernels_per_ray"], 1)] for p in pts]
+    error_table = table(["culling", "step/h_avg", "bisection", "CPU s", "median", "p99",
+                         "one-sided hits", "kernels/ray"], rows)
+
+    def point(step, bis, culling=True):
+        for p in pts:
+            if p["step"] == step and p["bisection"] == bis and p["offset_culling"] == culling:
+                return p
+        return None
+
+    pairs = j.get("culling_pairs")
+    if pairs:
+        crow = []
+        for q in pairs:
+            on, off = point(q["step"], q["bisection"]), point(q["step"], q["bisection"], False)
+            crow.append([g(q["step"]), q["bisection"], f(on["render_cpu_s"], 3),
+                         f(off["render_cpu_s"], 3), g(q["cpu_ratio_off_over_on"]),
+                         g(q["wall_ratio_off_over_on"])])
+        culling_table = table(["step/h_avg", "bisection", "CPU on", "CPU off", "off/on CPU",
+                               "off/on wall"], crow)
+        ratios = [q["cpu_ratio_off_over_on"] for q in pairs]
+        cull = f"offset culling saves a factor {g(min(ratios))}–{g(max(ratios))} (off/on CPU)"
+    else:
+        culling_table = ("*This file predates the interleaved runs: culling on and off were "
+                         "timed one after the other; the ratio appears on the next run.*")
+        cull = "offset culling saves the most (see the table)"
+    on = [p["render_cpu_s"] for p in pts if p["offset_culling"]]
+    d = point(0.1, 8)
+    b4 = point(0.1, 4)
+    coarse = point(0.4, 8)
+    fine = point(0.1, 8)
+    reading = (
+        f"the time is dominated by gathering (Embree traversal + the ellipsoid callback), not "
+        f"by sampling: with culling, the step and the bisection count move the CPU time between "
+        f"{f(min(on), 3)} and {f(max(on), 3)} s (max/min {g(max(on) / min(on))}), while {cull}. "
+        f"With ≥ 4 value-weighted (Illinois) iterations at step 0.1 the error reaches float "
+        f"resolution (4: median {e(b4['median'])}, p99 {e(b4['p99'])} h_avg; 8: median "
+        f"{e(d['median'])}, p99 {e(d['p99'])}); 8 (the default) buys nothing over 4 but costs "
+        f"little. Coarse steps lose thin features (droplets): at step 0.4 p99 is "
+        f"{e(coarse['p99'])} h_avg and {pct(coarse['mismatch_fraction'], 2)} of the pixels are "
+        f"hit by only one image (step 0.1: {pct(fine['mismatch_fraction'], 2)}). Defaults: step "
+        f"0.1, 8 iterations, culling 0.5 h_avg.")
+    return {"error_setup": setup, "error_table": error_table, "culling_table": culling_table,
+            "error_reading": reading}
+
+
+def scale_section(j):
+    keys = ["scale_coverage", "ao_samples", "band_fraction", "scale_ratio_note", "scale_table",
+            "scale_kernels", "scale_build"]
+    if j is None:
+        return {k: missing("render_scale.json") if k == "scale_table" else "" for k in keys}
+    runs = j["runs"]
+    cov = {}
+    for r in runs:
+        if "coverage" in r:
+            cov.setdefault(r["view"], r["coverage"])
+    coverage = ("fluid covers " + ", ".join(f"{pct(c)} of the pixels in `{v}`"
+                                            for v, c in cov.items())
+                if cov else "the share of pixels covered was not recorded in this file")
+    fractions = sorted({r["rendered_fraction"] for r in runs if r.get("extrapolated")})
+    band = " / ".join(pct(x, 1) for x in fractions) if fractions else NA
+    interleaved = "repeat" in j
+    note = (f", rendered interleaved with it ({j['repeat']} rounds over the modes, fastest kept)"
+            if interleaved else " (this file predates interleaving: the modes ran one after the "
+                                "other, once each)")
+    opaque = {(r["view"], r["resolution"]): r["render_cpu_s"] for r in runs
+              if r["mode"] == "opaque"}
+    rows = []
+    for r in runs:
+        ratio = r.get("cpu_ratio_to_opaque")
+        if ratio is None:
+            base = opaque.get((r["view"], r["resolution"]))
+            ratio = r["render_cpu_s"] / base if base else None
+        res = r["resolution"] + (" *est.*" if r.get("extrapolated") else "")
+        rows.append([r["view"], r["mode"], res, f(r["render_s"]), f(r["render_cpu_s"]),
+                     f(r["est_idle_2core_s"]), g(ratio), r.get("paper_desktop_s", NA),
+                     f(r["kernels_per_ray"], 1)])
+    scale_table = table(["view", "mode", "resolution", "wall s (loaded)", "CPU s",
+                         "est. idle 2-core s", "× opaque", "paper desktop s", "kernels/ray"],
+                        rows)
+    k = j["kernels_per_ray"]
+    kr = k.get("cpu_ratio_off_over_on")
+    same = (f"off/on {g(kr)}, interleaved" if kr is not None
+            else f"off/on {g(k['no_culling_cpu_s'] / k['culling_cpu_s'])}, one after the other")
+    kernels = (f"Kernels per primary ray at 960×540 (auto view): with offset culling "
+               f"{f(k['culling_all_rays'], 1)} over all rays / "
+               f"{f(k['culling_rays_with_kernels'], 1)} over rays that gather any; naive all-hit "
+               f"{f(k['no_culling_all_rays'], 1)} / {f(k['no_culling_rays_with_kernels'], 1)}; "
+               f"render CPU {f(k['culling_cpu_s'])} s vs {f(k['no_culling_cpu_s'])} s ({same}).")
+    build = (f"Scene build (Embree BVHs, high quality, Morton-ordered records): "
+             f"{f(j['scene_build_s'])} s wall for {n(j['thick_particles'])} ellipsoids + "
+             f"{n(j['inner_particles'])} spheres")
+    if "model_build" in j:
+        mb = j["model_build"]
+        build += (f"; the model was generated and preprocessed in the same run "
+                  f"(preprocess {f(mb['preprocess_s'])} s wall, {f(mb['preprocess_cpu_s'])} s CPU)")
+    build += "."
+    ao = j.get("ao_samples", 16)  # the RenderConfig default when the file predates the field
+    return {"scale_coverage": coverage, "ao_samples": ao, "band_fraction": band,
+            "scale_ratio_note": note, "scale_table": scale_table, "scale_kernels": kernels,
+            "scale_build": build}
+
+
+def complexity_section(j, j5):
+    keys = ["complexity_setup", "complexity_table", "complexity_reading"]
+    if j is None:
+        return {k: missing("render_complexity.json") if k == "complexity_table" else ""
+                for k in keys}
+    pts = [(p, "") for p in j["points"]]
+    if j5 is not None:
+        pts += [(p, " †") for p in j5["points"]]
+    pts.sort(key=lambda q: q[0]["particles"])
+    rows = []
+    for p, mark in pts:
+        o, t = p["modes"]["opaque"], p["modes"]["transparent"]
+        ratio = p.get("cpu_ratio_transparent_over_opaque")
+        rows.append([n(p["particles"]) + mark, n(p["thick_particles"]), f(p["preprocess_s"], 1),
+                     f(o["render_cpu_s"], 3), f(o["est_idle_2core_s"], 3),
+                     f(o["kernels_per_ray"], 2), f(t["render_cpu_s"], 3),
+                     f(t["est_idle_2core_s"], 3),
+                     g(ratio) if ratio is not None else g(t["render_cpu_s"] / o["render_cpu_s"])])
+    tbl = table(["particles", "thick", "preprocess s (wall, loaded)", "opaque CPU s",
+                 "opaque est. idle 2-core s", "kernels/ray", "transparent CPU s",
+                 "transparent est. s", "transparent / opaque"], rows)
+    interleaved = "repeat" in j
+    setup = (f"{j['width']}×{j['height']}, auto view, best of {j.get('repeat', 3)}"
+             + (", opaque and transparent interleaved; each model generated and preprocessed "
+                "in the run" if interleaved else
+                " (this file predates interleaving: opaque then transparent, and the "
+                "preprocessing times come from the run that filled the old /tmp model cache)"))
+    cpu = [p["modes"]["opaque"]["render_cpu_s"] for p, _ in pts]
+    reading = (f"Opaque render CPU time stays between {f(min(cpu), 3)} and {f(max(cpu), 3)} s "
+               f"(max/min {g(max(cpu) / min(cpu))}) from {n(pts[0][0]['particles'])} to "
+               f"{n(pts[-1][0]['particles'])} particles at a fixed image: the kernels a ray "
+               f"gathers depend on the image-space structure, not the particle count (paper §6).")
+    if j5 is not None:
+        m5 = j5.get("machine", {})
+        load = (f"load {load_pair(m5)}" if "load_average_start" in m5
+                else "its load was not recorded")
+        reading += (f" † run separately (`bench_render_complexity --particles 5000000 --repeat "
+                    f"{j5.get('repeat', 2)} --out bench/results/render_complexity_5m.json`; "
+                    f"{load}), so its preprocessing wall time is not comparable with the other "
+                    f"rows.")
+    return {"complexity_setup": setup, "complexity_table": tbl, "complexity_reading": reading}
+
+
+def target_section(scale, err, cplx, j5):
+    if scale is None:
+        target = "Target: 960×540 opaque at 10 fps (0.1 s) on 2 cores."
+    else:
+        def cpu(view):
+            for r in scale["runs"]:
+                if (r["view"], r["mode"], r["resolution"]) == (view, "opaque", "960x540"):
+                    return r["render_cpu_s"]
+            return None
+
+        a, c = cpu("auto"), cpu("close")
+        target = (f"Target: 960×540 opaque at 10 fps (0.1 s) on 2 cores. Measured: "
+                  f"{f(a)} CPU-s per frame on the auto view → ~{f(a / 2)} s on two idle cores "
+                  f"(≈ {f(2 / a, 1)} fps); {f(c)} CPU-s on the close view "
+                  f"(≈ {f(2 / c, 1)} fps). "
+                  + ("Not at the target." if a / 2 > 0.1 else "At the target on the auto view."))
+    costs = []
+    for name, j in [("bench_render_error", err), ("bench_render_scale", scale),
+                    ("bench_render_complexity", cplx), ("bench_render_complexity (5 M)", j5)]:
+        m = (j or {}).get("machine", {})
+        if "benchmark_cpu_s" in m:
+            costs.append(f"`{name}` {f(m['benchmark_cpu_s'], 0)} CPU-s, "
+                         f"{f(m['benchmark_wall_s'], 0)} s wall at load {load_pair(m)}")
+        elif j is not None:
+            costs.append(f"`{name}` not recorded (older run)")
+    return {"target": target, "render_cost": "; ".join(costs) + "." if costs else NA}
+
+
+# --- preprocessing, eigen, io ----------------------------------------------------------------
+
+def pre_section(j):
+    keys = ["pre_setup", "pre_table", "pre_reading"]
+    if j is None:
+        return {k: missing("preprocess.json") if k == "pre_table" else "" for k in keys}
+    m = j.get("machine", {})
+    load = (f"the 1-minute load average {load_pair(m)} (start → end)"
+            if "load_average_start" in m else
+            f"the 1-minute load average at {f(j.get('load_average'), 1)} at the start")
+    setup = (f"`generate_dam_break({n(586000)}, seed 1)`: {n(j['particles'])} particles, "
+             f"{n(j['thick_particles'])} thick ({pct(j['thick_fraction'], 1)}, the paper's 49 %), "
+             f"{n(j['inner_particles'])} inner, {n(j['boundary_particles'])} boundary, "
+             f"{n(j['isolated_particles'])} isolated, {n(j['components'])} components. Best of "
+             f"{len(j['runs_total_s'])} runs after a warm-up, {j['threads']} OpenMP threads, "
+             f"{m.get('cpu_model', 'the shared 2-core VM')}, {load}.")
+    stages = j["preprocess_s"]
+    order = [k for k in PIPELINE_ORDER if k in stages] + sorted(set(stages) - set(PIPELINE_ORDER))
+    rows = [[k, f(stages[k], 3)] for k in order]
+    runs = ", ".join(f(x) for x in j["runs_total_s"])
+    cpu = (f"CPU {', '.join(f(x) for x in j['runs_cpu_s'])} s" if "runs_cpu_s" in j
+           else f"least CPU {f(j['cpu_s'])} s per run")
+    rows.append(["**total**", f"**{f(j['total_s'])}** (runs {runs}; {cpu})"])
+    top = sorted(stages.items(), key=lambda kv: -kv[1])[:2]
+    idle = j["cpu_s"] / j["threads"]
+
+    def verdict(limit):
+        wall = "met" if j["total_s"] <= limit else "not met"
+        est = "met" if idle <= limit else "not met"
+        return f"{wall} in wall time and {est} on the idle estimate"
+
+    reading = (f"Least CPU time of one run {f(j['cpu_s'])} s → about {f(idle)} s on "
+               f"{j['threads']} idle cores (CPU / threads; the stages are parallel but not "
+               f"perfectly). Target ≤ {f(j['target_s'], 1)} s (the paper's 4-core figure): "
+               f"{verdict(j['target_s'])}; the 1.0 s aim: {verdict(1.0)}. The largest stages "
+               f"are {top[0][0]} ({f(top[0][1], 3)} s) and {top[1][0]} ({f(top[1][1], 3)} s).")
+    return {"pre_setup": setup, "pre_table": table(["stage", "s"], rows), "pre_reading": reading}
+
+
+PIPELINE_ORDER = ["grid", "boundary", "regroup", "components", "smoothing", "scaling", "kernels",
+                  "density"]
+
+EIGEN_NAMES = {"well_conditioned": "well conditioned", "collinear": "collinear",
+               "coplanar": "coplanar", "nearly_equal": "nearly equal eigenvalues",
+               "two_equal": "two equal eigenvalues",
+               "offset_1e6": "1e6 offsets (relative, units of h)"}
+
+
+def eigen_section(j):
+    keys = ["eigen_count", "eigen_table", "eigen_reading"]
+    if j is None:
+        return {k: missing("eigen.json") if k == "eigen_table" else "" for k in keys}
+    rows = []
+    for c in j["cases"]:
+        it, di = c["iterative"], c["direct"]
+        rows.append([EIGEN_NAMES.get(c["name"], c["name"]), f(it["ns"], 0), f(di["ns"], 0),
+                     g(c["time_ratio_iterative_over_direct"]),
+                     f(it.get("cpu_ns"), 0), f(di.get("cpu_ns"), 0),
+                     g(c.get("cpu_ratio_iterative_over_direct")),
+                     f"{it['error']:.0e}", f"{di['error']:.0e}"])
+    tbl = table(["case", "iterative ns", "direct ns", "ratio (wall)", "iterative CPU ns",
+                 "direct CPU ns", "ratio (CPU)", "error iterative", "error direct"], rows)
+    worst = max(j["cases"], key=lambda c: c["eigen_computeDirect_raw"]["orthogonality"])
+    ratios = [c["time_ratio_iterative_over_direct"] for c in j["cases"]]
+    cpu = [c["cpu_ratio_iterative_over_direct"] for c in j["cases"]
+           if "cpu_ratio_iterative_over_direct" in c]
+    spread = f"{g(min(ratios))}–{g(max(ratios))} (wall)" + (
+        f", {g(min(cpu))}–{g(max(cpu))} (CPU)" if cpu else "")
+    cov = j["offset_1e6_covariance_error"]
+
+    def err(x):
+        return "exactly 0" if x == 0 else f"{x:.0e}"
+
+    reading = (f"Raw `computeDirect` loses orthogonality up to "
+               f"{worst['eigen_computeDirect_raw']['orthogonality']:.0e} "
+               f"({EIGEN_NAMES.get(worst['name'], worst['name'])} input); fluidray "
+               f"re-orthonormalises it. The iterative solver is the default although it is slower "
+               f"per call, iterative / direct {spread}: the kernels stage is not dominated by "
+               f"it. Forming the covariance 1e6 h from the origin in one absolute pass has a "
+               f"relative error of {err(cov['naive_absolute_one_pass'])}; relative to the "
+               f"particle in units of h (as the pipeline does) "
+               f"{err(cov['relative_units_of_h'])}.")
+    return {"eigen_count": n(j["matrices_per_case"]), "eigen_table": tbl,
+            "eigen_reading": reading}
+
+
+def io_section(j):
+    if j is None:
+        return {"io_reading": missing("io_read.json")}
+    return {"io_reading": (
+        f"`{j['input']}` ({f(j['bytes'] / 1e6, 1)} MB, {n(j['particles'])} particles, legacy "
+        f"binary VTK) reads in {f(j['read_s'], 3)} s wall, {f(j['read_cpu_s'], 3)} s CPU "
+        f"(fastest of {j['repeat']}, warm page cache): {f(j['mb_per_s'], 0)} MB/s.")}
+
+
+# --- in situ ---------------------------------------------------------------------------------
+
+def insitu_section(j):
+    keys = ["insitu_setup", "insitu_table", "insitu_reading", "insitu_lists"]
+    if j is None:
+        return {k: missing("insitu.json") if k == "insitu_table" else "" for k in keys}
+    runs = j["runs"]
+    sizes = sorted({r["requested_particles"] for r in runs})
+    ranks = sorted({r["ranks"] for r in runs})
+    interleaved = "repeat" in j
+    m = j.get("machine", {})
+    load = f"load {load_pair(m)}" if "load_average_start" in m else "load not recorded"
+    setup = (f"Mock SPH dam break through the C ABI, {j['width']}×{j['height']} {j['mode']}, "
+             f"{j['steps']} steps visualised every {j['every']}, means over the frames after "
+             f"step 0, {load} (`SIZES=\"{' '.join(map(str, sizes))}\" "
+             f"RANKS=\"{' '.join(map(str, ranks))}\" STEPS={j['steps']} EVERY={j['every']}"
+             + (f" REPEAT={j['repeat']}" if interleaved else "") + " bench/insitu/run.sh`). "
+             + (f"Variants ran interleaved, {j['repeat']} rounds; each row is the round with "
+                f"the least wall time, \"× 1 rank\" the frame time (preprocess + render + "
+                f"gathers) over one rank with the solver's lists. "
+                if interleaved else
+                "This file predates the interleaved runs (one run per variant, no CPU times); "
+                "\"× 1 rank\" is computed from separate runs. ")
+             + (f"{max(ranks)} ranks oversubscribe the {m.get('nproc', 2)} cores."
+                if max(ranks) > m.get("nproc", 2) else ""))
+    ratios = {(q["requested_particles"], q["ranks"], q["solver_lists"]): q
+              for q in j.get("ratios", [])}
+    rows = []
+    for r in runs:
+        lists = r.get("solver_lists", "on")
+        q = ratios.get((r["requested_particles"], r["ranks"], lists))
+        if q is not None:
+            ratio = g(q["frame"])
+        elif r["ranks"] == 1 and lists == "on":
+            ratio = "1"
+        else:
+            base = next((b for b in runs if b["requested_particles"] == r["requested_particles"]
+                         and b["ranks"] == 1 and b.get("solver_lists", "on") == "on"), None)
+            ratio = (g((r["preprocess_s"] + r["render_s"] + r["gather_s"]) /
+                       (base["preprocess_s"] + base["render_s"] + base["gather_s"]))
+                     if base else NA)
+        rows.append([n(r["particles"]), f"{r['ranks']} × {r['threads_per_rank']}", lists,
+                     f(r["solver_step_s"]), f(r["preprocess_s"]), f(r["render_s"]),
+                     f(r["gather_s"]), f(r["frame_over_step"]), ratio,
+                     f(r.get("wall_s"), 0), f(r.get("cpu_s"), 0)])
+    tbl = table(["particles", "ranks × threads", "solver lists", "solver step s",
+                 "preprocess s", "render s", "gathers s", "frame / step", "× 1 rank",
+                 "run wall s", "run CPU s"], rows)
+    over = [r["overhead_at_every"] for r in runs if r["overhead_at_every"] is not None]
+    thick = ", ".join(f"{n(r['thick_particles'])} thick of {n(r['particles'])}"
+                      for r in runs if r["ranks"] == 1 and r.get("solver_lists", "on") == "on")
+    reading = (f"A visualised frame costs {f(min(r['frame_over_step'] for r in runs))}–"
+               f"{f(max(r['frame_over_step'] for r in runs))} solver steps; at `--every "
+               f"{j['every']}` that is {pct(min(over))}–{pct(max(over))} on top of the "
+               f"simulation ({thick}: the early dam break is a compact block). \"gathers\" are "
+               f"the model all-gather and the pixel gather at rank 0.")
+    on = [r for r in runs if r["ranks"] == 1 and r.get("solver_lists") == "on"]
+    off = [r for r in runs if r["ranks"] == 1 and r.get("solver_lists") == "off"]
+    if on and off:
+        parts = []
+        for a in on:
+            b = next((x for x in off if x["requested_particles"] == a["requested_particles"]),
+                     None)
+            if b is None:
+                continue
+            ga = a["preprocess_stages_s"].get("grid")
+            gb = b["preprocess_stages_s"].get("grid")
+            ratio = a["preprocess_s"] / b["preprocess_s"]
+            word = ("cost more than they save" if ratio > 1.05 else
+                    "save time" if ratio < 0.95 else "make no difference beyond the noise")
+            parts.append(f"at {n(a['particles'])} particles preprocessing takes "
+                         f"{f(a['preprocess_s'])} s with the solver's lists and "
+                         f"{f(b['preprocess_s'])} s with fluidray's own search "
+                         f"(`--no-neighbours`), ratio {g(ratio)}: the lists {word}"
+                         + (f"; the grid stage (validating and filtering the rows, or building "
+                            f"the grid) {f(ga, 3)} s vs {f(gb, 3)} s" if ga and gb else ""))
+        lists = ("What the solver's neighbour lists save (1 rank, interleaved in the same run): "
+                 + "; ".join(parts) + ". The mock solver's rows hold every particle within its "
+                 "2 h support, and preprocessing needs only 1.25 h, so filtering them costs "
+                 "about what the skipped grid queries would; lists cut to 1.25 h would pay off. "
+                 "With several ranks the lists are not used at all (docs/DISTRIBUTION.md).")
+    else:
+        lists = ("What the solver's neighbour lists save was not measured in this file; "
+                 "`LISTS=\"on off\"` (the default) measures it on one rank, interleaved, on the "
+                 "next run.")
+    return {"insitu_setup": setup, "insitu_table": tbl, "insitu_reading": reading,
+            "insitu_lists": lists}
+
+
+# --- driver ----------------------------------------------------------------------------------
+
+def render():
+    data = {name: load(name) for name in FILES}
+    err, scale = data["render_error.json"], data["render_scale.json"]
+    cplx, c5 = data["render_complexity.json"], data["render_complexity_5m.json"]
+    values = {"machine_table": machine_table(data), "scene_counts": scene_counts(scale, err)}
+    values.update(error_section(err))
+    values.update(scale_section(scale))
+    values.update(complexity_section(cplx, c5))
+    values.update(target_section(scale, err, cplx, c5))
+    values.update(pre_section(data["preprocess.json"]))
+    values.update(eigen_section(data["eigen.json"]))
+    values.update(io_section(data["io_read.json"]))
+    values.update(insitu_section(data["insitu.json"]))
+    with open(TEMPLATE) as fh:
+        text = fh.read()
+
+    def fill(m):
+        key = m.group(1)
+        if key not in values:
+            sys.exit(f"report: {TEMPLATE} names @@{key}@@, which report.py does not fill")
+        return str(values[key])
+
+    return re.sub(r"@@([a-z0-9_]+)@@", fill, text)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=DOC, help="file to write (default docs/BENCHMARKS.md)")
+    ap.add_argument("--check", action="store_true",
+                    help="compare with --out instead of writing it; exit 1 with a diff if stale")
+    a = ap.parse_args()
+    text = render()
+    if a.check:
+        try:
+            with open(a.out) as fh:
+                current = fh.read()
+        except OSError as ex:
+            sys.exit(f"report: cannot read {a.out}: {ex}")
+        if current != text:
+            sys.stdout.writelines(difflib.unified_diff(
+                current.splitlines(True), text.splitlines(True), a.out, "generated"))
+            print(f"report: {a.out} is stale; run /usr/bin/python3 bench/report.py",
+                  file=sys.stderr)
+            return 1
+        return 0
+    with open(a.out, "w") as fh:
+        fh.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
