@@ -1,0 +1,151 @@
+"""The C++ and the Python client against a fake server process (label server): frames and
+files, stats fields, steering latency, refusal, bad --set values, timeouts and CURVE.
+ctest sets FLUIDRAY_FAKE_SERVER, FLUIDRAY_CLIENT and PYTHONPATH; every wait is bounded."""
+import json
+import os
+import re
+import socket
+import subprocess
+import sys
+
+import pytest
+import zmq
+
+FAKE_SERVER = os.environ["FLUIDRAY_FAKE_SERVER"]
+CLIENTS = {"cpp": [os.environ["FLUIDRAY_CLIENT"]],
+           "python": [sys.executable, "-m", "fluidray_client"]}
+
+
+def start_server(*args):
+    p = subprocess.Popen([FAKE_SERVER, "--seconds", "60", *args], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    endpoint = p.stdout.readline().strip()
+    assert endpoint.startswith("tcp://127.0.0.1:"), p.stderr.read()
+    return p, endpoint
+
+
+@pytest.fixture
+def server():
+    p, endpoint = start_server()
+    yield endpoint
+    p.kill()
+    p.wait(10)
+
+
+def run(client, *args, timeout=60):
+    return subprocess.run(CLIENTS[client] + list(args), capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.mark.parametrize("client", CLIENTS)
+def test_frames_files_and_stats(client, server, tmp_path):
+    out, stats = tmp_path / "frames", tmp_path / "stats.json"
+    r = run(client, server, "--frames", "4", "--out", str(out), "--set", "mode=ao",
+            "--set", "width=200", "--set", "camera.eye=1,2,3", "--stats", str(stats), "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == ""  # --quiet
+    files = sorted(os.listdir(out))
+    assert len(files) == 4
+    assert all(re.fullmatch(r"step_\d{6}_frame_\d{6}\.jpg", f) for f in files)
+    assert all((out / f).read_bytes()[:2] == b"\xff\xd8" for f in files)
+    s = json.loads(stats.read_text())
+    assert s["frames"] == 4
+    assert s["fps"] > 0
+    assert len(s["latencies_ms"]) == 3
+    # Measured ~20 ms: the fake server publishes every 20 ms.
+    assert 0 < s["latency_ms_median"] < 2000
+    assert s["bytes_mean"] > 0
+    assert 0 < s["first_frame_s"] < 30
+
+
+@pytest.mark.parametrize("client", CLIENTS)
+def test_png_and_raw_are_written_as_png(client, server, tmp_path):
+    for encoding in ("png", "raw"):
+        out = tmp_path / encoding
+        r = run(client, server, "--out", str(out), "--set", "encoding=" + encoding, "--quiet")
+        assert r.returncode == 0, r.stderr
+        (f,) = os.listdir(out)
+        assert f.endswith(".png")
+        assert (out / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("client", CLIENTS)
+def test_watching_without_steering(client, server, tmp_path):
+    stats = tmp_path / "stats.json"
+    r = run(client, server, "--frames", "2", "--stats", str(stats))
+    assert r.returncode == 0, r.stderr
+    assert len(r.stdout.splitlines()) == 2  # one line per frame
+    s = json.loads(stats.read_text())
+    assert s["frames"] == 2
+    assert s["latency_ms_median"] is None  # nothing was steered
+
+
+@pytest.mark.parametrize("client", CLIENTS)
+def test_refused_when_another_client_steers(client, server):
+    ctx = zmq.Context()
+    holder = ctx.socket(zmq.DEALER)
+    holder.linger = 0
+    holder.connect(server)
+    try:
+        holder.send_json({"type": "hello", "protocol": 1, "seq": 1})
+        holder.send_json({"type": "acquire", "seq": 2})
+        for _ in range(50):
+            assert holder.poll(5000), "no reply to acquire"
+            m = json.loads(holder.recv_multipart()[0])
+            if m.get("type") == "reply" and m.get("seq") == 2:
+                assert m["error"] == 0
+                break
+        r = run(client, server, "--set", "mode=ao", "--timeout", "5")
+        assert r.returncode == 1
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and "lease" in lines[0] and "refused" in lines[0], r.stderr
+        # Watching is still fine.
+        assert run(client, server, "--quiet", "--timeout", "5").returncode == 0
+    finally:
+        holder.close()
+        ctx.term()
+
+
+@pytest.mark.parametrize("client", CLIENTS)
+def test_bad_set_is_refused_with_the_reason(client, server):
+    for bad, says in (("width=abc", "width"), ("mode=wireframe", "mode"),
+                      ("colour=red", "no such parameter"), ("noequals", "KEY=VALUE")):
+        r = run(client, server, "--set", bad, "--timeout", "5")
+        assert r.returncode == 1, bad
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and says in lines[0], r.stderr
+
+
+@pytest.mark.parametrize("client", CLIENTS)
+def test_timeout_without_a_server(client):
+    with socket.socket() as s:  # a free port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    r = run(client, f"tcp://127.0.0.1:{port}", "--timeout", "0.5")
+    assert r.returncode == 1
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no answer" in lines[0] and "0.5 s" in lines[0], r.stderr
+
+
+def test_curve_keys_and_allow_list(tmp_path):
+    keygen = CLIENTS["cpp"] + ["--keygen"]
+    for name in ("server", "alice", "mallory"):
+        subprocess.run(keygen + [str(tmp_path / name)], check=True, timeout=30)
+    alice_pub = (tmp_path / "alice.pub").read_text().strip()
+    (tmp_path / "allow.txt").write_text(f"{alice_pub} steer\n")
+    p, endpoint = start_server("--curve-key", str(tmp_path / "server"),
+                               "--allow-list", str(tmp_path / "allow.txt"))
+    try:
+        for client in CLIENTS:
+            ok = run(client, endpoint, "--server-key", str(tmp_path / "server.pub"),
+                     "--key", str(tmp_path / "alice"), "--set", "mode=ao", "--quiet")
+            assert ok.returncode == 0, ok.stderr
+            for key in ("mallory", None):  # a key not in the list; no CURVE at all
+                args = ["--server-key", str(tmp_path / "server.pub"),
+                        "--key", str(tmp_path / key)] if key else []
+                bad = run(client, endpoint, *args, "--timeout", "0.5", "--quiet")
+                assert bad.returncode == 1
+                assert "no answer" in bad.stderr
+    finally:
+        p.kill()
+        p.wait(10)
