@@ -113,6 +113,7 @@ int main(int argc, char** argv) {
     int repeat = 2;
     std::vector<std::string> views{"auto", "close"}, resolutions{"960x540", "3840x2160"};
     std::string out = bench::results_path("render_scale.json");
+    std::string heat_png = bench::results_path("render_kernels_heatmap.png");
     app.add_option("--particles", particles, "approximate particle count");
     app.add_option("--fraction-4k", fraction_4k,
                    "share of 4K rows rendered for the slow modes (AO, transparent, shadows)")
@@ -124,6 +125,7 @@ int main(int argc, char** argv) {
     app.add_option("--resolutions", resolutions, "resolutions to render")
         ->check(CLI::IsMember({"960x540", "3840x2160"}));
     app.add_option("--out", out, "JSON output file ('' = none)");
+    app.add_option("--heat-map", heat_png, "kernels-per-ray heat map PNG ('' = none)");
     CLI11_PARSE(app, argc, argv);
 
     nlohmann::json build;
@@ -218,8 +220,7 @@ int main(int argc, char** argv) {
             }
         return n ? s / n : 0.0;
     };
-    const std::string png = bench::results_path("render_kernels_heatmap.png");
-    fluidray::write_image(png, heat_map(img[0], img[1]));
+    if (!heat_png.empty()) fluidray::write_image(heat_png, heat_map(img[0], img[1]));
 
     nlohmann::json j;
     j["benchmark"] = "render_scale";

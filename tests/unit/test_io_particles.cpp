@@ -4,7 +4,6 @@
 #include "fluidray/error.hpp"
 #include "fluidray/io.hpp"
 #include <catch2/catch.hpp>
-#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <string>
@@ -299,19 +298,15 @@ TEST_CASE("the CLI fixture block.vtk reads as 2016 particles", "[io][vtk]") {
     REQUIRE(attribute(d, "density") != nullptr);
 }
 
-TEST_CASE("the shared SPlisHSPlasH dam-break frame reads fast and plausibly", "[io][vtk][shared]") {
+// Its read time is measured by bench_io_read (bench/results/io_read.json), not asserted here.
+TEST_CASE("the shared SPlisHSPlasH dam-break frame reads plausibly", "[io][vtk][shared]") {
     const std::string path = std::string(FLUIDRAY_SHARED_DATA) + "/dambreak_splishsplash_t2.00.vtk";
     struct stat st {};
     if (::stat(path.c_str(), &st) != 0) {
         WARN("skipped: " << path << " not found");
         return;
     }
-    const auto t0 = std::chrono::steady_clock::now();
     const ParticleData d = read_particles(path);
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    INFO("read in " << seconds << " s");
-    CHECK(seconds < 1.0);
     REQUIRE(d.count() == 226981);
     std::size_t non_finite = 0;
     for (double x : d.position)
