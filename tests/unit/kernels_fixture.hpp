@@ -2,6 +2,7 @@
 // particle thick, one component, no smoothing, neighbours by brute force.
 #pragma once
 #include "fluidray/preprocess.hpp"
+#include "oracles.hpp"
 #include "preprocess/workspace.hpp"
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
@@ -59,6 +60,16 @@ lattice_block(int nx, int ny, int nz, double spacing,
             for (int x = 0; x < nx; ++x)
                 p.push_back(lo + spacing * Eigen::Vector3d(x, y, z));
     return p;
+}
+
+// The field of a model at x by the test's own sum (oracles.hpp), not field_brute_force().
+inline double model_field(const SurfaceModel& m, const Eigen::Vector3d& x) {
+    return oracle::field(m.centre, m.G, m.coeff, m.thick_count(), x);
+}
+
+// k_s of a full lattice neighbourhood from the closed form in oracles.hpp.
+inline double lattice_ks() {
+    return oracle::lattice_ks_closed_form();
 }
 
 inline detail::ScalingCurve constant_scaling(double ks, double h_avg = 1.0) {

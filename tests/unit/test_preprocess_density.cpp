@@ -35,7 +35,7 @@ Block lattice_model(int n, double h) {
             {},
             n,
             h};
-    detail::compute_kernels(b.ws, constant_scaling(detail::lattice_scaling(), h), cfg);
+    detail::compute_kernels(b.ws, constant_scaling(lattice_ks(), h), cfg);
     detail::compute_density_and_model(b.ws, cfg, b.model);
     return b;
 }
@@ -101,7 +101,7 @@ TEST_CASE("lattice block: phi = 1 deep inside, 0 outside every support", "[prepr
                     const int depth = std::min({x, y, z, n - 1 - x, n - 1 - y, n - 1 - z});
                     if (depth < 3) continue;
                     const std::size_t i = (std::size_t(z) * n + y) * n + x;
-                    const double phi = field_brute_force(m, b.ws.xs[i]);
+                    const double phi = model_field(m, b.ws.xs[i]);
                     if (depth >= 6) REQUIRE(phi == Approx(1.0).epsilon(1e-5));
                     worst_near = std::max(worst_near, std::abs(phi - 1.0));
                 }
@@ -109,10 +109,10 @@ TEST_CASE("lattice block: phi = 1 deep inside, 0 outside every support", "[prepr
         REQUIRE(worst_near < 0.15);
         // Outside every support: beyond the largest semi-axis from the block.
         const double far = 0.4 * h * (n - 1) + 1.01 * h;
-        REQUIRE(field_brute_force(m, Eigen::Vector3d(far, 0.5 * far, 0.5 * far)) == 0.0);
-        REQUIRE(field_brute_force(m, Eigen::Vector3d(-1.01 * h, 0, 0)) == 0.0);
+        REQUIRE(model_field(m, Eigen::Vector3d(far, 0.5 * far, 0.5 * far)) == 0.0);
+        REQUIRE(model_field(m, Eigen::Vector3d(-1.01 * h, 0, 0)) == 0.0);
         const AABB all = m.bounds_all();
-        REQUIRE(field_brute_force(m, all.hi.cast<double>() + Eigen::Vector3d::Constant(1e-3 * h)) ==
+        REQUIRE(model_field(m, all.hi.cast<double>() + Eigen::Vector3d::Constant(1e-3 * h)) ==
                 0.0);
     }
 }
@@ -133,7 +133,7 @@ TEST_CASE("density: rho is the sum over containing ellipsoids, brute force agree
         x = H(rng);
     auto ws = make_workspace(pts, h, cfg);
     // Variable h: the gather radius must still find every containing ellipsoid.
-    detail::compute_kernels(ws, constant_scaling(detail::lattice_scaling()), cfg);
+    detail::compute_kernels(ws, constant_scaling(lattice_ks()), cfg);
     // Half of them ghosts: they count for rho but are not in the model.
     for (std::size_t i = 0; i < ws.size(); i += 2)
         ws.ghost[i] = 1;
@@ -143,7 +143,7 @@ TEST_CASE("density: rho is the sum over containing ellipsoids, brute force agree
     for (std::size_t i = 0; i < ws.size(); ++i) {
         double rho = 0.0;
         for (std::size_t j = 0; j < ws.size(); ++j)
-            rho += ws.G[j].determinant() * kernel_profile((ws.G[j] * (ws.xs[i] - ws.xs[j])).norm());
+            rho += ws.G[j].determinant() * oracle::P((ws.G[j] * (ws.xs[i] - ws.xs[j])).norm());
         REQUIRE(ws.rho[i] == Approx(rho).epsilon(1e-12));
     }
     for (std::size_t o = 0; o < m.thick_count(); ++o) {
@@ -180,7 +180,7 @@ TEST_CASE("density: exact with kernel sizes spread over six decades", "[preproce
     for (std::size_t i = 0; i < n; ++i) {
         double rho = 0.0;
         for (std::size_t j = 0; j < n; ++j)
-            rho += ws.G[j].determinant() * kernel_profile((ws.G[j] * (ws.xs[i] - ws.xs[j])).norm());
+            rho += ws.G[j].determinant() * oracle::P((ws.G[j] * (ws.xs[i] - ws.xs[j])).norm());
         INFO("i = " << i);
         REQUIRE(ws.rho[i] == Approx(rho).epsilon(1e-12));
     }

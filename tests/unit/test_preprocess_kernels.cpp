@@ -4,6 +4,7 @@
 #include "preprocess/eigen.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <iomanip>
 #include <random>
 
 using namespace fluidray;
@@ -29,12 +30,40 @@ Eigen::Matrix3d random_rotation(std::mt19937_64& rng) {
 
 } // namespace
 
-TEST_CASE("lattice k_s is a fixed number", "[preprocess][kernels]") {
-    // Simple cubic at 0.4 h within h, weight 1 - (d/h)^3, C in units of h (documented in
-    // docs/ALGORITHM.md).
+TEST_CASE("lattice k_s is det(C)^(-1/3) of the full lattice neighbourhood", "[preprocess][kernels]") {
+    // From first principles: every point of the simple-cubic lattice at the paper's ideal
+    // spacing 0.4 h within h (the particle itself with w = 1), eq. 5 weights 1 - (d/h)^3, the
+    // weighted mean and covariance of eq. 6-7 in units of h, k_s = det(C)^(-1/3).
+    double sw = 0.0;
+    Eigen::Vector3d s = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d ss = Eigen::Matrix3d::Zero();
+    int points = 0;
+    for (int a = -3; a <= 3; ++a)
+        for (int b = -3; b <= 3; ++b)
+            for (int c = -3; c <= 3; ++c) {
+                const Eigen::Vector3d u = 0.4 * Eigen::Vector3d(a, b, c);
+                if (u.norm() > 1.0) continue;
+                const double w = 1.0 - std::pow(u.norm(), 3);
+                sw += w;
+                s += w * u;
+                ss += w * u * u.transpose();
+                ++points;
+            }
+    const Eigen::Vector3d mean = s / sw;
+    const Eigen::Matrix3d C = ss / sw - mean * mean.transpose();
+    const double ks_sum = std::pow(C.determinant(), -1.0 / 3.0);
+    const double ks_closed = lattice_ks(); // 1/c with C = c I, shell by shell (oracles.hpp)
     const double ks = detail::lattice_scaling();
-    INFO("lattice ks = " << ks);
-    REQUIRE(ks == Approx(6.45909).epsilon(1e-5));
+    INFO(std::setprecision(17) << "points " << points << " ks: library " << ks << " lattice sum "
+                               << ks_sum << " closed form " << ks_closed << " |mean| "
+                               << mean.norm() << " |C - c I| "
+                               << (C - C(0, 0) * Eigen::Matrix3d::Identity()).norm());
+    REQUIRE(points == 81);
+    REQUIRE(mean.norm() <= 2e-16);                                        // measured 1.4e-17
+    REQUIRE((C - C(0, 0) * Eigen::Matrix3d::Identity()).norm() <= 1e-15); // isotropic: 6.2e-17
+    REQUIRE(std::abs(ks_sum - ks_closed) <= 3e-15 * ks_closed);           // measured 2.7e-16
+    REQUIRE(std::abs(ks - ks_closed) <= 3e-15 * ks_closed);               // measured 2.7e-16
+    REQUIRE(std::abs(ks_closed - 6.45909) <= 5e-6); // docs/ALGORITHM.md prints 6 digits
 }
 
 TEST_CASE("lattice block: interior kernels are I/h, top-face kernels flatten",
@@ -45,7 +74,7 @@ TEST_CASE("lattice block: interior kernels are I/h, top-face kernels flatten",
         const int n = 12;
         auto ws =
             make_workspace(lattice_block(n, n, n, 0.4 * h), std::vector<double>(n * n * n, h), cfg);
-        detail::compute_kernels(ws, constant_scaling(detail::lattice_scaling(), h), cfg);
+        detail::compute_kernels(ws, constant_scaling(lattice_ks(), h), cfg);
         // Interior: a full neighbourhood within h (depth >= 3 spacings = 1.2 h).
         for (int z = 3; z < n - 3; ++z)
             for (int y = 3; y < n - 3; ++y)

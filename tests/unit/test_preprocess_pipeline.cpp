@@ -3,7 +3,7 @@
 #include "fluidray/error.hpp"
 #include "fluidray/generate.hpp"
 #include "fluidray/preprocess.hpp"
-#include "preprocess/grid.hpp"
+#include "oracles.hpp"
 #include <Eigen/LU>
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -124,15 +124,23 @@ TEST_CASE("pipeline: solver neighbour lists give the same model as own search",
     opt.h_variation = 0.1;
     const ParticleData d = generate_dam_break(20000, seed, opt);
     const std::size_t n = d.count();
-    // Rows with everything within 1.4 h_i (more than required), shuffled, in Int64.
+    // Rows with everything within 1.4 h_i (more than required), shuffled, in Int64: found by
+    // the test's own exact search (oracles.hpp), not by the library's grid, so a grid bug
+    // cannot hide in both.
     std::vector<Eigen::Vector3d> x(n);
-    for (std::size_t i = 0; i < n; ++i)
+    std::vector<double> radius(n);
+    for (std::size_t i = 0; i < n; ++i) {
         x[i] = {d.position[3 * i], d.position[3 * i + 1], d.position[3 * i + 2]};
-    const detail::HashGrid g(x, 1.0);
+        radius[i] = 1.4 * d.smoothing_length[i];
+    }
+    std::vector<std::vector<uint32_t>> rows = oracle::all_within(x, radius);
+    // Spot-check the oracle itself against the plain O(n^2) scan.
+    for (std::size_t i = 0; i < n; i += 997)
+        REQUIRE(rows[i] == oracle::within(x, x[i], radius[i]));
     std::vector<int64_t> off{0}, idx;
     std::mt19937_64 rng(seed);
     for (std::size_t i = 0; i < n; ++i) {
-        std::vector<uint32_t> row = g.within(x[i], 1.4 * d.smoothing_length[i]);
+        std::vector<uint32_t>& row = rows[i];
         std::shuffle(row.begin(), row.end(), rng);
         idx.insert(idx.end(), row.begin(), row.end());
         off.push_back(static_cast<int64_t>(idx.size()));

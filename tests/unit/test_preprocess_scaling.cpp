@@ -41,8 +41,8 @@ TEST_CASE("scaling: no inner particles gives the lattice value", "[preprocess][s
     auto ws = make_workspace(lattice_block(4, 4, 4, 0.4), std::vector<double>(64, 1.0), cfg);
     const auto c = detail::fit_scaling(ws, {}, {0}, {}, cfg);
     REQUIRE(c.fit == ScalingFit::Lattice);
-    REQUIRE(c(1.0) == Approx(detail::lattice_scaling()));
-    REQUIRE(c(123.0) == Approx(detail::lattice_scaling()));
+    REQUIRE(c(1.0) == Approx(lattice_ks()));
+    REQUIRE(c(123.0) == Approx(lattice_ks()));
     REQUIRE_FALSE(c.note.empty());
 }
 
@@ -60,7 +60,7 @@ TEST_CASE("scaling: one h gives a constant equal to the lattice value on a latti
         const auto c = detail::fit_scaling(ws, s, off, idx, cfg);
         REQUIRE(c.fit == ScalingFit::Constant);
         REQUIRE(c.coeffs.size() == 1);
-        REQUIRE(c(h) == Approx(detail::lattice_scaling()).epsilon(1e-9));
+        REQUIRE(c(h) == Approx(lattice_ks()).epsilon(1e-9));
     }
 }
 

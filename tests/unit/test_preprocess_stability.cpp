@@ -113,7 +113,7 @@ TEST_CASE("stability: 10 000 duplicates of one point", "[preprocess][stability]"
     REQUIRE(m.stats.degenerate_kernels + m.stats.isolated_particles >= m.thick_count());
     if (m.thick_count() > 0) {
         const Eigen::Vector3d c = m.centre[0].cast<double>();
-        REQUIRE(field_brute_force(m, c) == Approx(1.0).epsilon(1e-4));
+        REQUIRE(model_field(m, c) == Approx(1.0).epsilon(1e-4));
     }
 }
 
@@ -165,7 +165,7 @@ TEST_CASE("stability: constant h and no inner particles pick the documented fits
         REQUIRE(m.inner_count() > 0);
         REQUIRE(m.stats.scaling_fit == ScalingFit::Constant);
         REQUIRE(m.stats.scaling_coeffs.size() == 1);
-        REQUIRE(m.stats.scaling_coeffs[0] == Approx(detail::lattice_scaling()).epsilon(1e-6));
+        REQUIRE(m.stats.scaling_coeffs[0] == Approx(lattice_ks()).epsilon(1e-6));
     }
     SECTION("no inner particles: lattice fit") {
         Frame f(lattice_block(4, 4, 4, 0.4), 1.0);
@@ -199,6 +199,6 @@ TEST_CASE("stability: the pipeline's lattice block has I/h-like kernels and phi 
         REQUIRE(a(0) / a(2) <= PreprocessConfig{}.k_r * (1 + 1e-5));
         REQUIRE(a(0) <= 1.5); // no kernel larger than its neighbourhood
         // Every thick centre lies inside the surface.
-        REQUIRE(field_brute_force(m, m.centre[i].cast<double>()) > m.iso);
+        REQUIRE(model_field(m, m.centre[i].cast<double>()) > m.iso);
     }
 }

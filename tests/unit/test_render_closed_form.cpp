@@ -94,7 +94,7 @@ TEST_CASE("an isolated isotropic kernel renders as the sphere of radius k_n h q*
         CHECK(k.both > 500);
         CHECK(k.missed == 0);
         CHECK(k.extra == 0);
-        CHECK(k.max_err <= 1e-4 * h);
+        CHECK(k.max_err <= 1.5e-5 * h); // measured 8.6e-7 h (coeff 0.6), 1.4e-6 h (coeff 1)
         CHECK(st.rays == 64u * 48u);
     }
 }
@@ -129,7 +129,7 @@ TEST_CASE("an ellipsoidal kernel renders as the analytic ellipsoid at the iso le
         CHECK(k.both > 500);
         CHECK(k.missed == 0);
         CHECK(k.extra == 0);
-        CHECK(k.max_err <= 1e-4 * h);
+        CHECK(k.max_err <= 1e-4 * h); // measured 4.2e-6, 2.8e-5, 3.1e-6 h for the trials
     }
 }
 

@@ -1,8 +1,9 @@
 // test_render_models.hpp — hand-built SurfaceModels for the renderer tests (isolated kernels,
-// ellipsoids, lattice blocks, random clusters) with brute-force densities.
+// ellipsoids, lattice blocks, random clusters) with densities and fields from oracles.hpp.
 #pragma once
 #include "fluidray/model.hpp"
 #include "fluidray/render.hpp"
+#include "oracles.hpp"
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <cmath>
@@ -16,17 +17,9 @@ using Eigen::Vector3d;
 using Eigen::Vector3f;
 using fluidray::SurfaceModel;
 
-// q* with P(q*) = level (P decreasing on [0, 1]).
+// q* with P(q*) = level (P decreasing on [0, 1]), from the test's own P.
 inline double profile_root(double level) {
-    double lo = 0.0, hi = 1.0;
-    for (int i = 0; i < 200; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        if (fluidray::kernel_profile(mid) > level)
-            lo = mid;
-        else
-            hi = mid;
-    }
-    return 0.5 * (lo + hi);
+    return fluidray::oracle::iso_root(level);
 }
 
 inline void add_kernel(SurfaceModel& m, const Vector3f& c, const Matrix3f& G, float coeff,
@@ -55,22 +48,19 @@ inline void compute_bounds(SurfaceModel& m) {
 }
 
 // coeff_i = det(G_i) / rho_i with rho_i = sum_j det(G_j) P(|G_j (x_i - x_j)|) over all kernels
-// (brute force; paper eq. 2), then the bounds.
+// (the test's O(n^2) sum of paper eq. 2), then the bounds.
 inline void brute_force_coefficients(SurfaceModel& m) {
     const std::size_t n = m.thick_count();
-    std::vector<double> det(n);
-    for (std::size_t j = 0; j < n; ++j)
-        det[j] = m.G[j].cast<double>().determinant();
+    const std::vector<double> rho = fluidray::oracle::densities(m.centre, m.G, n);
     m.coeff.assign(n, 0.0f);
-    for (std::size_t i = 0; i < n; ++i) {
-        double rho = 0.0;
-        for (std::size_t j = 0; j < n; ++j) {
-            const Vector3d r = (m.centre[i] - m.centre[j]).cast<double>();
-            rho += det[j] * fluidray::kernel_profile((m.G[j].cast<double>() * r).norm());
-        }
-        m.coeff[i] = static_cast<float>(det[i] / rho);
-    }
+    for (std::size_t i = 0; i < n; ++i)
+        m.coeff[i] = static_cast<float>(m.G[i].cast<double>().determinant() / rho[i]);
     compute_bounds(m);
+}
+
+// The field of the model at x by the test's own sum (eq. 1).
+inline double field(const SurfaceModel& m, const Vector3d& x) {
+    return fluidray::oracle::field(m.centre, m.G, m.coeff, m.thick_count(), x);
 }
 
 // A block of nx x ny x nz lattice particles (spacing 0.4 h, the paper's ideal spacing) with
@@ -128,12 +118,12 @@ inline SurfaceModel random_clusters(uint32_t seed, int clusters, int per_cluster
     const float r = 0.25f * h;
     const int dirs = 26;
     for (std::size_t i = 0; i < m.thick_count(); i += 2) {
-        bool deep = fluidray::field_brute_force(m, m.centre[i].cast<double>()) > 1.5 * m.iso;
+        bool deep = field(m, m.centre[i].cast<double>()) > 1.5 * m.iso;
         for (int d = 0; d < dirs && deep; ++d) {
             const int a = d < 13 ? d : d + 1; // skip the centre of the 3x3x3 stencil
             const Vector3f dir =
                 Vector3f(float(a % 3) - 1, float((a / 3) % 3) - 1, float(a / 9) - 1).normalized();
-            deep = fluidray::field_brute_force(m, (m.centre[i] + r * dir).cast<double>()) >
+            deep = field(m, (m.centre[i] + r * dir).cast<double>()) >
                    1.5 * m.iso;
         }
         if (deep) {

@@ -105,8 +105,8 @@ TEST_CASE("offset culling gives the image of the plain all-hit path", "[render][
         INFO("seed " << seed << " only-one " << d.only_one << " max depth err/h " << d.max_err
                      << " kernels/ray on " << s_on.kernels_per_ray_mean << " off "
                      << s_off.kernels_per_ray_mean);
-        CHECK(d.only_one <= 2); // grazing pixels where the gap jump moves the samples
-        CHECK(d.max_err <= 1e-3);
+        CHECK(d.only_one == 0);     // measured 0 for every seed
+        CHECK(d.max_err <= 2.5e-5); // measured 2.4e-6 h (float rounding of the depth)
     }
     // Through a block, culling must cut the kernels a ray collects (paper Fig. 4).
     const SurfaceModel m = lattice_scene();
@@ -120,9 +120,9 @@ TEST_CASE("offset culling gives the image of the plain all-hit path", "[render][
     INFO("lattice: only-one " << d.only_one << " max err/h " << d.max_err << " kernels/ray on "
                               << s_on.kernels_per_ray_mean << " off "
                               << s_off.kernels_per_ray_mean);
-    CHECK(d.only_one <= 2);
-    CHECK(d.max_err <= 1e-3);
-    CHECK(s_on.kernels_per_ray_mean < 0.8 * s_off.kernels_per_ray_mean);
+    CHECK(d.only_one == 0);   // measured 0
+    CHECK(d.max_err <= 5e-5); // measured 4.8e-6 h
+    CHECK(s_on.kernels_per_ray_mean < 0.8 * s_off.kernels_per_ray_mean); // measured 0.67
 }
 
 TEST_CASE("interval skipping gives the image and the crossings of the plain path",
@@ -139,9 +139,10 @@ TEST_CASE("interval skipping gives the image and the crossings of the plain path
             const MaskDiff d = diff(a, b, m.h_avg);
             INFO("seed " << seed << " mode " << int(mode) << " only-one " << d.only_one
                          << " max depth err/h " << d.max_err << " colour diffs " << d.colour_diff);
-            CHECK(d.only_one <= 2);
-            CHECK(d.max_err <= 1e-3);
-            CHECK(d.colour_diff <= 5);
+            CHECK(d.only_one == 0);   // measured 0
+            CHECK(d.max_err <= 1e-6); // measured 0: the same first hit
+            // Measured 0 opaque, <= 1 transparent (a colour off by 9/255 at a re-entry).
+            CHECK(d.colour_diff <= (mode == RenderMode::Opaque ? 0 : 5));
         }
         // Exits and re-entries along rays through the clusters, one by one.
         detail::IntersectParams ps;
@@ -154,6 +155,7 @@ TEST_CASE("interval skipping gives the image and the crossings of the plain path
         std::mt19937 rng(seed);
         std::uniform_real_distribution<double> u(-1.0, 1.0);
         int compared = 0, differing = 0;
+        double max_dt = 0.0; // over the crossings that agree
         for (int r = 0; r < 300; ++r) {
             const std::size_t k = std::size_t(r) % m.inner_count();
             const Vector3d target = m.inner_centre[k].cast<double>();
@@ -170,13 +172,17 @@ TEST_CASE("interval skipping gives the image and the crossings of the plain path
             for (std::size_t i = 0; i < cs.size(); ++i) {
                 ++compared;
                 if (cs[i].entering != cp[i].entering ||
-                    std::abs(cs[i].t - cp[i].t) > 1e-3 * m.h_avg)
+                    std::abs(cs[i].t - cp[i].t) > 2.5e-5 * m.h_avg) // measured 2.4e-6 h
                     ++differing;
+                else
+                    max_dt = std::max(max_dt, std::abs(cs[i].t - cp[i].t) / m.h_avg);
             }
         }
-        INFO("seed " << seed << " crossings compared " << compared << " differing " << differing);
-        CHECK(compared > 300);
-        CHECK(differing <= 3); // an exit-and-re-entry inside one sampling step is seen by neither
+        INFO("seed " << seed << " crossings compared " << compared << " differing " << differing
+                     << " max |dt|/h of the others " << max_dt);
+        CHECK(compared > 600); // measured 740-772
+        // Measured 0-2: an exit-and-re-entry inside one sampling step is seen by only one.
+        CHECK(differing <= 3);
     }
 }
 
@@ -199,7 +205,7 @@ TEST_CASE("the occlusion fast path gives the shadows and AO of the full intersec
                          << " colour diffs " << d.colour_diff);
             CHECK(d.only_one == 0);
             CHECK(d.max_err == 0.0);
-            CHECK(d.colour_diff <= int(a.depth.size() / 200)); // <= 0.5% of pixels
+            CHECK(d.colour_diff == 0); // measured 0 for every seed and mode
         }
     }
 }
@@ -234,10 +240,13 @@ TEST_CASE("default settings against the reference: lattice block and splash",
         const DepthError e = compare_depth(a, b, m.h_avg);
         INFO("scene " << scene_id << " median " << e.median << " p99 " << e.p99 << " max " << e.max
                       << " mismatch " << e.mismatch_fraction << " both " << e.both_hit);
-        CHECK(e.both_hit > 1000);
-        CHECK(e.median <= 0.01);
-        CHECK(e.p99 <= 0.05);
-        CHECK(e.mismatch_fraction <= 0.005);
+        // Measured (h): lattice median 6.0e-7, p99 2.4e-6, mismatch 0 of 4800 pixels; splash
+        // median 1.2e-6, p99 3.6e-6, mismatch 2 pixels (grazing droplet edges).
+        const bool lattice = scene_id == 0;
+        CHECK(e.both_hit > (lattice ? 2400u : 1150u)); // measured 2671, 1286
+        CHECK(e.median <= (lattice ? 6e-6 : 1.2e-5));
+        CHECK(e.p99 <= (lattice ? 2.5e-5 : 3.6e-5));
+        CHECK(e.mismatch_fraction * 4800.0 <= (lattice ? 0.0 : 20.0));
     }
 }
 
@@ -292,10 +301,12 @@ TEST_CASE("default settings against the reference on a preprocessed dam break",
                  << " p99 " << e.p99 << " mismatch " << e.mismatch_fraction << " both "
                  << e.both_hit << "; vs plain path: max " << p.max << " mismatch "
                  << p.mismatch_fraction);
-    CHECK(e.both_hit > 1000);
-    CHECK(e.median <= 0.01);
-    CHECK(e.p99 <= 0.05);
-    CHECK(e.mismatch_fraction <= 0.01);
-    CHECK(p.max <= 1e-3);
-    CHECK(p.mismatch_fraction <= 0.001);
+    // Measured (h): vs reference median 0, p99 7.6e-6, 5 of 6912 pixels mismatched (grazing
+    // spray), 1242 both hit; vs the plain path max 7.6e-6, mismatch 0.
+    CHECK(e.both_hit > 1100);
+    CHECK(e.median <= 1e-6);
+    CHECK(e.p99 <= 7.5e-5);
+    CHECK(e.mismatch_fraction * 6912.0 <= 50.0);
+    CHECK(p.max <= 7.5e-5);
+    CHECK(p.mismatch_fraction == 0.0);
 }

@@ -37,10 +37,14 @@ TEST_CASE("transparent rays leave a flattened kernel at the analytic thickness",
         const double s = std::sqrt(B * B - A * C);
         const double t0 = (-B - s) / A, t1 = (-B + s) / A;
         INFO("angle " << angle << " entry " << entry << " vs " << t0 << " exit " << exit << " vs "
-                      << t1);
-        CHECK(std::abs(entry - t0) <= 1e-4 * h);
-        CHECK(std::abs(exit - t1) <= 1e-4 * h);
-        CHECK(std::abs((exit - entry) - (t1 - t0)) <= 2e-4 * h);
+                      << t1 << ": errors/h " << std::abs(entry - t0) / h << ", "
+                      << std::abs(exit - t1) / h << ", thickness "
+                      << std::abs((exit - entry) - (t1 - t0)) / h);
+        // Measured over the three angles: entry <= 7.4e-7 h, exit <= 2.6e-6 h, thickness
+        // <= 3.3e-6 h.
+        CHECK(std::abs(entry - t0) <= 7.5e-6 * h);
+        CHECK(std::abs(exit - t1) <= 2.5e-5 * h);
+        CHECK(std::abs((exit - entry) - (t1 - t0)) <= 3.5e-5 * h);
     }
 }
 
@@ -66,11 +70,12 @@ TEST_CASE("transparent rays cross a lattice slab with inner spheres symmetricall
         double entry = 0, exit = 0;
         REQUIRE(detail::transparent_entry_exit(scene, org, dir, p, entry, exit));
         const double z_in = org.z() - entry, z_out = org.z() - exit;
-        INFO("skipping " << skipping << " z_in " << z_in << " z_out " << z_out << " mid " << mid);
+        INFO("skipping " << skipping << " z_in " << z_in << " z_out " << z_out << " mid " << mid
+                         << " asymmetry/h " << std::abs((z_in + z_out) / 2 - mid) / h);
         CHECK(z_in > 0.4 * h * (nz - 1)); // outside the top layer
         if (skipping) {
             CHECK(z_out < 0.0); // below the bottom layer
-            CHECK(std::abs((z_in + z_out) / 2 - mid) <= 1e-3 * h);
+            CHECK(std::abs((z_in + z_out) / 2 - mid) <= 6.5e-6 * h); // measured 6.4e-7 h
         } else {
             // Inner particles carry no kernel: without their intervals the field inside the
             // slab drops below iso and the ray "leaves" at the inner edge of the thick layer.

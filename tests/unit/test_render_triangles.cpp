@@ -48,6 +48,7 @@ TEST_CASE("a floor under a kernel: depth of the plane, shadow under the fluid",
     // hit in the centre, so look just outside its image radius but inside its shadow.
     const double R = 1.5 * profile_root(m.iso);
     int shadowed = 0, lit = 0;
+    double max_y = 0.0; // distance of the floor points from the plane y = 0
     for (int y = 0; y < 64; ++y)
         for (int x = 0; x < 64; ++x) {
             const std::size_t i = std::size_t(y) * 64 + x;
@@ -58,7 +59,7 @@ TEST_CASE("a floor under a kernel: depth of the plane, shadow under the fluid",
             const double tanh = std::tan(M_PI / 6);
             const Vector3d dir = Vector3d(u * tanh, -1.0, -v * tanh).normalized();
             const Vector3d p = cam.eye + d * dir;
-            CHECK(std::abs(p.y()) < 1e-3);
+            max_y = std::max(max_y, std::abs(p.y()));
             // The shadow of the sphere: an ellipse around x = 52 with semi-axes R sqrt(2), R.
             const double e = std::hypot((p.x() - 52.0) / (R * std::sqrt(2.0)), p.z() / R);
             const int grey = img.rgba[4 * i + 1];
@@ -70,9 +71,10 @@ TEST_CASE("a floor under a kernel: depth of the plane, shadow under the fluid",
                 ++lit;
             }
         }
-    INFO("shadowed " << shadowed << " lit " << lit);
-    CHECK(lit > 1000);
-    CHECK(shadowed > 10);
+    INFO("shadowed " << shadowed << " lit " << lit << " max |y| of floor points " << max_y);
+    CHECK(max_y < 1e-3); // measured 5.7e-4 (the test's ray against the renderer's)
+    CHECK(lit > 3000);    // measured 3875
+    CHECK(shadowed > 40); // measured 58
 }
 
 TEST_CASE("a triangle in front of the fluid hides it", "[render][triangles]") {
@@ -91,7 +93,8 @@ TEST_CASE("a triangle in front of the fluid hides it", "[render][triangles]") {
     cfg.height = 33;
     const Image img = render(scene, cam, cfg);
     const std::size_t centre = 16 * 33 + 16;
-    CHECK(img.depth[centre] == Approx(7.0).margin(1e-3)); // the quad at y = 3
+    // The quad at y = 3; measured exactly 7.0f, the margin is float rounding at 7.
+    CHECK(img.depth[centre] == Approx(7.0).margin(5e-6));
     const std::size_t side = 16 * 33 + 11;                // beside the quad, on the kernel
     CHECK(img.depth[side] > 8.0f);
     CHECK(std::isfinite(img.depth[side]));
