@@ -102,7 +102,8 @@ struct ParticleFrame {
     std::vector<NamedArray> attributes;
     // Optional neighbour lists in CSR form: rows for the owned particles (count + 1 offsets,
     // or count + ghost_count + 1), indices into owned + ghosts. Each row must hold every
-    // particle within r_s = 1.25 h_i of particle i; more is fine (filtered by distance).
+    // particle within r_s = 1.25 h_i of particle i, each index at most once; more is fine
+    // (filtered by distance). validate() checks this (see ValidateOptions).
     ArrayView neighbour_offsets; // Int32 or Int64
     ArrayView neighbour_indices; // Int32 or Int64
 
@@ -114,9 +115,33 @@ struct ParticleFrame {
     const NamedArray* find_attribute(const std::string& name) const;
 };
 
+// What validate() checks beyond the rules of each array.
+struct ValidateOptions {
+    // Refuse a ghost at the exact position of an owned particle or of another ghost: ghosts
+    // are other ranks' particles, and a second copy would be counted twice in every
+    // neighbourhood (a silently different surface). Off for the halo frames lib/parallel
+    // builds, where particles of different ranks may legitimately coincide.
+    bool distinct_ghosts = true;
+    // Radius every neighbour row must cover, in units of the row particle's own h (r_s).
+    double neighbour_radius = 1.25;
+    // Rows checked for completeness (every particle within neighbour_radius listed) and, for a
+    // few of their neighbours, symmetry: a seeded sample of this many rows, or all rows of a
+    // smaller frame. Repeated indices and the index range are checked in every row.
+    std::size_t neighbour_sample_rows = 256;
+    // The attribute that will be colour mapped ("" = none): it must be among the frame's
+    // attributes (when the frame has particles), finite, and within float range (the model
+    // stores it as float; larger magnitudes would become infinite).
+    std::string color_by;
+    // How messages name the arrays: "" = "array 'position'"; a prefix names them "<prefix>position"
+    // (the C ABI passes "frame->").
+    std::string array_prefix;
+};
+
 // Throws fluidray::Error(Stage::Input) naming the array and index of the first problem:
 // null data with a non-zero count, wrong component counts, NaN/Inf positions or
-// velocities, h <= 0 or not finite, kind codes outside 0..3, neighbour lists out of range.
-void validate(const ParticleFrame& frame);
+// velocities, h <= 0 or not finite, kind codes outside 0..3, neighbour lists out of range,
+// with a repeated index in a row, or (sampled) missing a particle within the radius, and
+// ghosts that duplicate a particle (see ValidateOptions).
+void validate(const ParticleFrame& frame, const ValidateOptions& options = {});
 
 } // namespace fluidray

@@ -3,8 +3,12 @@
 #include "fluidray/error.hpp"
 #include <algorithm>
 #include <cctype>
+#include <cfloat>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <sstream>
+#include <utility>
 
 namespace fluidray {
 
@@ -21,32 +25,41 @@ bool iequals(const std::string& a, const std::string& b) {
     throw Error(Stage::Input, msg);
 }
 
+// How messages name an array: "array 'position'", or "<prefix>position" when the caller knows
+// the arrays by other names (ValidateOptions::array_prefix; the C ABI's "frame->position").
+// Set by validate() for the duration of the call, read by the checks below.
+thread_local const std::string* array_prefix = nullptr;
+
+std::string array_label(const std::string& name) {
+    return array_prefix != nullptr ? *array_prefix + name : "array '" + name + "'";
+}
+
 void check_view(const ArrayView& v, const char* name, int components, std::size_t n,
                 bool required) {
     if (v.data == nullptr) {
         if (required && n > 0) {
             std::ostringstream s;
-            s << "array '" << name << "' is null but the frame has " << n << " particles";
+            s << array_label(name) << " is null but the frame has " << n << " particles";
             fail(s.str());
         }
         return;
     }
     if (v.components != components) {
         std::ostringstream s;
-        s << "array '" << name << "' has " << v.components << " components, expected "
+        s << array_label(name) << " has " << v.components << " components, expected "
           << components;
         fail(s.str());
     }
     const auto t = static_cast<int>(v.type);
     if (t < 0 || t > 3) {
         std::ostringstream s;
-        s << "array '" << name << "' has unknown scalar type " << t;
+        s << array_label(name) << " has unknown scalar type " << t;
         fail(s.str());
     }
     const std::ptrdiff_t min_stride = static_cast<std::ptrdiff_t>(scalar_size(v.type)) * components;
     if (v.stride != 0 && v.stride < min_stride) {
         std::ostringstream s;
-        s << "array '" << name << "' has stride " << v.stride
+        s << array_label(name) << " has stride " << v.stride
           << " bytes, smaller than one element (" << min_stride << " bytes)";
         fail(s.str());
     }
@@ -58,10 +71,255 @@ void check_finite(const ArrayView& v, const char* name, std::size_t n) {
         for (int c = 0; c < v.components; ++c)
             if (!std::isfinite(v.get(i, c))) {
                 std::ostringstream s;
-                s << "array '" << name << "' has a non-finite value at index " << i
+                s << array_label(name) << " has a non-finite value at index " << i
                   << " (component " << c << ")";
                 fail(s.str());
             }
+}
+
+uint64_t splitmix64(uint64_t z) {
+    z += 0x9e3779b97f4a7c15ULL;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+// Every row: indices in range and none repeated (one pass over all entries, a stamp per
+// particle). A repeated index would count that neighbour twice in every sum over the row.
+// Typed reads: this pass touches every entry (about 100 per particle).
+template <class Index> void check_rows_indices_as(const ParticleFrame& f) {
+    const std::size_t n = f.total();
+    const char* data = static_cast<const char*>(f.neighbour_indices.data);
+    const std::ptrdiff_t stride = f.neighbour_indices.element_stride();
+    std::vector<uint32_t> stamp(n, std::numeric_limits<uint32_t>::max());
+    for (std::size_t i = 0; i < f.count; ++i) {
+        const int64_t b = f.neighbour_offsets.get_int(i), e = f.neighbour_offsets.get_int(i + 1);
+        for (int64_t k = b; k < e; ++k) {
+            const int64_t j = *reinterpret_cast<const Index*>(data + k * stride);
+            if (j < 0 || static_cast<std::size_t>(j) >= n) {
+                std::ostringstream s;
+                s << array_label("neighbour_indices") << " has index " << j << " at entry " << k
+                  << ", outside 0.." << (n == 0 ? 0 : n - 1);
+                fail(s.str());
+            }
+            uint32_t& seen = stamp[static_cast<std::size_t>(j)];
+            if (seen == static_cast<uint32_t>(i)) {
+                std::ostringstream s;
+                s << array_label("neighbour_indices") << " repeats index " << j << " in the row of particle "
+                  << i << " (entries " << b << ".." << e - 1
+                  << "); a row lists each particle at most once";
+                fail(s.str());
+            }
+            seen = static_cast<uint32_t>(i);
+        }
+    }
+}
+
+void check_rows_indices(const ParticleFrame& f) {
+    switch (f.neighbour_indices.type) {
+    case ScalarType::Int32:
+        return check_rows_indices_as<int32_t>(f);
+    case ScalarType::Int64:
+        return check_rows_indices_as<int64_t>(f);
+    default:
+        fail(array_label("neighbour_indices") + " must hold int32 or int64 indices");
+    }
+}
+
+// Whether row i of the frame's lists holds j (a linear scan: rows are short).
+bool row_lists(const ParticleFrame& f, std::size_t i, std::size_t j) {
+    const int64_t b = f.neighbour_offsets.get_int(i), e = f.neighbour_offsets.get_int(i + 1);
+    for (int64_t k = b; k < e; ++k)
+        if (static_cast<std::size_t>(f.neighbour_indices.get_int(static_cast<std::size_t>(k))) ==
+            j)
+            return true;
+    return false;
+}
+
+// One sampled row of the completeness check.
+struct SampledRow {
+    std::size_t i;
+    Eigen::Vector3d x;
+    double r;                     // required radius, length units
+    std::vector<uint32_t> listed; // the row's indices, sorted
+};
+
+// Rounding allowance of "within r" between two positions: a solver that computed its lists in
+// the precision of its positions may decide a pair at the very edge the other way.
+double edge_slack(const ParticleFrame& f, double r, const Eigen::Vector3d& a,
+                  const Eigen::Vector3d& b) {
+    const double eps = f.position.type == ScalarType::Float32 ? FLT_EPSILON : DBL_EPSILON;
+    return 1e-5 * r + 4.0 * eps * std::max(a.cwiseAbs().maxCoeff(), b.cwiseAbs().maxCoeff());
+}
+
+[[noreturn]] void fail_missing(const ParticleFrame& f, const ValidateOptions& o, std::size_t i,
+                               std::size_t j, double d, std::size_t sampled) {
+    std::ostringstream s;
+    s << array_label("neighbour_indices") << ": the row of particle " << i << " misses particle " << j
+      << " at distance " << d / f.h(i) << " h_i (a row must list every particle within "
+      << o.neighbour_radius << " h_i; checked on " << sampled << " sampled rows)";
+    if (j < f.count && row_lists(f, j, i))
+        s << "; row " << j << " does list " << i
+          << " (a half list, each pair once? rows need both directions)";
+    fail(s.str());
+}
+
+// Completeness on a seeded sample of rows: every particle within neighbour_radius h_i of a
+// sampled particle i must be listed in its row (brute force over all particles, windowed by
+// the x coordinate of the sorted sample), and for up to 8 listed owned neighbours j of each
+// sampled row, row j must list i when i is within j's own radius (a cheap look at rows
+// outside the sample).
+void check_rows_complete(const ParticleFrame& f, const ValidateOptions& o) {
+    if (f.count == 0 || o.neighbour_sample_rows == 0) return;
+    std::vector<std::size_t> picks;
+    if (f.count <= o.neighbour_sample_rows) {
+        for (std::size_t i = 0; i < f.count; ++i)
+            picks.push_back(i);
+    } else {
+        // A fixed seed: the same frame is always checked on the same rows.
+        for (std::size_t k = 0; k < o.neighbour_sample_rows; ++k)
+            picks.push_back(static_cast<std::size_t>(splitmix64(0x6e62726f77ULL + k) % f.count));
+        std::sort(picks.begin(), picks.end());
+        picks.erase(std::unique(picks.begin(), picks.end()), picks.end());
+    }
+    std::vector<SampledRow> rows;
+    rows.reserve(picks.size());
+    double r_max = 0.0;
+    for (std::size_t i : picks) {
+        SampledRow row{i, f.position.vec3(i), o.neighbour_radius * f.h(i), {}};
+        const int64_t b = f.neighbour_offsets.get_int(i), e = f.neighbour_offsets.get_int(i + 1);
+        for (int64_t k = b; k < e; ++k)
+            row.listed.push_back(
+                static_cast<uint32_t>(f.neighbour_indices.get_int(static_cast<std::size_t>(k))));
+        std::sort(row.listed.begin(), row.listed.end());
+        r_max = std::max(r_max, row.r);
+        rows.push_back(std::move(row));
+    }
+    std::sort(rows.begin(), rows.end(),
+              [](const SampledRow& a, const SampledRow& b) { return a.x.x() < b.x.x(); });
+
+    const std::size_t n = f.total();
+    for (std::size_t j = 0; j < n; ++j) {
+        const Eigen::Vector3d xj = f.position.vec3(j);
+        auto it = std::lower_bound(
+            rows.begin(), rows.end(), xj.x() - r_max,
+            [](const SampledRow& row, double v) { return row.x.x() < v; });
+        for (; it != rows.end() && it->x.x() <= xj.x() + r_max; ++it) {
+            if (it->i == j) continue;
+            const double d2 = (xj - it->x).squaredNorm();
+            const double r = it->r - edge_slack(f, it->r, it->x, xj);
+            if (!(r > 0.0) || d2 > r * r) continue;
+            if (!std::binary_search(it->listed.begin(), it->listed.end(),
+                                    static_cast<uint32_t>(j)))
+                fail_missing(f, o, it->i, j, std::sqrt(d2), rows.size());
+        }
+    }
+
+    for (const SampledRow& row : rows) {
+        int looked = 0;
+        for (uint32_t j : row.listed) {
+            if (looked == 8) break;
+            if (j == row.i || j >= f.count) continue;
+            const Eigen::Vector3d xj = f.position.vec3(j);
+            const double rj = o.neighbour_radius * f.h(j);
+            const double r = rj - edge_slack(f, rj, row.x, xj);
+            const double d2 = (xj - row.x).squaredNorm();
+            if (!(r > 0.0) || d2 > r * r) continue;
+            ++looked;
+            if (!row_lists(f, j, row.i)) {
+                std::ostringstream s;
+                s << array_label("neighbour_indices") << ": the row of particle " << j
+                  << " misses particle " << row.i << " at distance " << std::sqrt(d2) / f.h(j)
+                  << " h_" << j << ", whose row lists " << j
+                  << " (a row must list every particle within "
+                  << o.neighbour_radius
+                  << " h_i; half lists, each pair once, are not enough: give both directions)";
+                fail(s.str());
+            }
+        }
+    }
+}
+
+// The exact position as a hash key; -0 and +0 are one position.
+uint64_t position_key(const Eigen::Vector3d& p) {
+    uint64_t h = 0;
+    for (int c = 0; c < 3; ++c) {
+        const double v = p[c] + 0.0;
+        uint64_t bits;
+        std::memcpy(&bits, &v, sizeof bits);
+        h = splitmix64(h ^ bits);
+    }
+    return h;
+}
+
+// Ghosts are other ranks' particles: one at the exact position of an owned particle or of
+// another ghost is a second copy of one particle. An open-addressing table of the ghosts'
+// positions, probed by the owned particles (linear in the particle count).
+void check_distinct_ghosts(const ParticleFrame& f) {
+    if (f.ghost_count == 0) return;
+    constexpr uint32_t empty = std::numeric_limits<uint32_t>::max();
+    std::size_t capacity = 16;
+    while (capacity < 2 * f.ghost_count)
+        capacity *= 2;
+    const uint64_t mask = capacity - 1;
+    std::vector<std::pair<uint64_t, uint32_t>> table(capacity, {0, empty});
+    for (std::size_t j = f.count; j < f.total(); ++j) {
+        const Eigen::Vector3d p = f.position.vec3(j);
+        const uint64_t key = position_key(p);
+        uint64_t s = key & mask;
+        for (; table[s].second != empty; s = (s + 1) & mask)
+            if (table[s].first == key && f.position.vec3(table[s].second) == p) {
+                std::ostringstream m;
+                m << array_label("position") << ": ghosts at index " << table[s].second << " and " << j
+                  << " have the same position (each ghost must be a distinct particle of "
+                     "another rank)";
+                fail(m.str());
+            }
+        table[s] = {key, static_cast<uint32_t>(j)};
+    }
+    for (std::size_t i = 0; i < f.count; ++i) {
+        const Eigen::Vector3d p = f.position.vec3(i);
+        const uint64_t key = position_key(p);
+        for (uint64_t s = key & mask; table[s].second != empty; s = (s + 1) & mask)
+            if (table[s].first == key && f.position.vec3(table[s].second) == p) {
+                std::ostringstream m;
+                m << array_label("position") << ": ghost at index " << table[s].second
+                  << " has the exact position of owned particle " << i
+                  << " (ghosts are copies of other ranks' particles; a copy of an owned one "
+                     "would be counted twice)";
+                fail(m.str());
+            }
+    }
+}
+
+// The colour-mapped attribute: present, and every value (vectors: every component and the
+// magnitude) finite and representable as float, so that the colour range is finite.
+void check_colour_attribute(const ParticleFrame& f, const std::string& name) {
+    const std::size_t n = f.total();
+    if (n == 0) return; // an empty rank passes no arrays
+    const NamedArray* a = f.find_attribute(name);
+    if (a == nullptr) {
+        std::string names;
+        for (const NamedArray& b : f.attributes)
+            names += (names.empty() ? "'" : ", '") + b.name + "'";
+        fail("color_by attribute '" + name + "' is not among the frame's attributes (" +
+             (names.empty() ? std::string("none given") : names) + ")");
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+        double sq = 0.0;
+        for (int c = 0; c < a->view.components; ++c) {
+            const double v = a->view.get(i, c);
+            sq += v * v;
+            if (!std::isfinite(v) || std::abs(v) > FLT_MAX || !std::isfinite(sq) ||
+                (a->view.components > 1 && std::sqrt(sq) > FLT_MAX)) {
+                std::ostringstream s;
+                s << "attribute '" << a->name << "' (colour mapped) has "
+                  << (std::isfinite(v) ? "a value beyond float range " : "a non-finite value ") << v
+                  << " at index " << i << " (component " << c << ")";
+                fail(s.str());
+            }
+        }
+    }
 }
 
 } // namespace
@@ -72,7 +330,13 @@ const NamedArray* ParticleFrame::find_attribute(const std::string& name) const {
     return nullptr;
 }
 
-void validate(const ParticleFrame& f) {
+void validate(const ParticleFrame& f, const ValidateOptions& options) {
+    struct Naming {
+        explicit Naming(const std::string& prefix) {
+            array_prefix = prefix.empty() ? nullptr : &prefix;
+        }
+        ~Naming() { array_prefix = nullptr; }
+    } naming(options.array_prefix);
     const std::size_t n = f.total();
     check_view(f.position, "position", 3, n, true);
     check_view(f.velocity, "velocity", 3, n, false);
@@ -93,7 +357,7 @@ void validate(const ParticleFrame& f) {
             const double h = f.smoothing_length.get(i);
             if (!(h > 0.0) || !std::isfinite(h)) {
                 std::ostringstream s;
-                s << "array 'smoothing_length' has h = " << h << " at index " << i
+                s << array_label("smoothing_length") << " has h = " << h << " at index " << i
                   << " (must be positive and finite)";
                 fail(s.str());
             }
@@ -103,7 +367,7 @@ void validate(const ParticleFrame& f) {
             const int64_t k = f.kind.get_int(i);
             if (k < 0 || k > 3) {
                 std::ostringstream s;
-                s << "array 'kind' has code " << k << " at index " << i
+                s << array_label("kind") << " has code " << k << " at index " << i
                   << " (0 inner, 1 isolated, 2 wall, 3 free surface)";
                 fail(s.str());
             }
@@ -122,26 +386,21 @@ void validate(const ParticleFrame& f) {
         check_view(f.neighbour_offsets, "neighbour_offsets", 1, n, true);
         check_view(f.neighbour_indices, "neighbour_indices", 1, n, true);
         int64_t prev = f.neighbour_offsets.get_int(0);
-        if (prev != 0) fail("array 'neighbour_offsets' must start at 0");
+        if (prev != 0) fail(array_label("neighbour_offsets") + " must start at 0");
         for (std::size_t i = 1; i <= f.count; ++i) {
             const int64_t o = f.neighbour_offsets.get_int(i);
             if (o < prev) {
                 std::ostringstream s;
-                s << "array 'neighbour_offsets' decreases at index " << i;
+                s << array_label("neighbour_offsets") << " decreases at index " << i;
                 fail(s.str());
             }
             prev = o;
         }
-        for (int64_t k = 0; k < prev; ++k) {
-            const int64_t j = f.neighbour_indices.get_int(static_cast<std::size_t>(k));
-            if (j < 0 || static_cast<std::size_t>(j) >= n) {
-                std::ostringstream s;
-                s << "array 'neighbour_indices' has index " << j << " at entry " << k
-                  << ", outside 0.." << (n == 0 ? 0 : n - 1);
-                fail(s.str());
-            }
-        }
+        check_rows_indices(f);
+        check_rows_complete(f, options);
     }
+    if (options.distinct_ghosts) check_distinct_ghosts(f);
+    if (!options.color_by.empty()) check_colour_attribute(f, options.color_by);
 }
 
 } // namespace fluidray

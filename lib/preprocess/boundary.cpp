@@ -33,6 +33,7 @@ void classify_pass(Workspace& ws, const NeighbourSearch& search, const Preproces
             const Eigen::Vector3d xi = ws.x[i];
             uint32_t count = 0;
             Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+            double spread = 0.0; // sum of squared distances of the neighbours within h_i
             near.clear();
             if (!kCentreOfMass && !is_boundary_kind(ws.kind[i]) && rb <= 1.0) {
                 // A solver-inner particle only needs to know whether N_i reaches the isolated
@@ -56,7 +57,7 @@ void classify_pass(Workspace& ws, const NeighbourSearch& search, const Preproces
                 if (d2 <= rb2) near.push_back(j);
                 if (j == i || d2 > h2) return;
                 ++count;
-                if (kCentreOfMass) sum += ws.x[j] - xi;
+                if (kCentreOfMass) sum += ws.x[j] - xi, spread += d2;
             });
             ws.neighbours_h[i] = count;
             int32_t k = ws.kind[i];
@@ -64,8 +65,12 @@ void classify_pass(Workspace& ws, const NeighbourSearch& search, const Preproces
                 k = count < iso_n ? isolated : free_surface;
             } else if (kCentreOfMass) {
                 // Centre-of-mass rule: offset of the neighbours' mean from x_i, units of h_i.
+                // A neighbourhood narrower than that threshold (all particles at one point)
+                // cannot show an offset, and encloses nothing: surface, not inner.
                 const double offset = (sum / static_cast<double>(count)).norm();
-                k = offset > config.com_offset * hi ? free_surface : inner;
+                const double limit = config.com_offset * hi;
+                const bool narrow = spread <= limit * limit * static_cast<double>(count);
+                k = offset > limit || narrow ? free_surface : inner;
             }
             ws.kind[i] = k;
             if (is_boundary_kind(k))

@@ -20,7 +20,8 @@ struct BoundaryCounts {
 //  - N_i < isolated_neighbours: ws.kind[i] = Isolated (overrides the solver's kind);
 //  - kinds_from_solver == false: ws.kind[i] = FreeSurface when the centre of mass of the
 //    other particles within h_i lies farther than com_offset h_i from x_i, else Inner
-//    (the centre-of-mass rule; a full neighbourhood is balanced, a surface one is not);
+//    (the centre-of-mass rule; a full neighbourhood is balanced, a surface one is not), or
+//    when their RMS distance is at most com_offset h_i (a point-like cluster encloses nothing);
 //  - boundary = FreeSurface, Wall or Isolated; every particle within r_boundary h_b of a
 //    boundary particle b (b's own h, inclusive, b included) is flagged in `thick`.
 // ws.x, ws.h, ws.kind (solver kinds, or anything when !kinds_from_solver) must be filled.

@@ -99,3 +99,22 @@ if(TARGET fluidray)
   endforeach()
 endif()
 
+# Inputs nobody had tried (issue 7) and the seeded fuzz of the frame call (issue 13), through
+# the public header against the real library; labelled unit too, so the sanitizer pass runs
+# them.
+if(TARGET fluidray)
+  add_executable(abi_inputs inputs.cpp $<TARGET_OBJECTS:fluidray_catch_main>)
+  target_link_libraries(abi_inputs PRIVATE fluidray Catch2::Catch2 OpenMP::OpenMP_CXX)
+  add_test(NAME abi.inputs COMMAND abi_inputs)
+  fluidray_abi_test(abi.inputs UNIT)
+endif()
+# The fuzz also runs against the stub, which must refuse exactly what the library refuses.
+foreach(lib ${_abi_libs})
+  add_executable(abi_frame_fuzz_${lib} frame_fuzz.cpp $<TARGET_OBJECTS:fluidray_catch_main>)
+  target_link_libraries(abi_frame_fuzz_${lib} PRIVATE ${lib} Catch2::Catch2)
+  if(lib STREQUAL "fluidray_stub")
+    target_compile_definitions(abi_frame_fuzz_${lib} PRIVATE FLUIDRAY_TEST_STUB)
+  endif()
+  add_test(NAME abi.frame_fuzz.${lib} COMMAND abi_frame_fuzz_${lib})
+  fluidray_abi_test(abi.frame_fuzz.${lib} UNIT)
+endforeach()
