@@ -147,9 +147,17 @@ int run(int argc, char** argv, MPI_Comm comm) {
     app.add_flag("--quiet", opt.quiet, "only the summary lines");
     try {
         app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        if (rank == 0) app.exit(e);
+        return 0;
     } catch (const CLI::ParseError& e) {
-        if (rank == 0) return app.exit(e);
-        return e.get_exit_code();
+        // One line, and status 2 on every rank, as fluidray-render does for a bad command line.
+        if (rank == 0) {
+            std::string m = e.what();
+            std::replace(m.begin(), m.end(), '\n', ' ');
+            std::fprintf(stderr, "fluidray-mock-solver: error: %s (see --help)\n", m.c_str());
+        }
+        return 2;
     }
     sph.particles = opt.particles;
     sph.refine = !no_refine;
@@ -295,7 +303,7 @@ int run(int argc, char** argv, MPI_Comm comm) {
                                  "fluidray-mock-solver: the simulation broke down at step %d "
                                  "(%s)\n",
                                  n, g.finite ? "particles lost" : "non-finite state");
-                return 2;
+                return 5;
             }
             step_time_sum = 0.0;
             steps_since_vis = 0;

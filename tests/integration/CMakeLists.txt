@@ -4,6 +4,10 @@
 # solver's memory (--checksum), the solver's neighbour lists must give the image fluidray's own
 # search gives, the stub backend must work without Embree, and a failing render must not stop
 # the solver. Label asan: a 200-step run whose resident set must not grow (sanitizer builds).
+# Every run goes through expect_run.sh: the exact exit status, the solver's `done` line with its
+# visualisation failure count (the solver exits 0 when rendering fails, by design), and the
+# frames themselves (image_check: each expected PNG, its size, fluid pixels, a stats.jsonl line
+# per visualised step).
 if(NOT TARGET fluidray-mock-solver)
   return()
 endif()
@@ -17,6 +21,13 @@ set(_out ${CMAKE_CURRENT_BINARY_DIR}/mock)
 set(_small_any --particles 4000 --steps 40 --every 20 --width 160 --height 90 --quiet)
 set(_small ${_small_any} --threads 1)
 set(_mpirun ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS})
+set(_expect bash ${CMAKE_CURRENT_SOURCE_DIR}/expect_run.sh)
+# A run of _small that rendered every frame: status 0, no failure counted or printed.
+set(_ran_small --stdout "done, 40 steps.*, 0 visualisation failure" --no-stderr "failed|error")
+# Its frames: steps 0, 20, 40 at 160x90 with at least 700 fluid pixels (measured 1382-1385).
+function(small_frames var dir)
+  set(${var} --frames $<TARGET_FILE:image_check> ${dir} 160 90 700 0,20,40 PARENT_SCOPE)
+endfunction()
 
 function(mock_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "PROPERTIES;REQUIRES" ${ARGN})
@@ -35,9 +46,10 @@ mock_test(integration.mock.clean PROPERTIES FIXTURES_SETUP mock_clean)
 
 if(TARGET fluidray)
   foreach(np 1 2 3)
+    small_frames(_frames ${_out}/np${np})
     add_test(NAME integration.mock.np${np}
-      COMMAND ${_mpirun} -np ${np} $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum
-              --out ${_out}/np${np})
+      COMMAND ${_expect} 0 ${_ran_small} ${_frames} -- ${_mpirun} -np ${np}
+              $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --out ${_out}/np${np})
     mock_test(integration.mock.np${np} PROPERTIES FIXTURES_SETUP mock_np${np} REQUIRES mock_clean)
   endforeach()
   foreach(np 2 3)
@@ -48,9 +60,11 @@ if(TARGET fluidray)
   endforeach()
 
   # Neither thread count nor list skin (rebuild every step) may change the state or the image.
+  small_frames(_frames ${_out}/np2_threads_skin)
   add_test(NAME integration.mock.threads_skin
-    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small_any} --checksum --threads 2
-            --skin 0 --out ${_out}/np2_threads_skin)
+    COMMAND ${_expect} 0 ${_ran_small} ${_frames} -- ${_mpirun} -np 2
+            $<TARGET_FILE:fluidray-mock-solver> ${_small_any} --checksum --threads 2 --skin 0
+            --out ${_out}/np2_threads_skin)
   mock_test(integration.mock.threads_skin PROPERTIES FIXTURES_SETUP mock_ts REQUIRES mock_clean)
   add_test(NAME integration.mock.threads_skin_vs_np1
     COMMAND mock_compare ${_out}/np1 ${_out}/np2_threads_skin 1 3)
@@ -59,8 +73,10 @@ if(TARGET fluidray)
   # fluidray's own neighbour search must give the image the solver's lists give. At one rank,
   # where fluidray uses the lists (with ghosts it builds its own halo and searches itself), and
   # the stats must say the lists were used.
+  small_frames(_frames ${_out}/np1_no_neighbours)
   add_test(NAME integration.mock.no_neighbours
-    COMMAND ${_mpirun} -np 1 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --no-neighbours
+    COMMAND ${_expect} 0 ${_ran_small} ${_frames} -- ${_mpirun} -np 1
+            $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --no-neighbours
             --out ${_out}/np1_no_neighbours)
   mock_test(integration.mock.no_neighbours PROPERTIES FIXTURES_SETUP mock_nonb REQUIRES mock_clean)
   add_test(NAME integration.mock.no_neighbours_vs_lists
@@ -71,40 +87,53 @@ if(TARGET fluidray)
   mock_test(integration.mock.lists_used REQUIRES mock_np1 mock_nonb)
 
   # Other modes and colour mapping run through the same path (frames written, memory untouched).
+  small_frames(_frames ${_out}/np2_shadows)
   add_test(NAME integration.mock.shadows_pressure
-    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --mode shadows
+    COMMAND ${_expect} 0 ${_ran_small} ${_frames} -- ${_mpirun} -np 2
+            $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --mode shadows
             --color-by pressure --out ${_out}/np2_shadows)
   mock_test(integration.mock.shadows_pressure REQUIRES mock_clean)
 
   # A render that cannot write its output must not take the solver down: fluidray reports the
-  # error, the solver counts it and finishes its steps (exit status 0, the done line printed).
+  # error on every visualised step, the solver counts all three and finishes its steps (exit
+  # status 0, the done line printed), and no frame appears anywhere.
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/not_a_folder "a file where the output folder should be\n")
   add_test(NAME integration.mock.render_failure_survived
-    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small}
+    COMMAND ${_expect} 0 --stdout "done, 40 steps.*, 3 visualisation failure"
+            --stderr "rank 0: fluidray_execute failed at step 0: .*not_a_folder/frames"
+            --stderr "rank 1: fluidray_execute failed at step 40: "
+            --no-frames ${CMAKE_CURRENT_BINARY_DIR}/not_a_folder/frames
+            -- ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small}
             --out ${CMAKE_CURRENT_BINARY_DIR}/not_a_folder/frames)
-  mock_test(integration.mock.render_failure_survived PROPERTIES
-    PASS_REGULAR_EXPRESSION "done, 40 steps.*, [1-9][0-9]* visualisation failure")
+  mock_test(integration.mock.render_failure_survived)
 
   # Longer and larger: the dam break stays finite and loses no particle for 300 steps.
   add_test(NAME integration.mock.stability
-    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> --particles 12000 --steps 300
+    COMMAND ${_expect} 0 --stdout "done, 300 steps.*, 0 visualisation failure" --no-stderr "broke down"
+            -- ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> --particles 12000 --steps 300
             --every 100 --threads 1 --quiet)
   mock_test(integration.mock.stability TIMEOUT 600)
 endif()
 
 if(TARGET fluidray-mock-solver-stub)
   # The stub backend validates and records without Embree; the solver must run against it.
+  # It renders nothing, so it must write no frame either.
   add_test(NAME integration.mock.stub
-    COMMAND ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver-stub> ${_small} --checksum
+    COMMAND ${_expect} 0 ${_ran_small} --stdout "\\(stub\\): 3 frames processed"
+            --no-frames ${_out}/stub
+            -- ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver-stub> ${_small} --checksum
             --out ${_out}/stub)
-  mock_test(integration.mock.stub REQUIRES mock_clean PROPERTIES
-    PASS_REGULAR_EXPRESSION "done, 40 steps.*, 0 visualisation failure.*stub.*: 3 frames processed")
+  mock_test(integration.mock.stub REQUIRES mock_clean)
 endif()
 
-# Bad command lines fail with a message, not a crash.
-add_test(NAME integration.mock.bad_mode
-  COMMAND ${_mpirun} -np 1 $<TARGET_FILE:fluidray-mock-solver> --mode bogus)
-mock_test(integration.mock.bad_mode PROPERTIES WILL_FAIL TRUE)
+# A bad command line: status 2 (not a crash, which mpirun reports differently) and one line
+# naming the option, at one rank and at two.
+foreach(np 1 2)
+  add_test(NAME integration.mock.bad_mode_np${np}
+    COMMAND ${_expect} 2 --stderr "^fluidray-mock-solver: error: --mode: bogus not in"
+            -- ${_mpirun} -np ${np} $<TARGET_FILE:fluidray-mock-solver> --mode bogus)
+  mock_test(integration.mock.bad_mode_np${np})
+endforeach()
 
 if(FLUIDRAY_SANITIZE AND TARGET fluidray)
   # 200 steps rendered every 20 under AddressSanitizer: no leak (LeakSanitizer at exit) and a
