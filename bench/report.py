@@ -69,14 +69,19 @@ def load_pair(m):
 
 # --- machine table ---------------------------------------------------------------------------
 
-FILES = ["render_error.json", "render_scale.json", "render_complexity.json",
-         "render_complexity_5m.json", "preprocess.json", "eigen.json", "io_read.json",
-         "insitu.json"]
+ORDER = ["render_error.json", "render_scale.json", "render_complexity.json",
+         "render_complexity_5m.json", "preprocess.json", "eigen.json", "io_read.json"]
+
+
+def result_files():
+    """Every JSON in bench/results: the known ones in document order, then the rest by name."""
+    names = sorted(x for x in os.listdir(RESULTS) if x.endswith(".json"))
+    return [x for x in ORDER if x in names] + [x for x in names if x not in ORDER]
 
 
 def machine_table(data):
     rows = []
-    for name in FILES:
+    for name in result_files():
         j = data.get(name)
         if j is None:
             continue
@@ -236,12 +241,14 @@ def complexity_section(j, j5):
     for p, mark in pts:
         o, t = p["modes"]["opaque"], p["modes"]["transparent"]
         ratio = p.get("cpu_ratio_transparent_over_opaque")
-        rows.append([n(p["particles"]) + mark, n(p["thick_particles"]), f(p["preprocess_s"], 1),
+        pre_cpu = p.get("model_build", {}).get("preprocess_cpu_s")
+        rows.append([n(p["particles"]) + mark, n(p["thick_particles"]),
+                     f(p["preprocess_s"], 1) + (f" / {f(pre_cpu, 1)}" if pre_cpu else ""),
                      f(o["render_cpu_s"], 3), f(o["est_idle_2core_s"], 3),
                      f(o["kernels_per_ray"], 2), f(t["render_cpu_s"], 3),
                      f(t["est_idle_2core_s"], 3),
                      g(ratio) if ratio is not None else g(t["render_cpu_s"] / o["render_cpu_s"])])
-    tbl = table(["particles", "thick", "preprocess s (wall, loaded)", "opaque CPU s",
+    tbl = table(["particles", "thick", "preprocess s (wall / CPU)", "opaque CPU s",
                  "opaque est. idle 2-core s", "kernels/ray", "transparent CPU s",
                  "transparent est. s", "transparent / opaque"], rows)
     interleaved = "repeat" in j
@@ -353,9 +360,11 @@ def eigen_section(j):
                      g(c["time_ratio_iterative_over_direct"]),
                      f(it.get("cpu_ns"), 0), f(di.get("cpu_ns"), 0),
                      g(c.get("cpu_ratio_iterative_over_direct")),
-                     f"{it['error']:.0e}", f"{di['error']:.0e}"])
+                     f"{it['error']:.0e}", f"{di['error']:.0e}",
+                     f"{c['eigen_computeDirect_raw']['error']:.0e}"])
     tbl = table(["case", "iterative ns", "direct ns", "ratio (wall)", "iterative CPU ns",
-                 "direct CPU ns", "ratio (CPU)", "error iterative", "error direct"], rows)
+                 "direct CPU ns", "ratio (CPU)", "error iterative", "error direct",
+                 "error raw computeDirect"], rows)
     worst = max(j["cases"], key=lambda c: c["eigen_computeDirect_raw"]["orthogonality"])
     ratios = [c["time_ratio_iterative_over_direct"] for c in j["cases"]]
     cpu = [c["cpu_ratio_iterative_over_direct"] for c in j["cases"]
@@ -391,10 +400,14 @@ def io_section(j):
 
 # --- in situ ---------------------------------------------------------------------------------
 
-def insitu_section(j):
-    keys = ["insitu_setup", "insitu_table", "insitu_reading", "insitu_lists"]
-    if j is None:
-        return {k: missing("insitu.json") if k == "insitu_table" else "" for k in keys}
+def insitu_sections(data):
+    names = [x for x in result_files() if x.startswith("insitu")]
+    if not names:
+        return {"insitu": missing("insitu.json")}
+    return {"insitu": "\n\n".join(insitu_section(x, data[x]) for x in names)}
+
+
+def insitu_section(name, j):
     runs = j["runs"]
     sizes = sorted({r["requested_particles"] for r in runs})
     ranks = sorted({r["ranks"] for r in runs})
@@ -435,7 +448,7 @@ def insitu_section(j):
                      f(r["gather_s"]), f(r["frame_over_step"]), ratio,
                      f(r.get("wall_s"), 0), f(r.get("cpu_s"), 0)])
     tbl = table(["particles", "ranks × threads", "solver lists", "solver step s",
-                 "preprocess s", "render s", "gathers s", "frame / step", "× 1 rank",
+                 "preprocess s", "render s", "gathers s", "frame / step", "× 1 rank, lists on",
                  "run wall s", "run CPU s"], rows)
     over = [r["overhead_at_every"] for r in runs if r["overhead_at_every"] is not None]
     thick = ", ".join(f"{n(r['thick_particles'])} thick of {n(r['particles'])}"
@@ -465,23 +478,25 @@ def insitu_section(j):
                          f"(`--no-neighbours`), ratio {g(ratio)}: the lists {word}"
                          + (f"; the grid stage (validating and filtering the rows, or building "
                             f"the grid) {f(ga, 3)} s vs {f(gb, 3)} s" if ga and gb else ""))
+        multi = [r for r in runs if r["ranks"] > 1 and "neighbours_from_solver" in r]
+        unused = multi and not any(r["neighbours_from_solver"] for r in multi)
         lists = ("What the solver's neighbour lists save (1 rank, interleaved in the same run): "
                  + "; ".join(parts) + ". The mock solver's rows hold every particle within its "
-                 "2 h support, and preprocessing needs only 1.25 h, so filtering them costs "
-                 "about what the skipped grid queries would; lists cut to 1.25 h would pay off. "
-                 "With several ranks the lists are not used at all (docs/DISTRIBUTION.md).")
+                 "2 h support, of which preprocessing needs the 1.25 h neighbourhood, so "
+                 "fluidray validates and filters them."
+                 + (" With several ranks the lists were not used (`neighbours_from_solver` "
+                    "false; docs/DISTRIBUTION.md)." if unused else ""))
     else:
         lists = ("What the solver's neighbour lists save was not measured in this file; "
                  "`LISTS=\"on off\"` (the default) measures it on one rank, interleaved, on the "
                  "next run.")
-    return {"insitu_setup": setup, "insitu_table": tbl, "insitu_reading": reading,
-            "insitu_lists": lists}
+    return "\n\n".join([f"### `{name}`", setup, tbl, reading, lists])
 
 
 # --- driver ----------------------------------------------------------------------------------
 
 def render():
-    data = {name: load(name) for name in FILES}
+    data = {name: load(name) for name in result_files()}
     err, scale = data["render_error.json"], data["render_scale.json"]
     cplx, c5 = data["render_complexity.json"], data["render_complexity_5m.json"]
     values = {"machine_table": machine_table(data), "scene_counts": scene_counts(scale, err)}
@@ -492,7 +507,7 @@ def render():
     values.update(pre_section(data["preprocess.json"]))
     values.update(eigen_section(data["eigen.json"]))
     values.update(io_section(data["io_read.json"]))
-    values.update(insitu_section(data["insitu.json"]))
+    values.update(insitu_sections(data))
     with open(TEMPLATE) as fh:
         text = fh.read()
 
