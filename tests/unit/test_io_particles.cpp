@@ -1,6 +1,6 @@
 // Particle file readers: VTK legacy (ASCII/binary, POLYDATA/UNSTRUCTURED_GRID, SCALARS,
 // VECTORS, FIELD, every scalar type), PLY (ascii/binary), CSV; broken files give one clear
-// IO error; the shared SPlisHSPlasH frame reads fast and plausibly.
+// IO error; the shared SPlisHSPlasH frame reads plausibly.
 #include "fluidray/error.hpp"
 #include "fluidray/io.hpp"
 #include <catch2/catch.hpp>
