@@ -48,9 +48,15 @@ cli_render(transparent 96 64 covered:600 ${_d}/block.vtk --particle-radius 0.008
 add_test(NAME cli_compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/expect_compare.sh ${_bin} ${_o}/compare
          ${_d}/block.vtk --particle-radius 0.008 --width 64 --height 36)
 set_tests_properties(cli_compare PROPERTIES LABELS cli TIMEOUT 600)
-add_test(NAME cli_help COMMAND ${_bin} --help)
-set_tests_properties(cli_help PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION
-  "--width.*--height.*--mode.*--camera.*--eye.*--target.*--up.*--fov.*--color-by.*--colormap.*--range.*--reference.*--out.*--depth-out.*--stats.*--threads.*--quiet")
+# --help: status 0 and a line for every option SPEC "Offline command line" names.
+set(_help_lines)
+foreach(opt width height mode camera eye target up fov color-by colormap range reference out
+            depth-out stats threads quiet h particle-radius)
+  list(APPEND _help_lines --stdout "^ +--${opt} ")
+endforeach()
+add_test(NAME cli_help COMMAND bash ${PROJECT_SOURCE_DIR}/tests/integration/expect_run.sh 0
+         ${_help_lines} -- ${_bin} --help)
+set_tests_properties(cli_help PROPERTIES LABELS cli)
 
 # Inputs nobody had tried (issue 7). A NaN or Inf in an attribute that is not colour-mapped
 # is ignored; all particles at one point give the isolated kernel's small sphere; a block

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs fluidray-render on good input and checks: exit 0, nothing on stderr but progress, no
+# Runs fluidray-render on good input and checks: exit 0, no error line on stderr, no
 # temporary file left, image.png of W x H with at least MIN fluid pixels (image_check), a depth
 # image without NaN when asked, and a stats.json holding every key SPEC "Offline command line"
 # promises.
@@ -12,10 +12,12 @@ shift 6
 rm -rf "$out" && mkdir -p "$out"
 args=()
 for a in "$@"; do args+=("${a//@OUT@/$out}"); done
-"$bin" "${args[@]}" --width "$w" --height "$h"
+"$bin" "${args[@]}" --width "$w" --height "$h" 2>"$out.stderr"
 rc=$?
+cat "$out.stderr"
 if [ "$rc" -ne 0 ]; then echo "FAIL: exit status $rc"; exit 1; fi
 fail=0
+if grep -q 'error' "$out.stderr"; then echo "FAIL: an error on stderr"; fail=1; fi
 if [ -n "$(ls -A "$out" | grep '^\.')" ]; then echo "FAIL: temporary files left"; ls -lA "$out"; fail=1; fi
 if [ "${min#covered:}" != "$min" ]; then
   "$check" png-covered "$out/image.png" "$w" "$h" "${min#covered:}" || fail=1
