@@ -59,13 +59,21 @@ add_test(NAME cli_help COMMAND bash ${PROJECT_SOURCE_DIR}/tests/integration/expe
 set_tests_properties(cli_help PROPERTIES LABELS cli)
 
 # Inputs nobody had tried (issue 7). A NaN or Inf in an attribute that is not colour-mapped
-# is ignored; all particles at one point give the isolated kernel's small sphere; a block
-# 1e7 from the origin with h = 1e-3 gives the image of the same block at the origin (float model
+# is ignored: the image is the one of the block without it, bit for bit (measured identical).
+# All particles at one point give the isolated kernel's small sphere. A block 1e7 from the
+# origin with h = 1e-3 gives the image of the same block at the origin (the float model is
 # relative to its origin): measured median 6.5e-6 h, p99 1.2e-5 h, max 2.0e-5 h, no mismatched
-# pixel and PNGs that differ by 1/255 in 1 pixel; bounds 10x that (at most 0.1 % mismatched,
+# pixel, PNGs differing by 1/255 in 1 pixel; bounds 10x that (at most 0.1 % mismatched,
 # 2/255 in 10 pixels).
 cli_render(nan_colour_unused 64 48 300 ${_g}/nan_colour.csv ${_outs} --quiet) # 615
 cli_render(inf_colour_unused 64 48 300 ${_g}/inf_colour.csv ${_outs} --quiet) # 615
+foreach(v nan inf)
+  add_test(NAME cli_${v}_colour_unused_same COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/expect_same_frame.sh
+           ${_bin} ${_check} ${_o}/${v}_colour_unused_same ${_g}/${v}_colour.csv ${_g}/clean.csv
+           0 0 0 0 0 0 --width 64 --height 48)
+  set_tests_properties(cli_${v}_colour_unused_same PROPERTIES LABELS cli TIMEOUT 300
+                       FIXTURES_REQUIRED cli_inputs)
+endforeach()
 cli_render(one_point 64 48 100 ${_g}/one_point.csv --color-by temperature ${_outs} --quiet) # 216
 add_test(NAME cli_far_from_origin COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/expect_same_frame.sh ${_bin}
          ${_check} ${_o}/far_from_origin ${_g}/far.csv ${_g}/near.csv 6.5e-5 1.2e-4 2e-4 1e-3 2 10

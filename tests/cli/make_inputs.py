@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 # Writes the CLI's "inputs nobody has tried" into the folder given (at test time, so the
-# repository keeps no copies): Inf positions, NaN/Inf colour attributes, all particles at one
-# point, a block 1e7 from the origin with h = 1e-3 and the same block at the origin, an empty PLY.
+# repository keeps no copies): Inf positions, NaN/Inf colour attributes (and the same block
+# without them), all particles at one point, a block 1e7 from the origin with h = 1e-3 and the same block at the origin, an empty PLY.
 import math
 import os
 import sys
@@ -24,6 +24,7 @@ def write_csv(name, rows):
 
 
 base = block(0.0, 0.02, 0.05)
+write_csv("clean.csv", base)
 rows = list(base)
 rows[3] = (math.inf,) + rows[3][1:]
 write_csv("inf_position.csv", rows)
