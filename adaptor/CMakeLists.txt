@@ -20,16 +20,18 @@ function(fluidray_abi_library name)
     LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/export.map)
   # Static stage libraries and their dependencies stay inside; only fluidray_* is exported.
   target_link_options(${name} PRIVATE
-    -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/export.map -Wl,--exclude-libs,ALL
-    -Wl,--no-undefined)
+    -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/export.map -Wl,--exclude-libs,ALL)
+  if(NOT FLUIDRAY_SANITIZER_IN_EXE) # clang's sanitizer runtimes are in the executable
+    target_link_options(${name} PRIVATE -Wl,--no-undefined)
+  endif()
 endfunction()
 
-# The in-situ pipeline needs the parallel stage (lib/parallel) for its MPI distribution.
-if(TARGET fluidray_parallel)
-  add_library(fluidray SHARED ${_abi_common} insitu.cpp stats_line.cpp)
+# The in-situ backend calls the engine (lib/insitu), which needs the parallel stage.
+if(TARGET fluidray_insitu)
+  add_library(fluidray SHARED ${_abi_common} insitu.cpp)
   add_library(fluidray::fluidray ALIAS fluidray)
   fluidray_abi_library(fluidray)
-  target_link_libraries(fluidray PRIVATE fluidray_cxx MPI::MPI_C nlohmann_json::nlohmann_json)
+  target_link_libraries(fluidray PRIVATE fluidray_cxx MPI::MPI_C)
 endif()
 
 # Checks and records calls only: links neither Embree nor ZeroMQ.

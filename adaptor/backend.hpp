@@ -1,5 +1,7 @@
-// Backend: what a fluidray_context does with frames. libfluidray links the in-situ pipeline
+// Backend: what a fluidray_context does with frames. libfluidray runs the in-situ engine
 // (insitu.cpp), libfluidray_stub the recorder (stub.cpp); fluidray.cpp is shared by both.
+// Backends throw fluidray::Error; the one formatter in fluidray.cpp turns it into the status and
+// message the C caller gets.
 #pragma once
 #include "fluidray/error.hpp"
 #include "fluidray/fluidray.h"
@@ -10,26 +12,11 @@
 
 namespace fluidray::detail {
 
-// An error with the exact status the C caller gets (the message names the argument).
-class ApiError : public Error {
-  public:
-    ApiError(fluidray_status status, const std::string& message)
-        : Error(Stage::Adaptor, message), status_(status) {}
-    fluidray_status status() const noexcept { return status_; }
-
-  private:
-    fluidray_status status_;
-};
-
-// The status and the caller-facing message ("<stage>: ..." except for adaptor errors) of the
-// exception being handled; call inside a catch block only.
-fluidray_status current_exception_status(std::string& message) noexcept;
-
 class Backend {
   public:
     virtual ~Backend() = default;
-    // Checks, preprocesses, renders and writes one frame; collective. Throws fluidray::Error.
-    // `frame` is the caller's struct already read to this library's size (struct_size checked).
+    // Checks, preprocesses, renders and writes one frame; collective. `frame` is the caller's
+    // struct already read to this library's size (struct_size checked).
     virtual void execute(const fluidray_frame& frame) = 0;
     // Renders the last model again with the current settings; collective.
     virtual void render_again() = 0;
@@ -37,7 +24,7 @@ class Backend {
     virtual void image(const uint8_t** rgba, int32_t* width, int32_t* height) = 0;
     // Writes the last image to `path` on rank 0.
     virtual void write_image(const std::string& path) = 0;
-    // Counters and timings so far.
+    // Counters and timings so far (last_status and frames_failed are the context's).
     virtual fluidray_info info() const = 0;
 };
 

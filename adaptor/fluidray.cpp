@@ -27,39 +27,25 @@ struct fluidray_context_impl {
     int64_t frames_failed = 0;                      // execute and render_again calls that failed
 };
 
-namespace fluidray::detail {
+namespace {
 
-fluidray_status current_exception_status(std::string& message) noexcept {
+// The one formatter of the C boundary: the status and message of the exception being handled
+// (call inside a catch block only). Errors of the arguments (stages input and adaptor) name the
+// C argument and need no stage; the others say which stage failed; an error agreed over several
+// ranks says which rank failed first. Nothing is stripped: the parts are the Error's data.
+fluidray_status current_error(std::string& message) noexcept {
+    using fluidray::Error;
+    using fluidray::Stage;
     try {
         try {
             throw;
-        } catch (const ApiError& e) {
-            message = e.what();
-            const std::string prefix = std::string(stage_name(Stage::Adaptor)) + ": ";
-            if (message.compare(0, prefix.size(), prefix) == 0) message.erase(0, prefix.size());
-            return e.status();
         } catch (const Error& e) {
-            message = e.what();
-            switch (e.stage()) {
-            case Stage::Adaptor: {
-                const std::string prefix = std::string(stage_name(Stage::Adaptor)) + ": ";
-                if (message.compare(0, prefix.size(), prefix) == 0) message.erase(0, prefix.size());
-                return FLUIDRAY_ERROR_INVALID_ARGUMENT;
-            }
-            case Stage::Input: {
-                const std::string prefix = std::string(stage_name(Stage::Input)) + ": ";
-                if (message.compare(0, prefix.size(), prefix) == 0) message.erase(0, prefix.size());
-                return FLUIDRAY_ERROR_INVALID_ARGUMENT;
-            }
-            case Stage::Render:
-                return FLUIDRAY_ERROR_RENDER;
-            case Stage::IO:
-                return FLUIDRAY_ERROR_IO;
-            case Stage::Parallel:
-                return FLUIDRAY_ERROR_MPI;
-            default:
-                return FLUIDRAY_ERROR_PREPROCESS;
-            }
+            message.clear();
+            if (e.rank() >= 0) message = "rank " + std::to_string(e.rank()) + ": ";
+            if (e.stage() != Stage::Input && e.stage() != Stage::Adaptor)
+                message += std::string(fluidray::stage_name(e.stage())) + ": ";
+            message += e.message();
+            return static_cast<fluidray_status>(e.code());
         } catch (const std::bad_alloc&) {
             message = "out of memory";
             return FLUIDRAY_ERROR_OUT_OF_MEMORY;
@@ -76,11 +62,6 @@ fluidray_status current_exception_status(std::string& message) noexcept {
     }
 }
 
-} // namespace fluidray::detail
-
-namespace {
-
-using fluidray::detail::ApiError;
 
 // Live handles, so that NULL, destroyed and garbage handles are rejected with a message.
 std::mutex registry_mutex;
@@ -145,7 +126,7 @@ fluidray_status guarded(const char* function, fluidray_context ctx, Body&& body,
         try {
             body(*ctx);
         } catch (...) {
-            status = fluidray::detail::current_exception_status(message);
+            status = current_error(message);
         }
         if (track == Track::FrameCall) {
             ctx->last_status = status;
@@ -165,7 +146,7 @@ template <class Body> fluidray_status guarded_free(const char* function, Body&& 
         return FLUIDRAY_SUCCESS;
     } catch (...) {
         std::string message;
-        const fluidray_status status = fluidray::detail::current_exception_status(message);
+        const fluidray_status status = current_error(message);
         try {
             return record(nullptr, status, std::string(function) + ": " + message);
         } catch (...) {
@@ -184,7 +165,7 @@ template <class Enum> int32_t raw_value(const Enum& e) noexcept {
 }
 
 [[noreturn]] void invalid(const std::string& message) {
-    throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT, message);
+    throw fluidray::Error(fluidray::Stage::Adaptor, message);
 }
 
 } // namespace
@@ -367,19 +348,20 @@ FLUIDRAY_API fluidray_status fluidray_set_camera(fluidray_context ctx, const dou
                                                  const double target[3], const double up[3],
                                                  double fov_deg) {
     return guarded("fluidray_set_camera", ctx, [&](fluidray_context_impl& c) {
-        c.settings.camera = fluidray::detail::checked_camera(eye, target, up, fov_deg, "");
-        c.settings.camera_auto = false;
+        c.settings.engine.view.camera =
+            fluidray::detail::checked_camera(eye, target, up, fov_deg, "");
+        c.settings.engine.view.camera_auto = false;
     });
 }
 
 FLUIDRAY_API fluidray_status fluidray_set_camera_auto(fluidray_context ctx) {
     return guarded("fluidray_set_camera_auto", ctx,
-                   [&](fluidray_context_impl& c) { c.settings.camera_auto = true; });
+                   [&](fluidray_context_impl& c) { c.settings.engine.view.camera_auto = true; });
 }
 
 FLUIDRAY_API fluidray_status fluidray_set_mode(fluidray_context ctx, fluidray_mode mode) {
     return guarded("fluidray_set_mode", ctx, [&](fluidray_context_impl& c) {
-        c.settings.mode = fluidray::detail::checked_mode(raw_value(mode), "mode");
+        c.settings.engine.view.mode = fluidray::detail::checked_mode(raw_value(mode), "mode");
     });
 }
 
@@ -387,8 +369,8 @@ FLUIDRAY_API fluidray_status fluidray_set_image_size(fluidray_context ctx, int32
                                                      int32_t height) {
     return guarded("fluidray_set_image_size", ctx, [&](fluidray_context_impl& c) {
         fluidray::detail::check_image_size(width, height, "width", "height");
-        c.settings.width = width;
-        c.settings.height = height;
+        c.settings.engine.view.width = width;
+        c.settings.engine.view.height = height;
     });
 }
 
@@ -400,17 +382,18 @@ FLUIDRAY_API fluidray_status fluidray_set_color_map(fluidray_context ctx, const 
         const bool automatic = fluidray::detail::checked_flag(auto_range, "auto_range");
         if (!automatic)
             fluidray::detail::check_range(range_min, range_max, "range_min", "range_max");
-        c.settings.color_by = name != nullptr ? name : "";
-        c.settings.colormap = map;
-        c.settings.auto_range = automatic;
-        c.settings.range_min = range_min;
-        c.settings.range_max = range_max;
+        fluidray::ViewSettings& v = c.settings.engine.view;
+        v.color_by = name != nullptr ? name : "";
+        v.colormap = map;
+        v.auto_range = automatic;
+        v.range_min = range_min;
+        v.range_max = range_max;
     });
 }
 
 FLUIDRAY_API fluidray_status fluidray_set_keep_image(fluidray_context ctx, int32_t keep) {
     return guarded("fluidray_set_keep_image", ctx, [&](fluidray_context_impl& c) {
-        c.settings.keep_image = fluidray::detail::checked_flag(keep, "keep");
+        c.settings.engine.keep_image = fluidray::detail::checked_flag(keep, "keep");
     });
 }
 
@@ -419,9 +402,9 @@ FLUIDRAY_API fluidray_status fluidray_set_output(fluidray_context ctx, const cha
     return guarded("fluidray_set_output", ctx, [&](fluidray_context_impl& c) {
         const bool images = fluidray::detail::checked_flag(write_images, "write_images");
         const bool stats = fluidray::detail::checked_flag(write_stats, "write_stats");
-        c.settings.out_dir = out_dir != nullptr ? out_dir : "";
-        c.settings.write_images = images;
-        c.settings.write_stats = stats;
+        c.settings.engine.out_dir = out_dir != nullptr ? out_dir : "";
+        c.settings.engine.write_images = images;
+        c.settings.engine.write_stats = stats;
     });
 }
 
@@ -431,23 +414,23 @@ FLUIDRAY_API fluidray_status fluidray_add_triangles(fluidray_context ctx,
                                                     const fluidray_array* indices,
                                                     int64_t triangle_count, const float rgb[3]) {
     return guarded("fluidray_add_triangles", ctx, [&](fluidray_context_impl& c) {
-        c.settings.meshes.push_back(fluidray::detail::triangles_from_arrays(
+        c.settings.engine.meshes.push_back(fluidray::detail::triangles_from_arrays(
             vertices, vertex_count, indices, triangle_count, rgb));
-        ++c.settings.meshes_revision;
+        ++c.settings.engine.meshes_revision;
     });
 }
 
 FLUIDRAY_API fluidray_status fluidray_clear_triangles(fluidray_context ctx) {
     return guarded("fluidray_clear_triangles", ctx, [&](fluidray_context_impl& c) {
-        c.settings.meshes.clear();
-        ++c.settings.meshes_revision;
+        c.settings.engine.meshes.clear();
+        ++c.settings.engine.meshes_revision;
     });
 }
 
 FLUIDRAY_API fluidray_status fluidray_set_distribution(fluidray_context ctx,
                                                        fluidray_distribution distribution) {
     return guarded("fluidray_set_distribution", ctx, [&](fluidray_context_impl& c) {
-        c.settings.distribution =
+        c.settings.engine.distribution =
             fluidray::detail::checked_distribution(raw_value(distribution), "distribution");
     });
 }

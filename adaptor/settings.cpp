@@ -120,9 +120,15 @@ Camera checked_camera(const double eye[3], const double target[3], const double 
     if (!(c.up.norm() > 0.0)) fail(p + "up is the zero vector");
     if (!(view.normalized().cross(c.up.normalized()).norm() > 1e-9))
         fail(p + "up " + vec_text(up) + " is parallel to the view direction");
-    if (!(fov_deg > 0.0 && fov_deg < 180.0))
-        fail(p + "fov_deg is " + std::to_string(fov_deg) + ", must be in (0, 180) degrees");
+    checked_fov(fov_deg, (p + "fov_deg").c_str());
     return c;
+}
+
+double checked_fov(double fov_deg, const char* what) {
+    if (!(fov_deg > 0.0 && fov_deg < 180.0))
+        fail(std::string(what) + " is " + std::to_string(fov_deg) +
+             ", must be in (0, 180) degrees");
+    return fov_deg;
 }
 
 void check_range(double range_min, double range_max, const char* what_min, const char* what_max) {
@@ -140,15 +146,17 @@ bool checked_flag(int32_t value, const char* what) {
 }
 
 Settings settings_from_config(const fluidray_config& c) {
-    Settings s;
+    Settings out;
     if (c.comm < 0 && c.comm != FLUIDRAY_COMM_NONE)
         fail("config->comm is " + std::to_string(c.comm) +
              ", not a Fortran communicator handle (MPI_Comm_c2f) nor FLUIDRAY_COMM_NONE (-1)");
-    s.comm = c.comm;
+    out.comm = c.comm;
+    EngineSettings& s = out.engine;
+    ViewSettings& v = s.view;
     check_image_size(c.width, c.height, "config->width", "config->height");
-    s.width = c.width;
-    s.height = c.height;
-    s.mode = checked_mode(c.mode, "config->mode");
+    v.width = c.width;
+    v.height = c.height;
+    v.mode = checked_mode(c.mode, "config->mode");
     if (c.threads < 0) fail("config->threads is " + std::to_string(c.threads) + ", must be >= 0");
     s.threads = c.threads;
     if (c.every < 1) fail("config->every is " + std::to_string(c.every) + ", must be >= 1");
@@ -156,23 +164,24 @@ Settings settings_from_config(const fluidray_config& c) {
     s.write_images = checked_flag(c.write_images, "config->write_images");
     s.write_stats = checked_flag(c.write_stats, "config->write_stats");
     s.keep_image = checked_flag(c.keep_image, "config->keep_image");
-    s.colormap = checked_colormap(c.colormap, "config->colormap");
+    v.colormap = checked_colormap(c.colormap, "config->colormap");
     s.distribution = checked_distribution(c.distribution, "config->distribution");
     if (c.out_dir != nullptr) s.out_dir = c.out_dir;
-    if (c.color_by != nullptr) s.color_by = c.color_by;
-    s.auto_range = checked_flag(c.auto_range, "config->auto_range");
-    if (!s.auto_range)
+    if (c.color_by != nullptr) v.color_by = c.color_by;
+    v.auto_range = checked_flag(c.auto_range, "config->auto_range");
+    if (!v.auto_range)
         check_range(c.range_min, c.range_max, "config->range_min", "config->range_max");
-    s.range_min = c.range_min;
-    s.range_max = c.range_max;
-    s.camera_auto = checked_flag(c.camera_auto, "config->camera_auto");
-    if (!s.camera_auto)
-        s.camera = checked_camera(c.eye, c.target, c.up, c.fov_deg, "config->");
-    else if (!(c.fov_deg > 0.0 && c.fov_deg < 180.0))
-        fail("config->fov_deg is " + std::to_string(c.fov_deg) + ", must be in (0, 180) degrees");
+    v.range_min = c.range_min;
+    v.range_max = c.range_max;
+    v.camera_auto = checked_flag(c.camera_auto, "config->camera_auto");
+    // The automatic camera keeps the configured field of view, whatever explicit camera is set
+    // later (fluidray_set_camera_auto goes back to exactly this).
+    v.auto_fov_deg = checked_fov(c.fov_deg, "config->fov_deg");
+    if (!v.camera_auto)
+        v.camera = checked_camera(c.eye, c.target, c.up, c.fov_deg, "config->");
     else
-        s.camera.fov_deg = c.fov_deg;
-    return s;
+        v.camera.fov_deg = c.fov_deg;
+    return out;
 }
 
 } // namespace fluidray::detail

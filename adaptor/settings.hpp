@@ -1,40 +1,17 @@
-// Settings: the C++ copy of a fluidray_config plus everything the setters change, shared by the
-// full and the stub backend. Strings are copied so the solver's buffers can go away.
+// Settings: a checked fluidray_config as the engine's EngineSettings plus the communicator,
+// shared by the full and the stub backend; the setters change it. Strings are copied so the
+// solver's buffers can go away. Every check names the C field or argument it rejects.
 #pragma once
 #include "fluidray/fluidray.h"
 #include "fluidray/insitu.hpp"
 #include "fluidray/render.hpp"
 #include <cstdint>
-#include <string>
-#include <vector>
 
 namespace fluidray::detail {
 
 struct Settings {
     int32_t comm = FLUIDRAY_COMM_NONE; // Fortran communicator handle; -1 = no MPI
-    int width = 1920;                  // pixels
-    int height = 1080;                 // pixels
-    RenderMode mode = RenderMode::Opaque;
-    int threads = 0;          // OpenMP threads, 0 = default
-    int every = 1;            // work on steps with step % every == 0
-    bool write_images = true; // frame_%06d.png into out_dir (rank 0)
-    bool write_stats = true;  // stats.jsonl into out_dir (rank 0)
-    bool keep_image = false;  // render for fluidray_get_image without output
-    std::string out_dir;      // "" = write nothing
-    std::string color_by;     // "" = no colour mapping
-    Colormap colormap = Colormap::Viridis;
-    double range_min = 0.0, range_max = 1.0; // attribute units
-    bool auto_range = true;
-    bool camera_auto = true;
-    Camera camera;                    // used when camera_auto is false
-    Distribution distribution = Distribution::Auto;
-    std::vector<TriangleMesh> meshes; // static geometry, copied
-    uint64_t meshes_revision = 0;     // bumped on every change, so the scene is rebuilt
-
-    // Whether a frame must be preprocessed and rendered at all.
-    bool writes_images() const { return !out_dir.empty() && write_images; }
-    bool writes_stats() const { return !out_dir.empty() && write_stats; }
-    bool needs_render() const { return writes_images() || writes_stats() || keep_image; }
+    EngineSettings engine;
 };
 
 // The documented defaults of fluidray_config and fluidray_frame (struct_size = sizeof).
@@ -51,6 +28,7 @@ Distribution checked_distribution(int32_t distribution, const char* what);
 void check_image_size(int32_t width, int32_t height, const char* what_w, const char* what_h);
 Camera checked_camera(const double eye[3], const double target[3], const double up[3],
                       double fov_deg, const char* prefix);
+double checked_fov(double fov_deg, const char* what);
 void check_range(double range_min, double range_max, const char* what_min, const char* what_max);
 bool checked_flag(int32_t value, const char* what);
 

@@ -26,48 +26,50 @@ class StubBackend final : public Backend {
             MPI_Initialized(&initialised);
             MPI_Finalized(&finalised);
             if (!initialised || finalised)
-                throw ApiError(FLUIDRAY_ERROR_MPI,
-                               "config->comm is a communicator but MPI is not initialised "
-                               "(call MPI_Init first, or pass FLUIDRAY_COMM_NONE)");
+                throw Error(Stage::Parallel,
+                            "config->comm is a communicator but MPI is not initialised "
+                            "(call MPI_Init first, or pass FLUIDRAY_COMM_NONE)");
             MPI_Comm comm = MPI_Comm_f2c(settings.comm);
             int rank = 0, size = 1;
             if (comm == MPI_COMM_NULL || MPI_Comm_rank(comm, &rank) != MPI_SUCCESS ||
                 MPI_Comm_size(comm, &size) != MPI_SUCCESS)
-                throw ApiError(FLUIDRAY_ERROR_INVALID_ARGUMENT, "config->comm " +
-                                                                    std::to_string(settings.comm) +
-                                                                    " is not a valid communicator");
+                throw Error(Stage::Adaptor, "config->comm " + std::to_string(settings.comm) +
+                                                " is not a valid communicator");
             info_.rank = rank;
             info_.size = size;
         }
     }
 
-    void execute(const fluidray_frame& f) override {
-        const fluidray_frame* frame = &f;
-        if (frame->step % settings_.every == 0) {
-            const ParticleFrame p = checked_frame(frame);
+    void execute(const fluidray_frame& frame) override {
+        // The same checks as the engine's: shapes on every call, data on processed steps.
+        const FrameInput in = frame_input(frame);
+        if (in.step % settings_.engine.every == 0) {
+            ValidateOptions checks;
+            checks.color_by = settings_.engine.view.color_by;
+            checks.array_prefix = in.array_prefix;
+            validate(in.particles, checks);
             ++info_.frames_processed;
-            info_.last_owned = static_cast<int64_t>(p.count);
-            info_.last_ghosts = static_cast<int64_t>(p.ghost_count);
+            info_.last_owned = static_cast<int64_t>(in.particles.count);
+            info_.last_ghosts = static_cast<int64_t>(in.particles.ghost_count);
             info_.last_particles = info_.last_owned; // this rank only: the stub never communicates
-        } else {
-            frame_views(frame); // cheap shape checks even on skipped steps
         }
         ++info_.execute_calls;
-        info_.last_step = frame->step;
-        info_.last_time = frame->time;
+        info_.last_step = in.step;
+        info_.last_time = in.time;
     }
 
     void render_again() override {
         if (info_.frames_processed == 0)
-            throw ApiError(FLUIDRAY_ERROR_INVALID_OPERATION, "no frame has been executed yet");
+            throw Error(Stage::Adaptor, ErrorCode::InvalidOperation,
+                        "no frame has been executed yet");
     }
 
     void image(const uint8_t**, int32_t*, int32_t*) override {
-        throw ApiError(FLUIDRAY_ERROR_UNSUPPORTED, "the stub backend renders no images");
+        throw Error(Stage::Adaptor, ErrorCode::Unsupported, "the stub backend renders no images");
     }
 
     void write_image(const std::string&) override {
-        throw ApiError(FLUIDRAY_ERROR_UNSUPPORTED, "the stub backend renders no images");
+        throw Error(Stage::Adaptor, ErrorCode::Unsupported, "the stub backend renders no images");
     }
 
     fluidray_info info() const override { return info_; }

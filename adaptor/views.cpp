@@ -86,8 +86,8 @@ ArrayView array_view(const fluidray_array& a, const std::string& name, int64_t c
 
 } // namespace
 
-ParticleFrame frame_views(const fluidray_frame* f) {
-    if (f == nullptr) fail("frame is NULL");
+FrameInput frame_input(const fluidray_frame& frame) {
+    const fluidray_frame* f = &frame;
     if (f->reserved != 0)
         fail("frame->reserved is " + std::to_string(f->reserved) + ", must be 0");
     if (f->owned_count < 0)
@@ -98,10 +98,16 @@ ParticleFrame frame_views(const fluidray_frame* f) {
         fail("frame->owned_count + frame->ghost_count = " + std::to_string(f->owned_count) + " + " +
              std::to_string(f->ghost_count) + " exceeds " + std::to_string(max_particles));
     if (!std::isfinite(f->time)) fail("frame->time is not finite");
-    if (std::isnan(f->solver_step_s)) fail("frame->solver_step_s is NaN (use -1 for unknown)");
+    if (!std::isfinite(f->solver_step_s))
+        fail("frame->solver_step_s is not finite (use -1 for unknown)");
     const int64_t n = f->owned_count + f->ghost_count;
 
-    ParticleFrame p;
+    FrameInput in;
+    in.step = f->step;
+    in.time = f->time;
+    in.solver_step_s = f->solver_step_s;
+    in.array_prefix = "frame->";
+    ParticleFrame& p = in.particles;
     p.count = static_cast<std::size_t>(f->owned_count);
     p.ghost_count = static_cast<std::size_t>(f->ghost_count);
     p.position = array_view(f->position, "frame->position", n, 3, Allowed::Floats, true);
@@ -150,30 +156,7 @@ ParticleFrame frame_views(const fluidray_frame* f) {
         p.neighbour_indices =
             array_view(f->neighbour_indices, "frame->neighbour_indices", 1, 1, Allowed::Ints, true);
     }
-    return p;
-}
-
-ParticleFrame checked_frame(const fluidray_frame* f) {
-    ParticleFrame p = frame_views(f);
-    if (p.total() == 0) return p; // nothing to check (and no h needed) on an empty rank
-    try {
-        validate(p);
-    } catch (const Error& e) {
-        // Core messages name arrays ("array 'position'"); name the C argument instead.
-        std::string m = e.what();
-        const std::string prefix = std::string(stage_name(e.stage())) + ": ";
-        if (m.compare(0, prefix.size(), prefix) == 0) m.erase(0, prefix.size());
-        const std::string quote = "array '";
-        const auto at = m.find(quote);
-        const auto end = at == std::string::npos ? at : m.find('\'', at + quote.size());
-        if (end != std::string::npos)
-            m = m.substr(0, at) + "frame->" + m.substr(at + quote.size(), end - at - quote.size()) +
-                m.substr(end + 1);
-        else
-            m = "frame: " + m;
-        throw Error(e.stage(), m);
-    }
-    return p;
+    return in;
 }
 
 TriangleMesh triangles_from_arrays(const fluidray_array* vertices, int64_t vertex_count,

@@ -9,7 +9,7 @@ if(EXISTS ${PROJECT_BINARY_DIR}/include/fluidray)
 endif()
 
 set(_fluidray_targets fluidray_core fluidray_preprocess fluidray_render fluidray_io fluidray_cxx)
-foreach(t fluidray fluidray_stub fluidray_parallel fluidray_fortran)
+foreach(t fluidray fluidray_stub fluidray_parallel fluidray_insitu fluidray_fortran)
   if(TARGET ${t})
     list(APPEND _fluidray_targets ${t})
   endif()

@@ -28,9 +28,16 @@ if(_parallel_srcs)
   target_link_libraries(fluidray_parallel PUBLIC fluidray_preprocess fluidray_render MPI::MPI_CXX)
 endif()
 
+# The in-situ engine (validate, distribute, preprocess, render, publish) and the one stats writer.
+if(TARGET fluidray_parallel)
+  fluidray_stage(fluidray_insitu insitu)
+  target_link_libraries(fluidray_insitu PUBLIC fluidray_parallel fluidray_io
+                        PRIVATE nlohmann_json::nlohmann_json)
+endif()
+
 # Everything a C++ program (apps, tests, benchmarks) links.
 add_library(fluidray_cxx INTERFACE)
 target_link_libraries(fluidray_cxx INTERFACE fluidray_core fluidray_preprocess fluidray_render fluidray_io)
 if(TARGET fluidray_parallel)
-  target_link_libraries(fluidray_cxx INTERFACE fluidray_parallel)
+  target_link_libraries(fluidray_cxx INTERFACE fluidray_parallel fluidray_insitu)
 endif()

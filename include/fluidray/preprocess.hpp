@@ -45,6 +45,9 @@ struct PreprocessConfig {
     double h_avg = 0.0;        // length units; 0 = mean h of the frame's owned particles
     bool fixed_origin = false; // false = origin at the centre of the owned particles' bounds
     Eigen::Vector3d origin = Eigen::Vector3d::Zero(); // world coordinates, when fixed_origin
+    // The caller has run validate() on the frame already (the in-situ engine checks once,
+    // agreed over all ranks); preprocess then skips its own check.
+    bool validated = false;
 };
 
 // Runs every stage of §4.2 on the owned particles of `frame` (ghosts are used as

@@ -1,4 +1,4 @@
-// Names of the stages that fluidray::Error reports.
+// Names of the stages, their default error codes, and the C++ form of an Error's what().
 #include "fluidray/error.hpp"
 
 namespace fluidray {
@@ -32,5 +32,34 @@ const char* stage_name(Stage s) noexcept {
     }
     return "unknown";
 }
+
+ErrorCode default_code(Stage s) noexcept {
+    switch (s) {
+    case Stage::Input:
+    case Stage::Adaptor:
+        return ErrorCode::InvalidArgument;
+    case Stage::Render:
+        return ErrorCode::Render;
+    case Stage::IO:
+        return ErrorCode::IO;
+    case Stage::Parallel:
+        return ErrorCode::MPI;
+    default:
+        return ErrorCode::Preprocess;
+    }
+}
+
+namespace {
+
+std::string what_text(Stage stage, int rank, const std::string& message) {
+    std::string w = rank >= 0 ? "rank " + std::to_string(rank) + ": " : std::string();
+    return w + stage_name(stage) + ": " + message;
+}
+
+} // namespace
+
+Error::Error(Stage stage, ErrorCode code, const std::string& message, int rank)
+    : std::runtime_error(what_text(stage, rank, message)), stage_(stage), code_(code),
+      rank_(rank), message_(message) {}
 
 } // namespace fluidray

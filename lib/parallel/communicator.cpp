@@ -1,6 +1,8 @@
 // Fortran-handle conversion and the failure agreement over a communicator.
 #include "communicator.hpp"
 #include "fluidray/error.hpp"
+#include "mpi_util.hpp"
+#include <memory>
 #include <algorithm>
 #include <new>
 #include <omp.h>
@@ -22,14 +24,17 @@ Communicator Communicator::from_fortran(int handle) {
         throw Error(Stage::Parallel,
                     "communicator handle " + std::to_string(handle) + " is MPI_COMM_NULL");
     MPI_Comm dup = MPI_COMM_NULL;
-    if (MPI_Comm_dup(solver, &dup) != MPI_SUCCESS || dup == MPI_COMM_NULL)
+    detail::check_mpi(MPI_Comm_dup(solver, &dup),
+                      ("MPI_Comm_dup of communicator handle " + std::to_string(handle)).c_str());
+    if (dup == MPI_COMM_NULL)
         throw Error(Stage::Parallel,
                     "MPI_Comm_dup of communicator handle " + std::to_string(handle) + " failed");
     c.comm = dup;
     c.mpi = true;
-    MPI_Comm_set_errhandler(c.comm, MPI_ERRORS_RETURN);
-    MPI_Comm_rank(c.comm, &c.rank);
-    MPI_Comm_size(c.comm, &c.size);
+    detail::check_mpi(MPI_Comm_set_errhandler(c.comm, MPI_ERRORS_RETURN),
+                      "MPI_Comm_set_errhandler");
+    detail::check_mpi(MPI_Comm_rank(c.comm, &c.rank), "MPI_Comm_rank");
+    detail::check_mpi(MPI_Comm_size(c.comm, &c.size), "MPI_Comm_size");
     MPI_Comm node = MPI_COMM_NULL;
     if (MPI_Comm_split_type(c.comm, MPI_COMM_TYPE_SHARED, c.rank, MPI_INFO_NULL, &node) ==
             MPI_SUCCESS &&
@@ -66,54 +71,49 @@ int Communicator::threads(int requested) const {
     return std::max(1, omp_get_max_threads() / std::max(1, node_ranks));
 }
 
-bool agree(const Communicator& comm, bool ok, int& code, std::string& message) {
-    if (!comm.mpi) return ok;
-    // The lowest failing rank speaks for all: min over (ok ? size : rank).
-    const int mine = ok ? comm.size : comm.rank;
+namespace {
+
+// The lowest failing rank's error on every rank, or nothing when no rank failed.
+void agree(const Communicator& comm, const Error* mine) {
+    // The lowest failing rank speaks for all: min over (failed ? rank : size).
+    const int me = mine != nullptr ? comm.rank : comm.size;
     int first = comm.size;
-    if (MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm.comm) != MPI_SUCCESS)
-        throw Error(Stage::Parallel, "MPI_Allreduce failed while agreeing on a frame's status");
-    if (first == comm.size) return true;
-    int header[2] = {code, static_cast<int>(message.size())};
-    MPI_Bcast(header, 2, MPI_INT, first, comm.comm);
-    std::vector<char> text(static_cast<std::size_t>(header[1]));
-    if (comm.rank == first) text.assign(message.begin(), message.end());
-    if (header[1] > 0) MPI_Bcast(text.data(), header[1], MPI_CHAR, first, comm.comm);
-    code = header[0];
-    message.assign(text.begin(), text.end());
-    if (comm.size > 1) message = "rank " + std::to_string(first) + ": " + message;
-    return false;
+    detail::check_mpi(MPI_Allreduce(&me, &first, 1, MPI_INT, MPI_MIN, comm.comm),
+                      "MPI_Allreduce of a step's outcome");
+    if (first == comm.size) return;
+    int header[3] = {0, 0, 0}; // stage, code, message length
+    if (comm.rank == first)
+        header[0] = static_cast<int>(mine->stage()), header[1] = static_cast<int>(mine->code()),
+        header[2] = static_cast<int>(mine->message().size());
+    detail::check_mpi(MPI_Bcast(header, 3, MPI_INT, first, comm.comm),
+                      "MPI_Bcast of a failure's stage and code");
+    std::string text = comm.rank == first ? mine->message() : std::string(header[2], ' ');
+    if (header[2] > 0)
+        detail::check_mpi(MPI_Bcast(text.data(), header[2], MPI_CHAR, first, comm.comm),
+                          "MPI_Bcast of a failure's message");
+    throw Error(static_cast<Stage>(header[0]), static_cast<ErrorCode>(header[1]), text,
+                comm.size > 1 ? first : -1);
 }
+
+} // namespace
 
 void all_or_none(const Communicator& comm, const std::function<void()>& fn) {
     if (!comm.mpi) {
         fn();
         return;
     }
-    constexpr int out_of_memory = -1, other = -2;
-    int code = 0;
-    std::string message;
-    bool ok = true;
+    std::unique_ptr<Error> failure;
     try {
         fn();
     } catch (const Error& e) {
-        ok = false;
-        code = static_cast<int>(e.stage());
-        message = e.what();
-        const std::string prefix = std::string(stage_name(e.stage())) + ": ";
-        if (message.compare(0, prefix.size(), prefix) == 0) message.erase(0, prefix.size());
+        failure = std::make_unique<Error>(e);
     } catch (const std::bad_alloc&) {
-        ok = false;
-        code = out_of_memory;
-        message = "out of memory";
+        failure = std::make_unique<Error>(Stage::Adaptor, ErrorCode::OutOfMemory, "out of memory");
     } catch (const std::exception& e) {
-        ok = false;
-        code = other;
-        message = std::string("internal error: ") + e.what();
+        failure = std::make_unique<Error>(Stage::Adaptor, ErrorCode::Unknown,
+                                          std::string("internal error: ") + e.what());
     }
-    if (agree(comm, ok, code, message)) return;
-    if (code == out_of_memory) throw std::bad_alloc();
-    throw Error(code >= 0 ? static_cast<Stage>(code) : Stage::Parallel, message);
+    agree(comm, failure.get());
 }
 
 } // namespace fluidray

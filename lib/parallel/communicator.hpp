@@ -1,5 +1,5 @@
 // Communicator: the MPI communicator a context works on, or "no MPI" (one process that never
-// calls MPI), plus the collective all-or-nothing agreement every failing frame goes through.
+// calls MPI), plus all_or_none, the one agreement every failing step goes through.
 #pragma once
 // Only MPI's C API is used; OpenMPI's deprecated C++ bindings would need libmpi_cxx.
 #ifndef OMPI_SKIP_MPICXX
@@ -44,14 +44,12 @@ class Communicator {
     ~Communicator();
 };
 
-// Collective: returns true on every rank iff `ok` is true on every rank. Otherwise every rank
-// gets the lowest failing rank's `code` and `message` (prefixed "rank r: " when size > 1), so
-// all ranks fail a frame together and nobody is left waiting in a later collective.
-bool agree(const Communicator& comm, bool ok, int& code, std::string& message);
-
-// Collective: runs fn on every rank; when it throws on any rank, throws on every rank the lowest
-// failing rank's error (fluidray::Error with its stage, or std::bad_alloc), so that the
-// collectives after it are reached by all ranks or by none.
+// Collective: runs fn on every rank; when it throws on any rank, every rank throws the lowest
+// failing rank's error as data: an Error with that rank's stage, code and message, attributed
+// to that rank when there are several (Error::rank). std::bad_alloc travels as
+// ErrorCode::OutOfMemory, any other exception as ErrorCode::Unknown. So all ranks fail a step
+// together with one message, and nobody is left waiting in a later collective. Without MPI, fn
+// runs and its exceptions pass through unchanged.
 void all_or_none(const Communicator& comm, const std::function<void()>& fn);
 
 } // namespace fluidray

@@ -244,10 +244,11 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
     DistributedPreprocessStats ds;
 
     // Global layout, h_avg and origin: the same numbers the single-rank pipeline derives.
-    all_or_none(comm, [&] { validate(local); });
+    if (!config.validated) all_or_none(comm, [&] { validate(local); });
     const GlobalFrameInfo info = global_frame_info(local, config.attribute, comm);
     PreprocessConfig cfg = config;
     cfg.use_solver_neighbours = false; // the solver's rows index its ghosts, not our halo
+    cfg.validated = true;              // the halo frame is made of validated owned particles
     if (info.particles == 0) {
         ParticleFrame empty = local;
         empty.count = empty.ghost_count = 0;

@@ -269,7 +269,7 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     // owned ones; the solver's own ghosts must not (ValidateOptions::distinct_ghosts).
     ValidateOptions checks;
     checks.distinct_ghosts = hooks == nullptr;
-    validate(frame, checks);
+    if (!config.validated) validate(frame, checks);
     if (frame.total() >= std::numeric_limits<uint32_t>::max())
         throw Error(Stage::Input, "frames hold at most 2^32-2 particles per rank");
     const NamedArray* attr =

@@ -3,6 +3,7 @@
 // libfluidray and against libfluidray_stub (FLUIDRAY_TEST_STUB).
 #include "fluidray/fluidray.h"
 #include "particles.h"
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
@@ -393,13 +394,9 @@ TEST_CASE("a failing frame between good ones leaves the context working", "[abi]
             FLUIDRAY_SUCCESS);
     CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error().find("'vorticity'") != std::string::npos);
-    // An empty frame fails too.
+    // The next good frame renders the same image as the first.
     REQUIRE(fluidray_set_color_map(f.ctx, "pressure", FLUIDRAY_COLORMAP_VIRIDIS, 0, 1, 1) ==
             FLUIDRAY_SUCCESS);
-    f.frame.owned_count = 0;
-    CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
-    CHECK(f.error().find("owned_count is 0") != std::string::npos);
-    // The next good frame renders the same image as the first.
     f.reset();
     REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
     REQUIRE(fluidray_get_image(f.ctx, &rgba, &w, &h) == FLUIDRAY_SUCCESS);
@@ -514,4 +511,163 @@ TEST_CASE("fluidray_get_info says when the last frame failed", "[abi][misuse]") 
     REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
     CHECK(info.last_status == FLUIDRAY_SUCCESS);
     CHECK(info.frames_failed == 1);
+}
+
+#ifndef FLUIDRAY_TEST_STUB
+namespace {
+
+std::vector<uint8_t> current_image(fluidray_context ctx) {
+    const uint8_t* rgba = nullptr;
+    int32_t w = 0, h = 0;
+    REQUIRE(fluidray_get_image(ctx, &rgba, &w, &h) == FLUIDRAY_SUCCESS);
+    return std::vector<uint8_t>(rgba, rgba + 4 * w * h);
+}
+
+// Pixels whose RGBA differs from pixel 0 (the background in the corner).
+int lit_pixels(const std::vector<uint8_t>& rgba) {
+    int lit = 0;
+    for (std::size_t i = 0; i < rgba.size(); i += 4)
+        if (std::memcmp(&rgba[i], &rgba[0], 4) != 0) ++lit;
+    return lit;
+}
+
+} // namespace
+
+TEST_CASE("set_camera_auto goes back to the configured automatic camera, byte for byte",
+          "[abi][issue13]") {
+    Fixture f;
+    REQUIRE(fluidray_set_keep_image(f.ctx, 1) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    const std::vector<uint8_t> automatic = current_image(f.ctx);
+    const double eye[3] = {-3, 9, 12}, target[3] = {1, 1, 1}, up[3] = {0, 1, 0};
+    REQUIRE(fluidray_set_camera(f.ctx, eye, target, up, 23.0) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_render_again(f.ctx) == FLUIDRAY_SUCCESS);
+    CHECK(current_image(f.ctx) != automatic);
+    REQUIRE(fluidray_set_camera_auto(f.ctx) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_render_again(f.ctx) == FLUIDRAY_SUCCESS);
+    CHECK(current_image(f.ctx) == automatic);
+    // And through a new frame too.
+    REQUIRE(fluidray_set_camera(f.ctx, eye, target, up, 23.0) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_set_camera_auto(f.ctx) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    CHECK(current_image(f.ctx) == automatic);
+}
+
+TEST_CASE("a frame without particles renders the background and succeeds", "[abi][issue13]") {
+    Fixture f;
+    REQUIRE(fluidray_set_keep_image(f.ctx, 1) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_set_color_map(f.ctx, "pressure", FLUIDRAY_COLORMAP_VIRIDIS, 0, 1, 1) ==
+            FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    const std::vector<uint8_t> full = current_image(f.ctx);
+    CHECK(lit_pixels(full) > 100); // measured 138 of 768 at 32x24
+    // A drained tank: owned_count 0 and no arrays at all.
+    fluidray_frame empty;
+    REQUIRE(fluidray_frame_init(&empty) == FLUIDRAY_SUCCESS);
+    empty.step = 9;
+    CHECK(fluidray_execute(f.ctx, &empty) == FLUIDRAY_SUCCESS);
+    INFO(f.error());
+    const std::vector<uint8_t> background = current_image(f.ctx);
+    CHECK(background.size() == full.size());
+    CHECK(lit_pixels(background) == 0);
+    CHECK(std::memcmp(&background[0], &full[0], 4) == 0);
+    fluidray_info info;
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_status == FLUIDRAY_SUCCESS);
+    CHECK(info.last_particles == 0);
+    CHECK(info.last_step == 9);
+    // Re-rendering the empty model works too, and the next full frame is the first image.
+    CHECK(fluidray_render_again(f.ctx) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    CHECK(current_image(f.ctx) == full);
+}
+
+TEST_CASE("the colour attribute is checked up front; a huge value stretches the range",
+          "[abi][issue13]") {
+    Fixture f;
+    REQUIRE(fluidray_set_keep_image(f.ctx, 1) == FLUIDRAY_SUCCESS);
+    test_particle& p = f.particles[11];
+    const float saved = p.pressure;
+    SECTION("not coloured by: accepted") {
+        p.pressure = std::numeric_limits<float>::quiet_NaN();
+        CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    }
+    SECTION("coloured by: NaN and Inf are bad arguments naming the attribute") {
+        REQUIRE(fluidray_set_color_map(f.ctx, "Pressure", FLUIDRAY_COLORMAP_VIRIDIS, 0, 1, 1) ==
+                FLUIDRAY_SUCCESS);
+        for (float bad : {std::numeric_limits<float>::quiet_NaN(),
+                          -std::numeric_limits<float>::infinity()}) {
+            p.pressure = bad;
+            f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                             "attribute 'pressure' (colour mapped) has a non-finite value",
+                             [&] { p.pressure = saved; });
+        }
+    }
+    SECTION("a huge finite value takes the top of the automatic range") {
+        // float attributes cannot exceed float range; a double one can, and is refused.
+        std::vector<double> values(static_cast<std::size_t>(f.n));
+        for (std::size_t i = 0; i < values.size(); ++i)
+            values[i] = f.particles[i].pressure;
+        fluidray_attribute a = {"p64", {values.data(), FLUIDRAY_TYPE_FLOAT64, 1, 0}};
+        f.frame.attributes = &a;
+        REQUIRE(fluidray_set_color_map(f.ctx, "p64", FLUIDRAY_COLORMAP_VIRIDIS, 0, 1, 1) ==
+                FLUIDRAY_SUCCESS);
+        REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+        const std::vector<uint8_t> normal = current_image(f.ctx);
+        values[11] = 1e300;
+        CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+        CHECK(f.error().find("attribute 'p64' (colour mapped) has a value beyond float range "
+                             "1e+300 at index 11") != std::string::npos);
+        // 1e30 fits a float: the automatic range becomes [min, 1e30], so every other particle
+        // maps to the bottom of the colormap: the same image as that explicit range.
+        values[11] = 1e30;
+        REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+        const std::vector<uint8_t> stretched = current_image(f.ctx);
+        CHECK(stretched != normal);
+        double lo = values[0];
+        for (double v : values)
+            lo = std::min(lo, v);
+        REQUIRE(fluidray_set_color_map(f.ctx, "p64", FLUIDRAY_COLORMAP_VIRIDIS, lo, 1e30, 0) ==
+                FLUIDRAY_SUCCESS);
+        REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+        CHECK(current_image(f.ctx) == stretched);
+    }
+}
+#endif
+
+TEST_CASE("documented limits: image size, attribute names, neighbour pairs, finite times",
+          "[abi][issue13]") {
+    Fixture f;
+    fluidray_config c;
+    fluidray_config_init(&c);
+    fluidray_context ctx = nullptr;
+    c.width = 16384;
+    c.height = 1;
+    CHECK(fluidray_context_create(&c, &ctx) == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_context_destroy(ctx) == FLUIDRAY_SUCCESS);
+    c.width = 16385;
+    CHECK(fluidray_context_create(&c, &ctx) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(std::string(fluidray_get_last_error(nullptr)) ==
+          "fluidray_context_create: config->width is 16385, must be 1..16384 pixels");
+    CHECK(fluidray_set_image_size(f.ctx, 16384, 16384) == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_set_image_size(f.ctx, 1, 16385) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error() == "fluidray_set_image_size: height is 16385, must be 1..16384 pixels");
+    CHECK(fluidray_set_image_size(f.ctx, 32, 24) == FLUIDRAY_SUCCESS);
+
+    f.pressure.name = "";
+    f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->attributes[0].name is NULL or empty");
+    std::vector<int32_t> offsets(static_cast<std::size_t>(f.n) + 1, 0);
+    f.frame.neighbour_offsets = {offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+    f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                     "frame->neighbour_indices.data is NULL but frame->neighbour_offsets is given");
+    f.frame.neighbour_indices = {offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+    f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                     "frame->neighbour_offsets.data is NULL but frame->neighbour_indices is given");
+    for (double bad : {std::numeric_limits<double>::quiet_NaN(),
+                       std::numeric_limits<double>::infinity()}) {
+        f.frame.time = bad;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->time is not finite");
+        f.frame.solver_step_s = -bad;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->solver_step_s is not finite");
+    }
 }

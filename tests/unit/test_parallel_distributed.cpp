@@ -1,5 +1,5 @@
 // lib/parallel without MPI: the row bands tile the image exactly once, a single-process gather
-// reproduces the frame, agreement and all_or_none pass errors through, render_distributed of
+// reproduces the frame, all_or_none passes errors through, render_distributed of
 // one process equals render().
 #include "fluidray/error.hpp"
 #include "fluidray/preprocess.hpp"
@@ -67,23 +67,20 @@ TEST_CASE("a single-process gather reproduces the frame in doubles", "[parallel]
     CHECK(gather_frame(f, "", none).attribute.empty());
 }
 
-TEST_CASE("without MPI, agreement and all_or_none pass the local outcome through", "[parallel]") {
+TEST_CASE("without MPI, all_or_none passes the local outcome through", "[parallel]") {
     const Communicator none = Communicator::none();
     CHECK_FALSE(none.parallel());
     CHECK(none.threads(3) == 3);
     CHECK(none.threads(0) >= 1);
-    int code = 5;
-    std::string message = "kept";
-    CHECK(agree(none, true, code, message));
-    CHECK_FALSE(agree(none, false, code, message));
-    CHECK(code == 5);
-    CHECK(message == "kept");
     CHECK_NOTHROW(all_or_none(none, [] {}));
     try {
         all_or_none(none, [] { throw Error(Stage::Render, "boom"); });
         FAIL("no exception");
     } catch (const Error& e) {
         CHECK(e.stage() == Stage::Render);
+        CHECK(e.code() == ErrorCode::Render);
+        CHECK(e.rank() == -1);
+        CHECK(e.message() == "boom");
         CHECK(std::string(e.what()) == "render: boom");
     }
     CHECK_FALSE(Communicator::from_fortran(-1).mpi);
