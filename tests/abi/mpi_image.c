@@ -1,7 +1,9 @@
 /* Under mpirun -np K: each rank owns a contiguous share of the same particles; the K-rank image
  * (halo or gather distribution, row bands, pixel gather) must be pixel-identical to the image
  * rank 0 renders alone on MPI_COMM_SELF, for a frame and for a re-render with another camera and
- * mode. argv[1] names config.distribution: auto (default), halo or gather. */
+ * mode. Also: a failure on ranks 1.. reads as the exact same message on every rank (rank 1's),
+ * and a frame with no particles on any rank gives the background. argv[1] names
+ * config.distribution: auto (default), halo or gather. */
 #include "fluidray/fluidray.h"
 #include "particles.h"
 #include <mpi.h>
@@ -69,7 +71,7 @@ static int count_differences(const uint8_t* a, const uint8_t* b) {
 int main(int argc, char** argv) {
     int rank = 0, size = 1, pass, total_failures = 0;
     test_particle* p = (test_particle*)malloc(sizeof(test_particle) * 14 * 9 * 7);
-    static uint8_t many[2][4 * W * H], one[2][4 * W * H], skewed[4 * W * H];
+    static uint8_t many[2][4 * W * H], one[2][4 * W * H], skewed[4 * W * H], empty_many[4 * W * H];
     fluidray_frame frame;
     fluidray_attribute pressure;
     fluidray_context ctx;
@@ -120,6 +122,42 @@ int main(int argc, char** argv) {
     run(ctx, &frame, 0, rank == 0 ? skewed : NULL);
     fluidray_context_destroy(ctx);
 
+    /* A failure on some ranks reads as one message on every rank: the lowest failing rank's,
+     * with its number, and no image is produced; the context keeps working. */
+    {
+        char expected[256];
+        const char* got;
+        const float saved = p[lo + 3].x[1];
+        fluidray_status st;
+        ctx = make(MPI_COMM_WORLD);
+        test_frame(&frame, p + lo, hi - lo, &pressure, 0);
+        frame.step = 3;
+        if (rank >= 1) p[lo + 3].x[1] = (float)(0.0 / 0.0); /* ranks 1.. fail, rank 1 first */
+        st = fluidray_execute(ctx, &frame);
+        got = fluidray_get_last_error(ctx);
+        sprintf(expected,
+                "fluidray_execute: rank 1: frame->position has a non-finite value at index 3 "
+                "(component 1)");
+        if (st != FLUIDRAY_ERROR_INVALID_ARGUMENT || strcmp(got, expected) != 0) {
+            printf("rank %d: status %d, message '%s', expected '%s'\n", rank, (int)st, got,
+                   expected);
+            ++failures;
+        }
+        p[lo + 3].x[1] = saved;
+        fluidray_get_info(ctx, &info);
+        if (info.last_status != FLUIDRAY_ERROR_INVALID_ARGUMENT || info.frames_failed != 1) {
+            printf("rank %d: info after the failure: last_status %d\n", rank,
+                   (int)info.last_status);
+            ++failures;
+        }
+        run(ctx, &frame, 0, NULL);
+        /* No particles on any rank: SUCCESS and the background, as on one rank. */
+        fluidray_frame_init(&frame);
+        frame.step = 4;
+        run(ctx, &frame, 0, rank == 0 ? empty_many : NULL);
+        fluidray_context_destroy(ctx);
+    }
+
     /* Rank 0 alone. */
     if (rank == 0) {
         ctx = make(MPI_COMM_SELF);
@@ -132,6 +170,13 @@ int main(int argc, char** argv) {
             printf("%s: %d of %d pixels differ between %d ranks and 1 rank\n",
                    pass == 0 ? "frame" : "render_again (ao)", d, W * H, size);
             if (d != 0) ++failures;
+        }
+        {
+            int i, lit = 0;
+            for (i = 0; i < W * H; ++i)
+                if (memcmp(empty_many + 4 * i, one[0], 4) != 0) ++lit;
+            printf("no particles on any rank: %d pixels differ from the background\n", lit);
+            if (lit != 0) ++failures;
         }
         {
             const int d = count_differences(skewed, one[0]);
