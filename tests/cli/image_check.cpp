@@ -114,7 +114,8 @@ void check_diff(const std::string& a, const std::string& b, long max_channel, lo
 }
 
 // A mock-solver --out folder: exactly the frames of STEPS, each W x H with fluid, and a
-// stats.jsonl with one line per visualised step naming that step and its frame.
+// stats.jsonl with one line per visualised step naming that step, its frame and its size, with
+// the timings SPEC "Mock solver" promises (render_s, solver_step_s) and no error.
 void check_frames(const std::string& dir, long w, long h, long min_fluid,
                   const std::vector<long>& steps) {
     std::set<std::string> expected, found;
@@ -148,11 +149,13 @@ void check_frames(const std::string& dir, long w, long h, long min_fluid,
         std::snprintf(name, sizeof name, "frame_%06ld.png", steps[n]);
         const bool ok = j.is_object() && j.value("step", -1L) == steps[n] &&
                         j.value("image", std::string()) == name && j.value("width", -1L) == w &&
-                        j.value("height", -1L) == h && !j.contains("error");
+                        j.value("height", -1L) == h && !j.contains("error") &&
+                        j.contains("render_s") && j.contains("solver_step_s");
         if (!ok)
             fail("stats.jsonl line " + std::to_string(n + 1) + " is not step " +
                  std::to_string(steps[n]) + ", image " + name + ", " + std::to_string(w) + "x" +
-                 std::to_string(h) + " without error: " + line.substr(0, 200));
+                 std::to_string(h) + " with render_s and solver_step_s and without error: " +
+                 line.substr(0, 200));
         ++n;
     }
     if (n != steps.size())
