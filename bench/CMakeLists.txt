@@ -16,3 +16,8 @@ if(FLUIDRAY_BUILD_TESTS)
                    --out ${PROJECT_SOURCE_DIR}/docs/BENCHMARKS.md)
   set_tests_properties(docs.benchmarks PROPERTIES LABELS docs TIMEOUT 60)
 endif()
+
+# The frame server's encoders (bench_server_encode) live in fluidray_server.
+if(TARGET bench_server_encode AND TARGET fluidray_server)
+  target_link_libraries(bench_server_encode PRIVATE fluidray_server)
+endif()

@@ -11,9 +11,7 @@ namespace fluidray::server {
 
 namespace {
 
-// zlib level 1: at 960x540 it is ~3x faster than OpenImageIO's default 6 for a few percent
-// more bytes (bench/results/server_encode.json); a live stream wants the speed.
-constexpr int kPngCompressionLevel = 1;
+constexpr int kPngFilterSub = 0x10; // libpng's PNG_FILTER_SUB (see kPngLevel)
 
 struct TjHandle {
     tjhandle h;
@@ -48,11 +46,14 @@ std::vector<uint8_t> encode_jpeg(const uint8_t* rgba, int width, int height, int
     return bytes;
 }
 
-std::vector<uint8_t> encode_png(const uint8_t* rgba, int width, int height) {
+std::vector<uint8_t> encode_png(const uint8_t* rgba, int width, int height, int level) {
+    if (level < 0 || level > 9)
+        throw std::runtime_error("png: level " + std::to_string(level) + " is not in 0..9");
     std::vector<unsigned char> buffer;
     OIIO::Filesystem::IOVecOutput proxy(buffer);
     OIIO::ImageSpec spec(width, height, 4, OIIO::TypeDesc::UINT8);
-    spec.attribute("png:compressionLevel", kPngCompressionLevel);
+    spec.attribute("png:compressionLevel", level);
+    spec.attribute("png:filter", kPngFilterSub);
     void* ptr = &proxy;
     spec.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &ptr);
     auto out = OIIO::ImageOutput::create("frame.png");
@@ -85,14 +86,14 @@ std::optional<Encoding> parse_encoding(const std::string& name) noexcept {
 }
 
 std::vector<uint8_t> encode(const uint8_t* rgba, int width, int height, Encoding encoding,
-                            int quality) {
+                            int quality, int png_level) {
     check_size(width, height);
     if (!rgba) throw std::runtime_error("encode: no pixels");
     switch (encoding) {
     case Encoding::Jpeg:
         return encode_jpeg(rgba, width, height, quality);
     case Encoding::Png:
-        return encode_png(rgba, width, height);
+        return encode_png(rgba, width, height, png_level);
     case Encoding::Raw:
         return std::vector<uint8_t>(rgba, rgba + 4ull * width * height);
     }

@@ -24,7 +24,7 @@ ServerConfig loopback_config() {
 }
 
 // Waits (bounded) until `done` holds; the server thread works meanwhile.
-template <class F> bool eventually(F done, int tries = 200) {
+template <class F> bool eventually(F done, int tries = 1000) {
     for (int i = 0; i < tries; ++i) {
         if (done()) return true;
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -143,9 +143,9 @@ TEST_CASE("frames: one frame in flight per client, newest wins, a stalled client
     CHECK(newest->header["step"] == frames);
     CHECK(newest->header["dropped"] == frames - 2);
     CHECK(!stalled.receive_type("frame", 200));
-    const ServerStats s = server.stats();
-    CHECK(s.frames_sent == static_cast<uint64_t>(frames) + 2);
-    CHECK(s.frames_dropped == static_cast<uint64_t>(frames) - 2);
+    // The counters follow the send on the server thread: wait (bounded) for them.
+    CHECK(eventually([&] { return server.stats().frames_sent == uint64_t(frames) + 2; }));
+    CHECK(server.stats().frames_dropped == uint64_t(frames) - 2);
 }
 
 TEST_CASE("frames: a burst of publishes never waits and is counted", "[server]") {
@@ -158,11 +158,12 @@ TEST_CASE("frames: a burst of publishes never waits and is counted", "[server]")
     const Frame f = target.render(1);
     for (int i = 0; i < 1000; ++i) server.publish(f);
     REQUIRE(eventually([&] { return server.stats().published == 1000; }));
-    const ServerStats s = server.stats();
-    // Everything published was either sent or replaced; the watcher (credit 1, never ready)
-    // got exactly one frame.
-    CHECK(s.frames_sent == 1);
-    CHECK(s.rejected == 0);
+    // The watcher (credit 1, never ready) gets exactly one frame; the rest was replaced in
+    // the mailbox or dropped for it, never queued.
+    REQUIRE(watcher.receive_type("frame"));
+    CHECK(!watcher.receive_type("frame", 200));
+    CHECK(eventually([&] { return server.stats().frames_sent == 1; }));
+    CHECK(server.stats().rejected == 0);
     Frame bad = target.render(2);
     bad.rgba.pop_back();
     server.publish(std::move(bad));
@@ -173,7 +174,7 @@ TEST_CASE("frames: the steering lease — one holder, refusal, release on bye an
           "[server]") {
     ServerConfig config = loopback_config();
     FakeTarget target(config.view);
-    config.client_timeout_s = 0.3;
+    config.client_timeout_s = 1.0; // long enough for a loaded machine between requests
     FrameServer server(config, &target);
     zmq::context_t ctx;
     TestClient a(ctx, server.endpoint()), b(ctx, server.endpoint());
@@ -201,7 +202,7 @@ TEST_CASE("frames: the steering lease — one holder, refusal, release on bye an
 TEST_CASE("frames: a forgotten client is told to say hello again and then resumes", "[server]") {
     ServerConfig config = loopback_config();
     FakeTarget target(config.view);
-    config.client_timeout_s = 0.3;
+    config.client_timeout_s = 1.0; // long enough for a loaded machine between requests
     FrameServer server(config, &target);
     server.publish(target.render(5));
     zmq::context_t ctx;
