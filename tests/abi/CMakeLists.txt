@@ -118,3 +118,19 @@ foreach(lib ${_abi_libs})
   add_test(NAME abi.frame_fuzz.${lib} COMMAND abi_frame_fuzz_${lib})
   fluidray_abi_test(abi.frame_fuzz.${lib} UNIT)
 endforeach()
+
+# Frames without particles on every rank (1 and 2 ranks): SUCCESS and a background image.
+if(TARGET fluidray)
+  add_executable(abi_empty_ranks empty_ranks.c)
+  target_compile_options(abi_empty_ranks PRIVATE ${_c99_flags})
+  set_target_properties(abi_empty_ranks PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+  target_link_libraries(abi_empty_ranks PRIVATE fluidray MPI::MPI_C m)
+  foreach(np 1 2)
+    foreach(dist auto gather)
+      add_test(NAME abi.empty_ranks.np${np}.${dist}
+        COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS} -np ${np}
+                $<TARGET_FILE:abi_empty_ranks> ${dist})
+      fluidray_abi_test(abi.empty_ranks.np${np}.${dist} UNIT PROCESSORS ${np})
+    endforeach()
+  endforeach()
+endif()

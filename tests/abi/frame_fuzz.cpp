@@ -6,6 +6,7 @@
 #include "fluidray/fluidray.h"
 #include "particles.h"
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -248,8 +249,8 @@ class Layout {
     std::vector<std::vector<uint64_t>> buffers_; // 8-byte aligned storage
 };
 
-// One rule-breaking change of a valid layout; returns the fragment the message must hold, or
-// "" when the change does not apply to this layout (another one is drawn).
+// One rule-breaking change of a valid layout; returns the fragments the message must hold
+// ('|' between two), or "" when the change does not apply to this layout (the case is skipped).
 using Mutation = std::function<std::string(Layout&, std::mt19937_64&, const Data&)>;
 
 struct NamedMutation {
@@ -291,7 +292,8 @@ std::vector<NamedMutation> mutations() {
                                                                 : one_bad[rng() % 4];
                      return f->name;
                  }});
-    m.push_back({"stride smaller than an element", [](Layout& l, std::mt19937_64& rng, const Data&) {
+    m.push_back({"stride smaller than an element",
+                 [](Layout& l, std::mt19937_64& rng, const Data&) {
                      Field* f = any_field(l, rng);
                      const int comps = f->slot->components == 0 ? f->components
                                                                 : f->slot->components;
@@ -316,8 +318,9 @@ std::vector<NamedMutation> mutations() {
                      while (f->name == "frame->velocity" || f->name == "frame->kind")
                          f = any_field(l, rng);
                      f->slot->data = nullptr;
-                     if (f->name == "frame->neighbour_offsets") return std::string("frame->neighbour_");
-                     if (f->name == "frame->neighbour_indices") return std::string("frame->neighbour_");
+                     // One list without the other: the message names the pair.
+                     if (f->name.find("neighbour") != std::string::npos)
+                         return std::string("frame->neighbour_");
                      return f->name;
                  }});
     m.push_back({"negative count", [](Layout& l, std::mt19937_64& rng, const Data&) {
@@ -382,6 +385,14 @@ std::vector<NamedMutation> mutations() {
                      l.frame.solver_step_s = kNaN;
                      return std::string("frame->solver_step_s");
                  }});
+    m.push_back({"colour-mapped value not finite or beyond float range",
+                 [](Layout& l, std::mt19937_64& rng, const Data& d) {
+                     Field* f = l.find("frame->attributes[" + std::to_string(l.coloured) + "]");
+                     const int64_t i = int64_t(rng() % uint64_t(d.n));
+                     const double bad[] = {kNaN, kInf, -kInf, 1e300, -1e39};
+                     l.poke(*f, i, 0, bad[rng() % 5]);
+                     return "(colour mapped) has a|at index " + std::to_string(i) + " ";
+                 }});
     m.push_back({"attribute name NULL or empty", [](Layout& l, std::mt19937_64& rng, const Data&) {
                      const std::size_t k = rng() % l.attributes.size();
                      l.attributes[k].name = rng() % 2 ? nullptr : "";
@@ -430,7 +441,8 @@ std::vector<NamedMutation> mutations() {
                      // repeat, and the old value is missing).
                      for (;;) {
                          const auto i = std::size_t(rng() % uint64_t(d.n));
-                         const auto b = std::size_t(d.offsets[i]), e = std::size_t(d.offsets[i + 1]);
+                         const auto b = std::size_t(d.offsets[i]);
+                         const auto e = std::size_t(d.offsets[i + 1]);
                          if (e - b < 2) continue;
                          const std::size_t k = b + std::size_t(rng() % (e - b - 1));
                          l.poke(*f, int64_t(k), 0, d.indices[k + 1]);
@@ -521,7 +533,7 @@ TEST_CASE("frame fuzz: layouts, rule-breaking frames and recovery", "[abi][fuzz]
             continue;
         }
         const std::string field = rules[rule].apply(layout, rng, d);
-        if (field.empty()) continue; // not applicable to this layout (a velocity set to NULL)
+        REQUIRE_FALSE(field.empty()); // every rule applies to the rows it asks for
         ++applied[rule];
         ++refusals;
         const int calls_before = callback_calls;
@@ -529,12 +541,17 @@ TEST_CASE("frame fuzz: layouts, rule-breaking frames and recovery", "[abi][fuzz]
         const std::string message = ctx.error();
         INFO("seed " << seed << ": " << rules[rule].what << " (rows " << rows << "), expected '"
                      << field << "' in: " << message);
-        const bool refused = s == FLUIDRAY_ERROR_INVALID_ARGUMENT &&
-                             message.find(field) != std::string::npos &&
+        bool named = true;
+        for (std::size_t at = 0; at <= field.size();) {
+            const std::size_t bar = std::min(field.find('|', at), field.size());
+            named = named && message.find(field.substr(at, bar - at)) != std::string::npos;
+            at = bar + 1;
+        }
+        const bool refused = s == FLUIDRAY_ERROR_INVALID_ARGUMENT && named &&
                              message.find("fluidray_execute") != std::string::npos &&
                              callback_calls == calls_before + 1 && callback_message == message;
         CHECK(s == FLUIDRAY_ERROR_INVALID_ARGUMENT);
-        CHECK(message.find(field) != std::string::npos);
+        CHECK(named);
         CHECK(message.find("fluidray_execute") != std::string::npos);
         CHECK(callback_calls == calls_before + 1);
         CHECK(callback_message == message);

@@ -1,5 +1,5 @@
 // Inputs nobody had tried (issue 7), through the C ABI only: non-finite positions and colour
-// attributes, degenerate and far-away frames, changing counts and thread counts, concurrent
+// attributes, empty, degenerate and far-away frames, changing counts and thread counts, concurrent
 // callers, duplicate and thin ghosts, and broken neighbour lists. Each either renders what the
 // docs say or is refused with a message naming the field; never a silently different image.
 #include "abi_test.hpp"
@@ -420,4 +420,39 @@ TEST_CASE("inputs: neighbour rows that miss neighbours, repeat indices or are ha
     // Nothing of the refused frame stays behind.
     big.reset();
     CHECK(ctx.render(big.frame) == reference);
+}
+
+TEST_CASE("inputs: a frame without particles renders an empty image", "[abi][inputs]") {
+    // A drained tank (issue 13): SUCCESS and background only, also after a frame with
+    // particles, whose image must not stay.
+    Context ctx(64, 48, "pressure");
+    fluidray_frame empty;
+    fluidray_frame_init(&empty);
+    const Image blank = ctx.render(empty);
+    CHECK(blank.covered() == 0);
+    Block b;
+    CHECK(ctx.render(b.frame).covered() > 300); // measured 545
+    CHECK(ctx.render(empty) == blank);
+    fluidray_info info;
+    REQUIRE(fluidray_get_info(ctx.get(), &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_owned == 0);
+    CHECK(info.last_particles == 0);
+}
+
+TEST_CASE("inputs: NaN and Inf in the colour-mapped attribute are refused up front",
+          "[abi][inputs]") {
+    // Also when nothing is rendered (no output, no keep_image): the argument checks find it.
+    Block b;
+    for (int keep : {1, 0}) {
+        Context ctx(64, 48, "pressure");
+        REQUIRE(fluidray_set_keep_image(ctx.get(), keep) == FLUIDRAY_SUCCESS);
+        REQUIRE(ctx.execute(b.frame) == FLUIDRAY_SUCCESS);
+        for (double value : {nan_value, inf, -inf}) {
+            INFO("keep_image " << keep << ", pressure[17] = " << value);
+            b.p[17].pressure = static_cast<float>(value);
+            require_refused(ctx, b.frame, "pressure", "index 17");
+            b.p[17].pressure = 1.0f;
+            CHECK(ctx.execute(b.frame) == FLUIDRAY_SUCCESS);
+        }
+    }
 }

@@ -1,0 +1,94 @@
+/* Under mpirun -np K (1 or 2): a frame with no particles on any rank is a drained tank, not an
+ * error (docs/ABI.md): fluidray_execute returns SUCCESS on every rank and rank 0 gets an image of
+ * background only; a following frame with particles renders normally, and an empty frame after
+ * it is empty again. argv[1] names config.distribution: auto (default), halo or gather. */
+#include "fluidray/fluidray.h"
+#include "particles.h"
+#include <mpi.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define W 48
+#define H 32
+
+static int failures = 0;
+
+static void check(int ok, int rank, const char* what, fluidray_context ctx) {
+    if (ok) return;
+    printf("rank %d: %s failed: %s\n", rank, what, ctx ? fluidray_get_last_error(ctx) : "");
+    ++failures;
+}
+
+/* Pixels of rank 0's image that are not the white background; -1 when there is no image. */
+static long covered(fluidray_context ctx) {
+    const uint8_t* rgba = NULL;
+    int32_t w = 0, h = 0;
+    long n = 0;
+    int32_t k;
+    if (fluidray_get_image(ctx, &rgba, &w, &h) != FLUIDRAY_SUCCESS || rgba == NULL || w != W ||
+        h != H)
+        return -1;
+    for (k = 0; k < W * H; ++k)
+        n += rgba[4 * k] != 255 || rgba[4 * k + 1] != 255 || rgba[4 * k + 2] != 255 ||
+             rgba[4 * k + 3] != 255;
+    return n;
+}
+
+int main(int argc, char** argv) {
+    int rank = 0, size = 1;
+    fluidray_config c;
+    fluidray_context ctx = NULL;
+    fluidray_frame empty, full;
+    fluidray_attribute pressure;
+    fluidray_info info;
+    test_particle* p = malloc(8 * 8 * 8 * sizeof *p);
+    int64_t n;
+    MPI_Init(&argc, &argv);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+
+    fluidray_config_init(&c);
+    c.comm = (int32_t)MPI_Comm_c2f(MPI_COMM_WORLD);
+    c.width = W;
+    c.height = H;
+    c.keep_image = 1;
+    c.threads = 1;
+    c.color_by = "pressure"; /* an empty rank need not pass the attribute */
+    if (argc > 1 && strcmp(argv[1], "halo") == 0) c.distribution = FLUIDRAY_DISTRIBUTION_HALO;
+    if (argc > 1 && strcmp(argv[1], "gather") == 0) c.distribution = FLUIDRAY_DISTRIBUTION_GATHER;
+    check(fluidray_context_create(&c, &ctx) == FLUIDRAY_SUCCESS, rank, "create", NULL);
+    if (ctx == NULL) {
+        MPI_Finalize();
+        return 1;
+    }
+
+    /* 1. Nothing anywhere: success, a background image on rank 0, counters say 0 particles. */
+    fluidray_frame_init(&empty);
+    empty.step = 10;
+    check(fluidray_execute(ctx, &empty) == FLUIDRAY_SUCCESS, rank, "empty execute", ctx);
+    if (rank == 0) check(covered(ctx) == 0, rank, "empty image", ctx);
+    check(fluidray_get_info(ctx, &info) == FLUIDRAY_SUCCESS && info.last_particles == 0 &&
+              info.last_step == 10 && info.last_status == FLUIDRAY_SUCCESS,
+          rank, "info after the empty frame", ctx);
+
+    /* 2. Particles on rank 0 only (the others still empty): a real image. */
+    n = test_block(p, 8, 8, 8, 1.0);
+    test_frame(&full, p, n, &pressure, 1);
+    full.step = 11;
+    check(fluidray_execute(ctx, rank == 0 ? &full : &empty) == FLUIDRAY_SUCCESS, rank,
+          "execute with particles", ctx);
+    if (rank == 0) check(covered(ctx) > 100, rank, "image with particles", ctx);
+
+    /* 3. Drained again: empty image, not the previous one. */
+    empty.step = 12;
+    check(fluidray_execute(ctx, &empty) == FLUIDRAY_SUCCESS, rank, "second empty execute", ctx);
+    if (rank == 0) check(covered(ctx) == 0, rank, "second empty image", ctx);
+
+    fluidray_context_destroy(ctx);
+    free(p);
+    MPI_Allreduce(MPI_IN_PLACE, &failures, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
+    if (rank == 0) printf("empty_ranks on %d rank(s): %d failure(s)\n", size, failures);
+    MPI_Finalize();
+    return failures == 0 ? 0 : 1;
+}
