@@ -10,6 +10,15 @@ add_executable(image_check image_check.cpp)
 target_link_libraries(image_check PRIVATE fluidray_io nlohmann_json::nlohmann_json)
 set_target_properties(image_check PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 
+# PendingOutputs (apps/fluidray-render/outputs.cpp), including the rollback of a commit whose
+# rename fails halfway, which no run of the program can reach deterministically.
+add_executable(cli_test_outputs test_outputs.cpp ${PROJECT_SOURCE_DIR}/apps/fluidray-render/outputs.cpp)
+target_link_libraries(cli_test_outputs PRIVATE Catch2::Catch2 fluidray_cxx)
+target_include_directories(cli_test_outputs PRIVATE ${PROJECT_SOURCE_DIR}/apps/fluidray-render)
+set_target_properties(cli_test_outputs PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+add_test(NAME cli_outputs COMMAND cli_test_outputs)
+set_tests_properties(cli_outputs PROPERTIES LABELS cli TIMEOUT 60)
+
 set(_bin $<TARGET_FILE:fluidray-render>)
 set(_check $<TARGET_FILE:image_check>)
 set(_d ${FLUIDRAY_TEST_DATA}/io)
