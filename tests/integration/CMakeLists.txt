@@ -134,6 +134,10 @@ foreach(np 1 2)
             -- ${_mpirun} -np ${np} $<TARGET_FILE:fluidray-mock-solver> --mode bogus)
   mock_test(integration.mock.bad_mode_np${np})
 endforeach()
+add_test(NAME integration.mock.help
+  COMMAND ${_expect} 0 --stdout "^ +--particles " --stdout "^ +--every " --stdout "^ +--out "
+          -- ${_mpirun} -np 1 $<TARGET_FILE:fluidray-mock-solver> --help)
+mock_test(integration.mock.help)
 
 if(FLUIDRAY_SANITIZE AND TARGET fluidray)
   # 200 steps rendered every 20 under AddressSanitizer: no leak (LeakSanitizer at exit) and a
