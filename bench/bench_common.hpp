@@ -133,6 +133,17 @@ template <typename F> Sample timed(F&& f) {
     return {wall_s() - w0, process_cpu_s() - c0};
 }
 
+// Runs a benchmark's body and turns an exception (bad input, unwritable output) into one line
+// on stderr and exit code 1 instead of a crash.
+template <typename F> int guarded(const char* program, F&& body) {
+    try {
+        return body();
+    } catch (const std::exception& e) {
+        std::cerr << program << ": " << e.what() << "\n";
+        return 1;
+    }
+}
+
 inline double ratio(double num, double den) { return den > 0 ? num / den : 0.0; }
 
 inline std::string results_path(const std::string& name) {

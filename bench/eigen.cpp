@@ -108,9 +108,7 @@ nlohmann::json to_json(const Result& r) {
     return {{"ns", r.ns}, {"cpu_ns", r.cpu_ns}, {"error", r.err}, {"orthogonality", r.orth}};
 }
 
-} // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
     bench::Session session;
     CLI::App app{"Symmetric 3x3 eigen solvers: time and accuracy"};
     std::string out = bench::results_path("eigen.json");
@@ -207,4 +205,9 @@ int main(int argc, char** argv) {
     }
     j["machine"] = session.machine();
     return bench::emit(j, out) ? 0 : 1;
+}
+} // namespace
+
+int main(int argc, char** argv) {
+    return bench::guarded("bench_eigen", [&] { return run(argc, argv); });
 }

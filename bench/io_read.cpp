@@ -4,7 +4,8 @@
 #include "fluidray/io.hpp"
 #include <CLI/CLI.hpp>
 
-int main(int argc, char** argv) {
+namespace {
+int run(int argc, char** argv) {
     bench::Session session;
     CLI::App app{"bench_io_read: read_particles() time of one file"};
     std::string input = (std::filesystem::path(__FILE__).parent_path() / ".." / ".." / "shared" /
@@ -44,4 +45,9 @@ int main(int argc, char** argv) {
     j["note"] = "warm page cache (one untimed read first); fastest of `repeat` reads";
     j["machine"] = session.machine();
     return bench::emit(j, out) ? 0 : 1;
+}
+} // namespace
+
+int main(int argc, char** argv) {
+    return bench::guarded("bench_io_read", [&] { return run(argc, argv); });
 }

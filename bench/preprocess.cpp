@@ -5,7 +5,8 @@
 #include "fluidray/preprocess.hpp"
 #include <CLI/CLI.hpp>
 
-int main(int argc, char** argv) {
+namespace {
+int run(int argc, char** argv) {
     bench::Session session;
     CLI::App app{"bench_preprocess: preprocess() on a generated dam break"};
     std::size_t particles = 586000;
@@ -74,4 +75,9 @@ int main(int argc, char** argv) {
     j["target_s"] = 2.0;
     j["machine"] = session.machine();
     return bench::emit(j, out) ? 0 : 1;
+}
+} // namespace
+
+int main(int argc, char** argv) {
+    return bench::guarded("bench_preprocess", [&] { return run(argc, argv); });
 }

@@ -5,7 +5,8 @@
 #include <CLI/CLI.hpp>
 #include <optional>
 
-int main(int argc, char** argv) {
+namespace {
+int run(int argc, char** argv) {
     bench::Session session;
     CLI::App app{"bench_render_complexity: render time against particle count at a fixed image"};
     std::vector<std::size_t> counts{100000, 250000, 586000, 1000000, 2000000};
@@ -78,4 +79,9 @@ int main(int argc, char** argv) {
     j["points"] = points;
     j["machine"] = session.machine();
     return bench::emit(j, out) ? 0 : 1;
+}
+} // namespace
+
+int main(int argc, char** argv) {
+    return bench::guarded("bench_render_complexity", [&] { return run(argc, argv); });
 }

@@ -5,7 +5,8 @@
 #include "render_common.hpp"
 #include <CLI/CLI.hpp>
 
-int main(int argc, char** argv) {
+namespace {
+int run(int argc, char** argv) {
     bench::Session session;
     CLI::App app{"bench_render_error: time vs depth error against the reference"};
     std::size_t particles = 586000;
@@ -100,4 +101,9 @@ int main(int argc, char** argv) {
     j["culling_pairs"] = pairs;
     j["machine"] = session.machine();
     return bench::emit(j, out) ? 0 : 1;
+}
+} // namespace
+
+int main(int argc, char** argv) {
+    return bench::guarded("bench_render_error", [&] { return run(argc, argv); });
 }

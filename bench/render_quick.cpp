@@ -4,7 +4,8 @@
 #include "render_common.hpp"
 #include <CLI/CLI.hpp>
 
-int main(int argc, char** argv) {
+namespace {
+int run(int argc, char** argv) {
     CLI::App app{"bench_render_quick"};
     std::size_t particles = 586000;
     int width = 960, height = 540, repeat = 3, mode = 0;
@@ -64,4 +65,9 @@ int main(int argc, char** argv) {
     bench::emit(j, "");
     if (!png.empty()) fluidray::write_image(png, img);
     return 0;
+}
+} // namespace
+
+int main(int argc, char** argv) {
+    return bench::guarded("bench_render_quick", [&] { return run(argc, argv); });
 }

@@ -102,9 +102,7 @@ fluidray::Image heat_map(const fluidray::Image& a, const fluidray::Image& b) {
     return out;
 }
 
-} // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
     bench::Session session;
     CLI::App app{"bench_render_scale: dam break in every mode at 960x540 and 4K"};
     std::size_t particles = 586000;
@@ -256,4 +254,9 @@ int main(int argc, char** argv) {
                      "naive all-hit; blue 0 .. red 200)"}};
     j["machine"] = session.machine();
     return bench::emit(j, out) ? 0 : 1;
+}
+} // namespace
+
+int main(int argc, char** argv) {
+    return bench::guarded("bench_render_scale", [&] { return run(argc, argv); });
 }
