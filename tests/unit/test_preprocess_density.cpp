@@ -47,6 +47,7 @@ TEST_CASE("ellipsoid bounds are tight: the extreme points touch every face",
     const uint64_t seed = 5;
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> U(-10, 10);
+    double worst = 0.0; // |bound - exact extreme| / max(1, |c_k|)
     for (int trial = 0; trial < 500; ++trial) {
         INFO("seed " << seed << " trial " << trial);
         const Eigen::Matrix3d G = random_spd(rng);
@@ -59,8 +60,7 @@ TEST_CASE("ellipsoid bounds are tight: the extreme points touch every face",
             const Eigen::Vector3d hi = c + Gi * u, lo = c - Gi * u;
             REQUIRE((G * (hi - c)).norm() == Approx(1.0).epsilon(1e-12));
             const double ext = std::max(1.0, std::abs(c(k)));
-            REQUIRE(std::abs(b.hi(k) - hi(k)) <= 1e-5 * ext);
-            REQUIRE(std::abs(b.lo(k) - lo(k)) <= 1e-5 * ext);
+            worst = std::max({worst, std::abs(b.hi(k) - hi(k)) / ext, std::abs(b.lo(k) - lo(k)) / ext});
             REQUIRE(b.hi(k) >= hi(k)); // conservative (rounded outward)
             REQUIRE(b.lo(k) <= lo(k));
         }
@@ -75,6 +75,8 @@ TEST_CASE("ellipsoid bounds are tight: the extreme points touch every face",
             }
         }
     }
+    INFO("seed " << seed << " worst bound slack relative to max(1, |c|) " << worst);
+    REQUIRE(worst <= 4e-6); // measured 3.6e-7 (float rounding, outward)
 }
 
 TEST_CASE("lattice block: phi = 1 deep inside, 0 outside every support", "[preprocess][density]") {
@@ -92,9 +94,9 @@ TEST_CASE("lattice block: phi = 1 deep inside, 0 outside every support", "[prepr
         }
         // phi(x_i) = sum_j W_j(x_i)/rho_j while rho_i = sum_j W_j(x_i): exactly 1 where every
         // rho_j seen from x_i is the full-lattice one (depth >= 2 h + a spacing), and within
-        // 15 % at depth >= 1.2 h, where some of the rho_j belong to kernels near the faces
+        // 4 % at depth >= 1.2 h, where some of the rho_j belong to kernels near the faces
         // (smaller rho, larger coefficient: phi slightly above 1).
-        double worst_near = 0.0;
+        double worst_near = 0.0, worst_deep = 0.0;
         for (int z = 0; z < n; ++z)
             for (int y = 0; y < n; ++y)
                 for (int x = 0; x < n; ++x) {
@@ -102,11 +104,13 @@ TEST_CASE("lattice block: phi = 1 deep inside, 0 outside every support", "[prepr
                     if (depth < 3) continue;
                     const std::size_t i = (std::size_t(z) * n + y) * n + x;
                     const double phi = model_field(m, b.ws.xs[i]);
-                    if (depth >= 6) REQUIRE(phi == Approx(1.0).epsilon(1e-5));
+                    if (depth >= 6) worst_deep = std::max(worst_deep, std::abs(phi - 1.0));
                     worst_near = std::max(worst_near, std::abs(phi - 1.0));
                 }
-        INFO("worst |phi - 1| at depth >= 1.2 h: " << worst_near);
-        REQUIRE(worst_near < 0.15);
+        INFO("worst |phi - 1| at depth >= 1.2 h: " << worst_near << ", at depth >= 2.4 h: "
+                                                   << worst_deep);
+        REQUIRE(worst_deep <= 6e-6); // measured <= 5.8e-7 over the three h
+        REQUIRE(worst_near < 0.04);  // measured 0.0351 at every h
         // Outside every support: beyond the largest semi-axis from the block.
         const double far = 0.4 * h * (n - 1) + 1.01 * h;
         REQUIRE(model_field(m, Eigen::Vector3d(far, 0.5 * far, 0.5 * far)) == 0.0);
@@ -140,18 +144,22 @@ TEST_CASE("density: rho is the sum over containing ellipsoids, brute force agree
     SurfaceModel m;
     detail::compute_density_and_model(ws, cfg, m);
     REQUIRE(m.thick_count() == pts.size() / 2);
-    for (std::size_t i = 0; i < ws.size(); ++i) {
-        double rho = 0.0;
-        for (std::size_t j = 0; j < ws.size(); ++j)
-            rho += ws.G[j].determinant() * oracle::P((ws.G[j] * (ws.xs[i] - ws.xs[j])).norm());
-        REQUIRE(ws.rho[i] == Approx(rho).epsilon(1e-12));
-    }
+    const std::vector<double> rho = oracle::densities(ws.xs, ws.G, ws.size());
+    double rho_err = 0.0, coeff_err = 0.0, centre_err = 0.0;
+    for (std::size_t i = 0; i < ws.size(); ++i)
+        rho_err = std::max(rho_err, std::abs(ws.rho[i] / rho[i] - 1.0));
     for (std::size_t o = 0; o < m.thick_count(); ++o) {
         const uint32_t i = m.source_index[o];
         REQUIRE(i % 2 == 1);
-        REQUIRE(m.coeff[o] == Approx(ws.G[i].determinant() / ws.rho[i]).epsilon(1e-6));
-        REQUIRE((m.centre[o].cast<double>() - ws.xs[i]).norm() < 1e-6);
+        coeff_err = std::max(coeff_err, std::abs(m.coeff[o] / (ws.G[i].determinant() / rho[i]) - 1));
+        centre_err = std::max(centre_err, (m.centre[o].cast<double>() - ws.xs[i]).norm());
     }
+    // The model stores floats: coefficients and centres to float rounding.
+    INFO("relative rho error " << rho_err << ", coefficient " << coeff_err << ", centre "
+                               << centre_err);
+    REQUIRE(rho_err <= 3e-13);    // measured 2.7e-14
+    REQUIRE(coeff_err <= 6e-7);   // measured 5.8e-8
+    REQUIRE(centre_err <= 1e-6);  // measured 1.6e-7
 }
 
 TEST_CASE("density: exact with kernel sizes spread over six decades", "[preprocess][density]") {
@@ -177,11 +185,10 @@ TEST_CASE("density: exact with kernel sizes spread over six decades", "[preproce
     ws.ghost.assign(n, 0);
     SurfaceModel m;
     detail::compute_density_and_model(ws, cfg, m);
-    for (std::size_t i = 0; i < n; ++i) {
-        double rho = 0.0;
-        for (std::size_t j = 0; j < n; ++j)
-            rho += ws.G[j].determinant() * oracle::P((ws.G[j] * (ws.xs[i] - ws.xs[j])).norm());
-        INFO("i = " << i);
-        REQUIRE(ws.rho[i] == Approx(rho).epsilon(1e-12));
-    }
+    const std::vector<double> rho = oracle::densities(ws.xs, ws.G, n);
+    double rho_err = 0.0;
+    for (std::size_t i = 0; i < n; ++i)
+        rho_err = std::max(rho_err, std::abs(ws.rho[i] / rho[i] - 1.0));
+    INFO("relative rho error " << rho_err);
+    REQUIRE(rho_err <= 3e-13); // measured 2.8e-14
 }

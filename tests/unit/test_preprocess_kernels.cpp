@@ -75,32 +75,62 @@ TEST_CASE("lattice block: interior kernels are I/h, top-face kernels flatten",
         auto ws =
             make_workspace(lattice_block(n, n, n, 0.4 * h), std::vector<double>(n * n * n, h), cfg);
         detail::compute_kernels(ws, constant_scaling(lattice_ks(), h), cfg);
-        // Interior: a full neighbourhood within h (depth >= 3 spacings = 1.2 h).
+        // Interior: a full neighbourhood within h (depth >= 3 spacings = 1.2 h): G = I / h.
+        double interior_err = 0.0;
         for (int z = 3; z < n - 3; ++z)
             for (int y = 3; y < n - 3; ++y)
                 for (int x = 3; x < n - 3; ++x) {
                     const auto i = at(x, y, z, n);
                     REQUIRE(ws.degenerate[i] == 0);
                     const Eigen::Vector3d a = semi_axes(ws.G[i]) / h;
-                    REQUIRE(a.maxCoeff() == Approx(1.0).epsilon(0.05));
-                    REQUIRE(a.minCoeff() == Approx(1.0).epsilon(0.05));
-                    REQUIRE(a.minCoeff() == Approx(1.0).epsilon(1e-9)); // exact in fact
+                    interior_err = std::max(interior_err, (a - Eigen::Vector3d::Ones()).norm());
                 }
-        // Middle of the top face: shortest axis along the normal e_z, ratio <= k_r.
+        // Middle of the top face against eq. 6-9 evaluated here: the half-lattice
+        // neighbourhood (offsets 0.4 (a, b, c), c <= 0, within h, the particle itself w = 1) has a
+        // diagonal covariance diag(cx, cx, cz) by symmetry; sigma_3 is clamped to sigma_1 / k_r
+        // and the semi-axes are h k_s (sigma_1, sigma_2, sigma~_3), the shortest along e_z.
+        double sw = 0.0;
+        Eigen::Vector3d sm = Eigen::Vector3d::Zero();
+        Eigen::Matrix3d ss = Eigen::Matrix3d::Zero();
+        for (int a = -2; a <= 2; ++a)
+            for (int b = -2; b <= 2; ++b)
+                for (int c = -2; c <= 0; ++c) {
+                    const Eigen::Vector3d u = 0.4 * Eigen::Vector3d(a, b, c);
+                    if (u.norm() > 1.0) continue;
+                    const double w = 1.0 - std::pow(u.norm(), 3);
+                    sw += w;
+                    sm += w * u;
+                    ss += w * u * u.transpose();
+                }
+        const Eigen::Vector3d mean = sm / sw;
+        const Eigen::Matrix3d C = ss / sw - mean * mean.transpose();
+        const double cx = C(0, 0), cz = C(2, 2);
+        REQUIRE(cx > cz);
+        const Eigen::Vector3d want =
+            lattice_ks() * Eigen::Vector3d(cx, cx, std::max(cz, cx / cfg.k_r));
         const auto i = at(n / 2, n / 2, n - 1, n);
         REQUIRE(ws.degenerate[i] == 0);
         Eigen::Matrix3d dirs;
-        const Eigen::Vector3d a = semi_axes(ws.G[i], &dirs);
-        INFO("top-face semi-axes / h: " << (a / h).transpose());
-        REQUIRE(std::abs(dirs.col(2).dot(Eigen::Vector3d::UnitZ())) > 0.999);
-        REQUIRE(a(0) / a(2) <= cfg.k_r * (1 + 1e-9));
-        REQUIRE(a(0) / a(2) > 1.2);
+        const Eigen::Vector3d a = semi_axes(ws.G[i], &dirs) / h;
+        const double face_err = (a - want).norm() / want.norm();
+        const double normal_err = 1.0 - std::abs(dirs.col(2).dot(Eigen::Vector3d::UnitZ()));
+        INFO("interior |semi-axes/h - 1| " << interior_err << "; top face semi-axes / h "
+                                           << a.transpose() << " vs " << want.transpose()
+                                           << ", relative error " << face_err
+                                           << ", 1 - |n . e_z| " << normal_err);
+        REQUIRE(interior_err <= 2e-14); // measured <= 2.0e-15 over the four h
+        REQUIRE(face_err <= 5e-15);     // measured <= 5.1e-16
+        REQUIRE(normal_err <= 1e-15);   // measured 0
         // Edge and corner particles too: bounded anisotropy, positive definite.
+        double worst_ratio = 0.0;
         for (std::size_t j = 0; j < ws.n_thick; ++j) {
             REQUIRE(positive_definite(ws.G[j]));
             const Eigen::Vector3d b = semi_axes(ws.G[j]);
-            REQUIRE(b(0) / b(2) <= cfg.k_r * (1 + 1e-9));
+            worst_ratio = std::max(worst_ratio, b(0) / b(2));
         }
+        // Measured 3.0091 (edges and corners): the block never reaches the k_r = 4 clamp.
+        INFO("largest axis ratio " << worst_ratio);
+        REQUIRE(worst_ratio <= cfg.k_r);
     }
 }
 
@@ -110,6 +140,7 @@ TEST_CASE("isolated kernel: semi-axes k_n h m_a along v and k_n h m_b across",
     const uint64_t seed = 7;
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> U(-1, 1);
+    double worst_iso = 0.0;
     for (int trial = 0; trial < 200; ++trial) {
         INFO("seed " << seed << " trial " << trial);
         const double h = std::pow(10.0, 3.0 * U(rng));
@@ -122,13 +153,16 @@ TEST_CASE("isolated kernel: semi-axes k_n h m_a along v and k_n h m_b across",
         const Eigen::Matrix3d Gi = G.inverse();
         const Eigen::Vector3d d = v.normalized();
         // G^-1 maps the unit sphere onto the ellipsoid: along v it stretches by k_n h m_a.
-        REQUIRE((Gi * d - cfg.k_n * h * ma * d).norm() <= 1e-6 * cfg.k_n * h * ma);
         Eigen::Vector3d t = d.cross(Eigen::Vector3d(U(rng), U(rng), U(rng))).normalized();
-        REQUIRE((Gi * t - cfg.k_n * h * mb * t).norm() <= 1e-6 * cfg.k_n * h * mb);
+        worst_iso = std::max({worst_iso, (Gi * d - cfg.k_n * h * ma * d).norm() / (cfg.k_n * h * ma),
+                              (Gi * t - cfg.k_n * h * mb * t).norm() / (cfg.k_n * h * mb)});
     }
+    INFO("seed " << seed << " worst relative axis error " << worst_iso);
+    REQUIRE(worst_iso <= 5e-15); // measured 4.4e-16
     SECTION("v = 0 gives a sphere of radius k_n h") {
         const Eigen::Matrix3d G = detail::isolated_kernel(Eigen::Vector3d::Zero(), 2.0, cfg);
-        REQUIRE((G - Eigen::Matrix3d::Identity() / (cfg.k_n * 2.0)).norm() < 1e-12);
+        INFO("v = 0 error " << (G - Eigen::Matrix3d::Identity() / (cfg.k_n * 2.0)).norm());
+        REQUIRE((G - Eigen::Matrix3d::Identity() / (cfg.k_n * 2.0)).norm() <= 1e-15); // 0
     }
     SECTION("non-finite or huge v stays finite") {
         const double inf = std::numeric_limits<double>::infinity();
@@ -138,7 +172,8 @@ TEST_CASE("isolated kernel: semi-axes k_n h m_a along v and k_n h m_b across",
             detail::isolated_kernel(Eigen::Vector3d(1e300, 1e300, 0), 1.0, cfg);
         REQUIRE(positive_definite(G));
         // Clamped at v_max: m_a = 1 + d.
-        REQUIRE(semi_axes(G)(0) == Approx(cfg.k_n * (1 + cfg.stretch)).epsilon(1e-9));
+        INFO("clamped axis error " << semi_axes(G)(0) / (cfg.k_n * (1 + cfg.stretch)) - 1);
+        REQUIRE(semi_axes(G)(0) == Approx(cfg.k_n * (1 + cfg.stretch)).epsilon(1e-14)); // 0
     }
     SECTION("compute_kernels uses it for N_i < 20") {
         auto ws =
@@ -158,7 +193,10 @@ TEST_CASE("symmetric_eigen: sorted, orthonormal, accurate on degenerate input",
     const std::vector<Eigen::Vector3d> spectra = {
         {1, 0.5, 0.25}, {1, 0, 0}, {1, 1, 0},         {1, 1, 1},      {1, 1 - 1e-9, 1 - 2e-9},
         {1, 1e-10, 0},  {0, 0, 0}, {1e-20, 1e-21, 0}, {1e12, 1, 1e-3}};
-    for (auto solver : {EigenSolver::Iterative, EigenSolver::Direct})
+    for (auto solver : {EigenSolver::Iterative, EigenSolver::Direct}) {
+        // Worst over every spectrum and trial: orthonormality, |det R - 1|, the residual
+        // |C R - R S| and the eigenvalues against the spectrum C was built from, relative to |C|.
+        double ortho = 0.0, det = 0.0, residual = 0.0, values = 0.0;
         for (const auto& sp : spectra)
             for (int trial = 0; trial < 20; ++trial) {
                 INFO("seed " << seed << " solver " << int(solver) << " spectrum " << sp.transpose()
@@ -171,11 +209,23 @@ TEST_CASE("symmetric_eigen: sorted, orthonormal, accurate on degenerate input",
                 REQUIRE(s(0) >= s(1));
                 REQUIRE(s(1) >= s(2));
                 REQUIRE(s(2) >= 0.0);
-                REQUIRE((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-9);
-                REQUIRE(R.determinant() == Approx(1.0));
                 const double scale = std::max(C.norm(), 1e-300);
-                REQUIRE((C * R - R * s.asDiagonal()).norm() / scale < 1e-6);
+                ortho = std::max(ortho, (R.transpose() * R - Eigen::Matrix3d::Identity()).norm());
+                det = std::max(det, std::abs(R.determinant() - 1.0));
+                residual = std::max(residual, (C * R - R * s.asDiagonal()).norm() / scale);
+                values = std::max(values, (s - sp).norm() / scale);
             }
+        INFO("seed " << seed << " solver " << int(solver) << ": orthonormality " << ortho
+                     << ", |det - 1| " << det << ", residual " << residual << ", eigenvalues "
+                     << values);
+        // Measured: iterative 1.4e-15, 1.1e-15, 7.2e-16, 8.9e-16; direct (closed form, loses
+        // digits on near-degenerate spectra) 7.4e-16, 6.7e-16, 5.5e-9, 5.0e-9.
+        const bool direct = solver == EigenSolver::Direct;
+        CHECK(ortho <= 1.5e-14);
+        CHECK(det <= 1.5e-14);
+        CHECK(residual <= (direct ? 5.5e-8 : 1e-14));
+        CHECK(values <= (direct ? 5e-8 : 1e-14));
+    }
     Eigen::Vector3d s;
     Eigen::Matrix3d R;
     Eigen::Matrix3d bad = Eigen::Matrix3d::Identity();

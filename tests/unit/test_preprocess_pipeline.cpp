@@ -157,12 +157,17 @@ TEST_CASE("pipeline: solver neighbour lists give the same model as own search",
     REQUIRE(a.stats.components == b.stats.components);
     REQUIRE(a.stats.boundary_particles == b.stats.boundary_particles);
     REQUIRE(a.inner_centre == b.inner_centre);
+    double centre_err = 0.0, g_err = 0.0, coeff_err = 0.0;
     for (std::size_t k = 0; k < a.thick_count(); ++k) {
-        INFO("kernel " << k);
-        REQUIRE((a.centre[k] - b.centre[k]).norm() <= 1e-5f);
-        REQUIRE((a.G[k] - b.G[k]).norm() <= 1e-4f * a.G[k].norm());
-        REQUIRE(std::abs(a.coeff[k] - b.coeff[k]) <= 1e-4f * a.coeff[k]);
+        centre_err = std::max(centre_err, double((a.centre[k] - b.centre[k]).norm()));
+        g_err = std::max(g_err, double((a.G[k] - b.G[k]).norm() / a.G[k].norm()));
+        coeff_err = std::max(coeff_err, double(std::abs(a.coeff[k] - b.coeff[k]) / a.coeff[k]));
     }
+    INFO("max centre difference " << centre_err << " h, relative G " << g_err << ", coefficient "
+                                  << coeff_err);
+    REQUIRE(centre_err <= 2e-6);  // measured 0 (2 float ulps at |x| ~ 15 h)
+    REQUIRE(g_err <= 2.5e-7);     // measured 2.5e-8
+    REQUIRE(coeff_err <= 7.5e-7); // measured 7.6e-8
     // Turning the option off ignores the lists.
     PreprocessConfig off_cfg;
     off_cfg.use_solver_neighbours = false;
@@ -239,7 +244,7 @@ TEST_CASE("pipeline: ghosts are neighbours but not in the model", "[preprocess][
     const double with_ghosts = err_at_cut(m), without = err_at_cut(m0);
     INFO("G error at the cut: with ghosts " << with_ghosts << ", without " << without);
     REQUIRE(without > 0.0);
-    REQUIRE(with_ghosts < 0.1 * without);
+    REQUIRE(with_ghosts < 1e-3 * without); // measured 0.0199 vs 204: 9.8e-5
 }
 
 TEST_CASE("pipeline: bad input is rejected naming array and index", "[preprocess][pipeline]") {
@@ -320,6 +325,7 @@ TEST_CASE("pipeline: renumbering the particles permutes the model", "[preprocess
     REQUIRE(a.thick_count() == b.thick_count());
     REQUIRE(a.stats.components == b.stats.components);
     std::vector<int64_t> ka(n, -1);
+    double g_err = 0.0, coeff_err = 0.0;
     for (std::size_t k = 0; k < a.thick_count(); ++k)
         ka[a.source_index[k]] = static_cast<int64_t>(k);
     for (std::size_t k = 0; k < b.thick_count(); ++k) {
@@ -329,7 +335,11 @@ TEST_CASE("pipeline: renumbering the particles permutes the model", "[preprocess
         // Classification and smoothing are bit-exact; the kernels agree to rounding (the
         // degree-4 scaling fit is sensitive to the last digits of its sums).
         const auto ka0 = static_cast<std::size_t>(k0);
-        REQUIRE((b.G[k] - a.G[ka0]).norm() <= 1e-5f * a.G[ka0].norm());
-        REQUIRE(std::abs(b.coeff[k] - a.coeff[ka0]) <= 1e-4f * a.coeff[ka0]);
+        g_err = std::max(g_err, double((b.G[k] - a.G[ka0]).norm() / a.G[ka0].norm()));
+        coeff_err =
+            std::max(coeff_err, double(std::abs(b.coeff[k] - a.coeff[ka0]) / a.coeff[ka0]));
     }
+    INFO("max relative G difference " << g_err << ", coefficient " << coeff_err);
+    REQUIRE(g_err <= 3e-7);       // measured 2.8e-8
+    REQUIRE(coeff_err <= 2.5e-7); // measured 0 (2 float ulps)
 }

@@ -1,7 +1,6 @@
 // Kernel scaling fit ks(h) (§4.2 "Determine kernel scaling factors"): lattice value, constant
 // and polynomial paths, guards.
 #include "kernels_fixture.hpp"
-#include "preprocess/eigen.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
@@ -41,8 +40,9 @@ TEST_CASE("scaling: no inner particles gives the lattice value", "[preprocess][s
     auto ws = make_workspace(lattice_block(4, 4, 4, 0.4), std::vector<double>(64, 1.0), cfg);
     const auto c = detail::fit_scaling(ws, {}, {0}, {}, cfg);
     REQUIRE(c.fit == ScalingFit::Lattice);
-    REQUIRE(c(1.0) == Approx(lattice_ks()));
-    REQUIRE(c(123.0) == Approx(lattice_ks()));
+    INFO("lattice fit relative to the closed form: " << c(1.0) / lattice_ks() - 1);
+    REQUIRE(c(1.0) == Approx(lattice_ks()).epsilon(3e-15)); // measured 2.2e-16
+    REQUIRE(c(123.0) == Approx(lattice_ks()).epsilon(3e-15));
     REQUIRE_FALSE(c.note.empty());
 }
 
@@ -60,7 +60,8 @@ TEST_CASE("scaling: one h gives a constant equal to the lattice value on a latti
         const auto c = detail::fit_scaling(ws, s, off, idx, cfg);
         REQUIRE(c.fit == ScalingFit::Constant);
         REQUIRE(c.coeffs.size() == 1);
-        REQUIRE(c(h) == Approx(lattice_ks()).epsilon(1e-9));
+        INFO("constant fit relative to the closed form: " << c(h) / lattice_ks() - 1);
+        REQUIRE(c(h) == Approx(lattice_ks()).epsilon(5e-15)); // measured <= 4.4e-16
     }
 }
 
@@ -97,21 +98,30 @@ TEST_CASE("scaling: variable h gives a positive polynomial close to the samples"
     double dev = 0.0;
     for (std::size_t k = 0; k < s.size(); ++k) {
         const uint32_t i = s[k];
-        detail::WeightedCovariance acc;
-        acc.add(Eigen::Vector3d::Zero(), 1.0);
+        // Eq. 5-7 here, not the library's accumulator: the particle itself with w = 1, the
+        // others with 1 - (d/h)^3, offsets in units of h.
+        double sw = 1.0;
+        Eigen::Vector3d sm = Eigen::Vector3d::Zero();
+        Eigen::Matrix3d ss = Eigen::Matrix3d::Zero();
         for (uint32_t m = off[k]; m < off[k + 1]; ++m) {
             const Eigen::Vector3d u = (ws.x[idx[m]] - ws.x[i]) / ws.h[i];
-            acc.add(u, detail::covariance_weight(u.squaredNorm()));
+            const double w = std::max(0.0, 1.0 - std::pow(u.norm(), 3));
+            sw += w;
+            sm += w * u;
+            ss += w * u * u.transpose();
         }
-        const double ks = std::pow(acc.covariance().determinant(), -1.0 / 3.0);
+        const Eigen::Matrix3d C = ss / sw - (sm / sw) * (sm / sw).transpose();
+        const double ks = std::pow(C.determinant(), -1.0 / 3.0);
         dev += std::abs(c(ws.h[i]) / ks - 1.0);
     }
     dev /= s.size();
     INFO("mean relative deviation " << dev);
-    REQUIRE(dev < 0.08);
+    REQUIRE(dev < 0.02); // measured 0.0105, the samples' own scatter about the curve
     // Clamped outside the sampled range, positive over and beyond the frame's h.
-    REQUIRE(c(0.01) == Approx(c(c.t_lo * c.h_avg)));
-    REQUIRE(c(100.0) == Approx(c(c.t_hi * c.h_avg)));
+    INFO("clamped ends: " << c(0.01) - c(c.t_lo * c.h_avg) << ", "
+                          << c(100.0) - c(c.t_hi * c.h_avg));
+    REQUIRE(c(0.01) == c(c.t_lo * c.h_avg)); // measured equal: t is clamped before evaluating
+    REQUIRE(c(100.0) == c(c.t_hi * c.h_avg));
     for (double x = 0.5; x < 2.0; x += 0.01)
         REQUIRE(c(x) > 0.0);
 }

@@ -38,6 +38,7 @@ Workspace make_ws(uint64_t seed, std::size_t n, std::size_t n_thick, double offs
 TEST_CASE("smoothing equals the direct formula", "[preprocess][smoothing]") {
     const PreprocessConfig config;
     for (double offset : {0.0, 1e6}) {
+        double worst = 0.0; // |xs - direct formula| / (1 + offset) over the seeds
         for (uint64_t seed = 1; seed <= 4; ++seed) {
             INFO("seed " << seed << " offset " << offset);
             Workspace ws = make_ws(seed, 400, 250, offset);
@@ -70,19 +71,22 @@ TEST_CASE("smoothing equals the direct formula", "[preprocess][smoothing]") {
                     ws.neighbours_h[i] < 20 ? config.lambda_isolated : config.lambda;
                 const Eigen::Vector3d want = (1.0 - lambda) * ws.x[i] + lambda * num / den;
                 INFO("particle " << i);
-                // Relative to the offset: the direct formula itself loses digits at 1e6.
-                REQUIRE((ws.xs[i] - want).norm() <= 1e-12 * (1.0 + offset) + 1e-12);
+                worst = std::max(worst, (ws.xs[i] - want).norm() / (1.0 + offset));
                 std::vector<uint32_t> cached(ws.nb_index.begin() + ws.nb_offset[i],
                                              ws.nb_index.begin() + ws.nb_offset[i + 1]);
                 std::sort(cached.begin(), cached.end());
                 REQUIRE(cached == nb);
             }
         }
+        // Relative to the offset: the direct formula itself loses digits at 1e6.
+        INFO("offset " << offset << " worst |xs - direct| / (1 + offset) " << worst);
+        REQUIRE(worst <= 1e-14); // measured 1.0e-15 (offset 0), 5.9e-16 (offset 1e6)
     }
 }
 
 TEST_CASE("smoothing moves a surface particle towards its neighbours", "[preprocess][smoothing]") {
-    // A flat 7x7 layer with one particle lifted: the pass pulls it most of the way back.
+    // A flat 7x7 layer with one particle lifted: the pass pulls it most of the way back, to the
+    // height eq. 4-5 give.
     Workspace ws;
     for (int j = 0; j < 7; ++j)
         for (int i = 0; i < 7; ++i)
@@ -96,8 +100,20 @@ TEST_CASE("smoothing moves a surface particle towards its neighbours", "[preproc
     ws.n_thick = n;
     const HashGrid g(ws.x, 1.0);
     detail::smooth_positions(ws, NeighbourSearch(ws.x, &g), PreprocessConfig{});
-    REQUIRE(ws.xs[24].z() < 0.05);
-    REQUIRE(ws.xs[24].z() > 0.0);
+    // Eq. 4-5 by hand: the others lie in z = 0, so only w_ii = 1 carries the lift 0.2:
+    // z' = (1 - lambda) 0.2 + lambda 0.2 / (1 + sum_j w_j), w_j = 1 - (d_j / 1.25)^3.
+    double sum_w = 0.0;
+    for (std::size_t j = 0; j < n; ++j) {
+        if (j == 24) continue;
+        const double d = (ws.x[j] - ws.x[24]).norm();
+        if (d < 1.25) sum_w += 1.0 - std::pow(d / 1.25, 3);
+    }
+    const double lambda = PreprocessConfig{}.lambda;
+    const double z_want = (1.0 - lambda) * 0.2 + lambda * 0.2 / (1.0 + sum_w);
+    INFO("z " << ws.xs[24].z() << " vs " << z_want);
+    REQUIRE(std::abs(ws.xs[24].z() - z_want) <= 1e-15); // z' = 0.0304, to rounding
+    REQUIRE(std::abs(ws.xs[24].x() - 1.2) <= 1e-15); // symmetric neighbourhood: no sideways pull
+    REQUIRE(std::abs(ws.xs[24].y() - 1.2) <= 1e-15);
     // Same particle, but alone in its component among strangers: it stays put.
     ws.component.assign(n, 1);
     ws.component[24] = 24;

@@ -90,7 +90,8 @@ TEST_CASE("stability: one particle, two coincident, collinear, coplanar",
         require_sound(m);
         // Enough neighbours (not isolated): anisotropic, stretched along the line, ratio k_r.
         const Eigen::Vector3d a = semi_axes(m.G[30].cast<double>());
-        REQUIRE(a(0) / a(2) == Approx(PreprocessConfig{}.k_r).epsilon(1e-3));
+        INFO("axis ratio / k_r - 1: " << a(0) / a(2) / PreprocessConfig{}.k_r - 1);
+        REQUIRE(a(0) / a(2) == Approx(PreprocessConfig{}.k_r).epsilon(7.5e-7)); // 7.3e-8
     }
     SECTION("coplanar") {
         std::vector<Eigen::Vector3d> p;
@@ -113,7 +114,8 @@ TEST_CASE("stability: 10 000 duplicates of one point", "[preprocess][stability]"
     REQUIRE(m.stats.degenerate_kernels + m.stats.isolated_particles >= m.thick_count());
     if (m.thick_count() > 0) {
         const Eigen::Vector3d c = m.centre[0].cast<double>();
-        REQUIRE(model_field(m, c) == Approx(1.0).epsilon(1e-4));
+        INFO("phi - 1 at the point: " << model_field(m, c) - 1);
+        REQUIRE(model_field(m, c) == Approx(1.0).epsilon(2.5e-7)); // measured 2.5e-8
     }
 }
 
@@ -137,8 +139,11 @@ TEST_CASE("stability: huge offsets and tiny or huge h leave the kernels unchange
         const SurfaceModel m = preprocess(f.frame);
         require_sound(m);
         REQUIRE(m.thick_count() == m0.thick_count());
+        double worst = 0.0;
         for (std::size_t i = 0; i < m.thick_count(); ++i)
-            REQUIRE((m.G[i] - m0.G[i]).norm() <= 1e-5f * m0.G[i].norm());
+            worst = std::max(worst, double((m.G[i] - m0.G[i]).norm() / m0.G[i].norm()));
+        INFO("worst relative G difference " << worst);
+        REQUIRE(worst <= 1.3e-6); // measured <= 1.3e-7 here and for the scaled h below
     }
     for (double s : {1e-6, 1e-3, 1e3}) {
         DYNAMIC_SECTION("h scaled by " << s) {
@@ -149,9 +154,12 @@ TEST_CASE("stability: huge offsets and tiny or huge h leave the kernels unchange
             const SurfaceModel m = preprocess(f.frame);
             require_sound(m);
             REQUIRE(m.thick_count() == m0.thick_count());
+            double worst = 0.0;
             for (std::size_t i = 0; i < m.thick_count(); ++i)
-                REQUIRE((m.G[i] * static_cast<float>(s) - m0.G[i]).norm() <=
-                        1e-4f * m0.G[i].norm());
+                worst = std::max(worst, double((m.G[i] * static_cast<float>(s) - m0.G[i]).norm() /
+                                               m0.G[i].norm()));
+            INFO("worst relative G difference " << worst);
+            REQUIRE(worst <= 1.3e-6);
         }
     }
 }
@@ -165,7 +173,9 @@ TEST_CASE("stability: constant h and no inner particles pick the documented fits
         REQUIRE(m.inner_count() > 0);
         REQUIRE(m.stats.scaling_fit == ScalingFit::Constant);
         REQUIRE(m.stats.scaling_coeffs.size() == 1);
-        REQUIRE(m.stats.scaling_coeffs[0] == Approx(lattice_ks()).epsilon(1e-6));
+        INFO("constant k_s relative to the lattice closed form: "
+             << m.stats.scaling_coeffs[0] / lattice_ks() - 1);
+        REQUIRE(m.stats.scaling_coeffs[0] == Approx(lattice_ks()).epsilon(5e-15)); // 4.4e-16
     }
     SECTION("no inner particles: lattice fit") {
         Frame f(lattice_block(4, 4, 4, 0.4), 1.0);
