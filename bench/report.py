@@ -70,7 +70,8 @@ def load_pair(m):
 # --- machine table ---------------------------------------------------------------------------
 
 ORDER = ["render_error.json", "render_scale.json", "render_complexity.json",
-         "render_complexity_5m.json", "preprocess.json", "eigen.json", "io_read.json"]
+         "render_complexity_5m.json", "preprocess.json", "eigen.json", "io_read.json",
+         "server_encode.json"]
 
 
 def result_files():
@@ -398,6 +399,28 @@ def io_section(j):
         f"(fastest of {j['repeat']}, warm page cache): {f(j['mb_per_s'], 0)} MB/s.")}
 
 
+def server_section(j):
+    if j is None:
+        return {"server_encode": missing("server_encode.json")}
+    out = [f"{j['mode']}, {n(j['particles'])} particles, fastest of {j['repeat']} encodes per "
+           f"format, the formats of one size timed interleaved in the same run."]
+    for size in j["sizes"]:
+        rows = []
+        for name, v in size["encodings"].items():
+            psnr = v.get("psnr_rgb_db")
+            rows.append([name, n(v["bytes"]), f(v["bytes_vs_raw"], 3), f(1e3 * v["encode_s"], 2),
+                         f(1e3 * v["encode_cpu_s"], 2), f(v["frames_per_s"], 0),
+                         f(psnr, 1) if psnr is not None else NA])
+        out.append(
+            f"{size['width']}×{size['height']} (render {f(size['render_s'])} s wall): PNG level 1 "
+            f"encodes {g(size['png_level1_speedup_vs_level6'])}× faster than level 6 for "
+            f"{g(size['png_level1_bytes_vs_level6'])}× the bytes; JPEG q80 costs "
+            f"{pct(size['jpeg_q80_encode_vs_render'], 2)} of the render.\n\n"
+            + table(["encoding", "bytes", "× raw", "encode ms (wall)", "encode ms (CPU)",
+                     "frames/s", "PSNR dB"], rows))
+    return {"server_encode": "\n\n".join(out)}
+
+
 # --- in situ ---------------------------------------------------------------------------------
 
 def insitu_sections(data):
@@ -507,6 +530,7 @@ def render():
     values.update(pre_section(data["preprocess.json"]))
     values.update(eigen_section(data["eigen.json"]))
     values.update(io_section(data["io_read.json"]))
+    values.update(server_section(data.get("server_encode.json")))
     values.update(insitu_sections(data))
     with open(TEMPLATE) as fh:
         text = fh.read()
