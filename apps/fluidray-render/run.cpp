@@ -3,11 +3,11 @@
 // names and renamed together at the end (PendingOutputs), so a failed run leaves none.
 #include "fluidray/error.hpp"
 #include "fluidray/io.hpp"
+#include "fluidray/stats.hpp"
 #include "options.hpp"
 #include "outputs.hpp"
 #include <chrono>
 #include <filesystem>
-#include <nlohmann/json.hpp>
 #include <omp.h>
 #include <sstream>
 
@@ -17,10 +17,6 @@ namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-nlohmann::ordered_json vec_json(const Eigen::Vector3d& v) {
-    return {v.x(), v.y(), v.z()};
 }
 
 void check_folder(const std::string& path) {
@@ -130,51 +126,22 @@ void run(const RenderJob& job) {
     const double write_s = seconds_since(t0);
 
     if (!job.stats.empty()) {
-        const PreprocessStats& ps = model.stats;
-        nlohmann::ordered_json pre = nlohmann::ordered_json::object();
-        for (const StageTime& st : ps.stage_s)
-            pre[st.name] = st.seconds;
-        pre["total"] = ps.total_s;
-        nlohmann::ordered_json s;
-        s["input"] = job.input;
-        s["particles"] = ps.particles;
-        s["thick_particles"] = ps.thick_particles;
-        s["inner_particles"] = ps.inner_particles;
-        s["boundary_particles"] = ps.boundary_particles;
-        s["isolated_particles"] = ps.isolated_particles;
-        s["components"] = ps.components;
-        s["degenerate_kernels"] = ps.degenerate_kernels;
-        s["kinds_from_solver"] = ps.kinds_from_solver;
-        s["h_avg"] = model.h_avg;
-        s["iso"] = model.iso;
-        s["read_s"] = read_s;
-        s["preprocess_s"] = pre;
-        s["scene_s"] = scene_s;
-        s["render_s"] = rs.render_s;
-        s["write_s"] = write_s;
-        s["total_s"] = seconds_since(t_start);
-        s["rays"] = rs.rays;
-        s["secondary_rays"] = rs.secondary_rays;
-        s["kernels_gathered"] = rs.kernels_gathered;
-        s["samples"] = rs.samples;
-        s["full_pass_rays"] = rs.full_pass_rays;
-        s["kernels_per_ray_mean"] = rs.kernels_per_ray_mean;
-        s["samples_per_ray_mean"] = rs.samples_per_ray_mean;
-        s["scaling_fit"] = {{"name", scaling_fit_name(ps.scaling_fit)},
-                            {"coeffs", ps.scaling_coeffs}};
-        s["width"] = job.render.width;
-        s["height"] = job.render.height;
-        s["mode"] = mode_name(job.render.mode);
-        s["reference"] = job.render.reference;
-        s["threads"] = threads;
-        s["color_by"] = job.color_by;
-        s["camera"] = {{"eye", vec_json(camera.eye)},
-                       {"target", vec_json(camera.target)},
-                       {"up", vec_json(camera.up)},
-                       {"fov_deg", camera.fov_deg}};
-        if (!job.out.empty()) s["out"] = job.out;
-        if (!job.depth_out.empty()) s["depth_out"] = job.depth_out;
-        write_output("--stats", job.stats, [&] { write_text(stats_temp, s.dump(2) + "\n"); });
+        // The one stats writer (include/fluidray/stats.hpp), shared with the in-situ line.
+        FrameStats fs;
+        fs.model = &model;
+        fs.render = rs;
+        fs.scene_s = scene_s;
+        fs.width = job.render.width;
+        fs.height = job.render.height;
+        fs.mode = job.render.mode;
+        fs.reference = job.render.reference;
+        fs.threads = threads;
+        fs.color_by = job.color_by;
+        fs.camera = camera;
+        fs.offline = FrameStats::Offline{job.input, job.out, job.depth_out, read_s, write_s,
+                                         seconds_since(t_start)};
+        write_output("--stats", job.stats,
+                     [&] { write_text(stats_temp, stats_json(fs, 2) + "\n"); });
     }
     outputs.commit();
 }

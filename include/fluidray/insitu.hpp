@@ -103,8 +103,8 @@ class InSituEngine {
     InSituEngine& operator=(const InSituEngine&) = delete;
 
     // The frame `source` makes, with `settings`: shape and data checks once (all ranks agree),
-    // then, unless skipped by `every` or nobody needs an image, the model (distribution from
-    // settings), the image, and publishing on rank 0. A frame with no particles on any rank
+    // then, unless skipped by `every` or nobody needs an image (no output, no keep_image, no
+    // sink), the model (distribution from settings), the image, and publishing on rank 0. A frame with no particles on any rank
     // gives an image of the background (and the static triangles).
     void execute(const FrameSource& source, const EngineSettings& settings);
     // Renders the last model again with `view` (its colour attribute must be the model's, or
