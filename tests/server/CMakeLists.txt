@@ -21,3 +21,12 @@ if(TARGET fluidray-client)
   set_tests_properties(server.clients PROPERTIES LABELS server TIMEOUT 300
     ENVIRONMENT "FLUIDRAY_FAKE_SERVER=$<TARGET_FILE:fake_server>;FLUIDRAY_CLIENT=$<TARGET_FILE:fluidray-client>;PYTHONPATH=${PROJECT_SOURCE_DIR}/client/python")
 endif()
+
+# The seam with the real in-situ engine (EngineLink, no MPI).
+if(TARGET fluidray_insitu)
+  add_executable(server_engine_tests engine_link_test.cpp catch_main.cpp)
+  target_link_libraries(server_engine_tests PRIVATE fluidray_server fluidray_cxx Catch2::Catch2)
+  target_include_directories(server_engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  set_target_properties(server_engine_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  catch_discover_tests(server_engine_tests TEST_PREFIX "server: " PROPERTIES LABELS server TIMEOUT 120)
+endif()
