@@ -95,8 +95,13 @@ def machine_table(data):
         rows.append([f"`{name}`", m.get("started_utc", NA), m.get("nproc", NA),
                      m.get("cpu_model", NA), load_pair(m), f(m.get("benchmark_wall_s"), 0),
                      f(m.get("benchmark_cpu_s"), 0)])
-    return table(["result", "started (UTC)", "nproc", "CPU", "1-min load start → end",
+    text = table(["result", "started (UTC)", "nproc", "CPU", "1-min load start → end",
                   "run wall s", "run CPU s"], rows)
+    orphans = [x for x in result_files() if x not in ORDER and not x.startswith("insitu")]
+    if orphans:
+        text += ("\n\nNo section below describes " + ", ".join(f"`{x}`" for x in orphans)
+                 + " yet (bench/report.py has none).")
+    return text
 
 
 # --- rendering -------------------------------------------------------------------------------
