@@ -157,15 +157,24 @@ def error_section(j):
         culling_table = ("*This file predates the interleaved runs: culling on and off were "
                          "timed one after the other; the ratio appears on the next run.*")
         cull = "offset culling saves the most (see the table)"
-    on = [p["render_cpu_s"] for p in pts if p["offset_culling"]]
+    fine_on = [p for p in pts if p["offset_culling"] and p["step"] <= 0.1]
+    coarse_on = [p for p in pts if p["offset_culling"] and p["step"] > 0.1]
+    cpu_f = [p["render_cpu_s"] for p in fine_on]
+    cpu_c = [p["render_cpu_s"] for p in coarse_on]
+    k_f = sorted({round(p["kernels_per_ray"], 1) for p in fine_on})
+    k_c = sorted({round(p["kernels_per_ray"], 1) for p in coarse_on})
     d = point(0.1, 8)
     b4 = point(0.1, 4)
     coarse = point(0.4, 8)
     fine = point(0.1, 8)
     reading = (
-        f"the time is dominated by gathering (Embree traversal + the ellipsoid callback), not "
-        f"by sampling: with culling, the step and the bisection count move the CPU time between "
-        f"{f(min(on), 3)} and {f(max(on), 3)} s (max/min {g(max(on) / min(on))}), while {cull}. "
+        f"the time follows the kernels gathered per ray (Embree traversal + the ellipsoid "
+        f"callback), not the number of samples: with culling, at steps 0.05–0.1 "
+        f"({'/'.join(map(str, k_f))} kernels/ray) the step and the bisection count move the "
+        f"CPU time only between {f(min(cpu_f), 3)} and {f(max(cpu_f), 3)} s (max/min "
+        f"{g(max(cpu_f) / min(cpu_f))}); the coarser steps 0.2–0.4 gather more kernels "
+        f"({'/'.join(map(str, k_c))}/ray) and "
+        f"take {f(min(cpu_c), 3)}–{f(max(cpu_c), 3)} s; {cull}. "
         f"With ≥ 4 value-weighted (Illinois) iterations at step 0.1 the error reaches float "
         f"resolution (4: median {e(b4['median'])}, p99 {e(b4['p99'])} h_avg; 8: median "
         f"{e(d['median'])}, p99 {e(d['p99'])}); 8 (the default) buys nothing over 4 but costs "
