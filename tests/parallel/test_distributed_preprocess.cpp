@@ -123,7 +123,8 @@ int main(int argc, char** argv) {
                              (std::abs(serial.stats.scaling_coeffs[0]) + 1e-300));
         std::printf("rank %d: scaling fit %s, relative coefficient difference %.3g\n", comm.rank,
                     scaling_fit_name(serial.stats.scaling_fit), coeff_diff);
-        expect(coeff_diff <= 1e-10, "scaling coefficients agree to rounding");
+        // Measured <= 2.2e-13 over np 2 and 3, every split.
+        expect(coeff_diff <= 2e-12, "scaling coefficients agree to rounding");
         expect(dist.h_avg == serial.h_avg, "h_avg");
         expect(dist.origin == serial.origin, "origin");
 
@@ -168,7 +169,9 @@ int main(int argc, char** argv) {
             "rank %d: kernels unmatched %zu, not bit-identical %zu, max relative difference %.3g\n",
             comm.rank, unmatched, differing_bits, max_rel);
         expect(unmatched == 0, "every distributed kernel is a single-rank thick particle");
-        expect(max_rel <= 1e-5, "kernels agree to float precision");
+        // Measured: bit-identical for np 2 and 3 and every split (max relative difference 0);
+        // two float ulps allowed for a k_s rounded the other way.
+        expect(max_rel <= 1.2e-7, "kernels agree to float precision");
 
         // The image in every mode: the single-rank model rendered whole on one rank against
         // the distributed model rendered sort-first in bands and gathered at rank 0.
