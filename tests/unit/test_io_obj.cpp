@@ -19,7 +19,7 @@ TEST_CASE("OBJ triangle, quad (v/vt/vn) and pentagon (negative v//vn) fan-triang
     REQUIRE(m.indices.size() == 3 * (1 + 2 + 3));
     const std::vector<uint32_t> expect = {0, 1, 2, 0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7, 4, 7, 8};
     CHECK(m.indices == expect);
-    CHECK(m.vertices[8].isApprox(Eigen::Vector3f(0.5f, 1.5f, 1.0f)));
+    CHECK(m.vertices[8] == Eigen::Vector3f(0.5f, 1.5f, 1.0f)); // exact in text and float
 }
 
 TEST_CASE("OBJ errors name the file and line", "[io][obj][errors]") {

@@ -30,8 +30,11 @@ const std::vector<double>* attribute(const ParticleData& d, const std::string& n
     return nullptr;
 }
 
-// Tolerance of float32 storage.
-constexpr double tol = 1e-6;
+// The fixtures' positions, velocities and scalars are dyadic, exact in float32 and in text:
+// they must read back exactly (measured: exact). Smoothing lengths 0.1 ... 0.5 stored as
+// float32 read back to float rounding (measured 4.0e-8 relative).
+constexpr double tol = 0.0;
+constexpr double h_tol = 1e-7;
 
 void check_positions(const ParticleData& d) {
     REQUIRE(d.count() == 5);
@@ -48,7 +51,7 @@ void check_velocity(const ParticleData& d) {
 void check_h(const ParticleData& d) {
     REQUIRE(d.smoothing_length.size() == 5);
     for (int i = 0; i < 5; ++i)
-        CHECK(d.smoothing_length[i] == Approx(H[i]).epsilon(1e-6));
+        CHECK(d.smoothing_length[i] == Approx(H[i]).epsilon(h_tol));
 }
 void check_kind(const ParticleData& d) {
     REQUIRE(d.kind.size() == 5);
@@ -61,7 +64,7 @@ void check_scalar(const ParticleData& d, const std::string& name, const double* 
     REQUIRE(a != nullptr);
     REQUIRE(a->size() == 5);
     for (int i = 0; i < 5; ++i)
-        CHECK((*a)[i] == Approx(expect[i]).epsilon(1e-6));
+        CHECK((*a)[i] == Approx(expect[i]).epsilon(1e-15)); // measured exact (speeds: sqrt)
 }
 void check_speed(const ParticleData& d, const std::string& name) {
     double speed[5];
@@ -159,7 +162,7 @@ TEST_CASE("VTK binary FIELD arrays of every scalar type are big-endian", "[io][v
         const auto* a = attribute(d, "a_" + type);
         REQUIRE(a != nullptr);
         for (int i = 0; i < 5; ++i)
-            CHECK((*a)[i] == Approx(values[i]).epsilon(1e-7));
+            CHECK((*a)[i] == Approx(values[i]).epsilon(1e-7)); // float 3e10: 3.4e-8 measured
     }
 }
 
@@ -213,10 +216,10 @@ TEST_CASE("ParticleData::frame gives views that validate and read back", "[io]")
     REQUIRE(f.count == 5);
     REQUIRE_NOTHROW(validate(f));
     CHECK(f.position.vec3(4).isApprox(Eigen::Vector3d(1.5, -2.25, 3.125)));
-    CHECK(f.h(2) == Approx(0.3));
+    CHECK(f.h(2) == 0.3); // text parsed to the nearest double: exact
     CHECK(f.kind.get_int(3) == 3);
     REQUIRE(f.find_attribute("PRESSURE") != nullptr);
-    CHECK(f.find_attribute("pressure")->view.get(1) == Approx(1.5));
+    CHECK(f.find_attribute("pressure")->view.get(1) == 1.5);
 
     const ParticleData u = read_particles(fixture("ugrid_binary.vtk"));
     REQUIRE_THROWS_AS(validate(u.frame()), Error); // no h and no constant

@@ -58,7 +58,7 @@ TEST_CASE("ellipsoid bounds are tight: the extreme points touch every face",
             // x* = c ± G^-1 u*, u* = G^-T e_k / |G^-T e_k| maximises x_k on the ellipsoid.
             const Eigen::Vector3d u = Gi.transpose().col(k).normalized();
             const Eigen::Vector3d hi = c + Gi * u, lo = c - Gi * u;
-            REQUIRE((G * (hi - c)).norm() == Approx(1.0).epsilon(1e-12));
+            REQUIRE((G * (hi - c)).norm() == Approx(1.0).epsilon(1e-14)); // the oracle itself
             const double ext = std::max(1.0, std::abs(c(k)));
             worst = std::max({worst, std::abs(b.hi(k) - hi(k)) / ext, std::abs(b.lo(k) - lo(k)) / ext});
             REQUIRE(b.hi(k) >= hi(k)); // conservative (rounded outward)

@@ -72,7 +72,7 @@ TEST_CASE("pipeline: stages, counts and a plausible model", "[preprocess][pipeli
     REQUIRE(st.components >= 2);
     REQUIRE(st.scaling_fit == ScalingFit::Constant); // one distinct h
     REQUIRE(st.total_s > 0.0);
-    REQUIRE(m.h_avg == Approx(1.0));
+    REQUIRE(m.h_avg == 1.0f); // the mean of a constant h, exact
     REQUIRE(m.attribute.size() == m.thick_count());
     for (std::size_t k = 0; k < m.thick_count(); k += 97) {
         REQUIRE(m.attribute[k] == static_cast<float>(d.attributes[0][m.source_index[k]]));

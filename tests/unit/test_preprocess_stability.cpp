@@ -72,7 +72,7 @@ TEST_CASE("stability: one particle, two coincident, collinear, coplanar",
         REQUIRE(m.thick_count() == 1);
         require_sound(m);
         // Alone: isolated kernel of eq. 10, coefficient 1 (rho = det G).
-        REQUIRE(m.coeff[0] == Approx(1.0f));
+        REQUIRE(m.coeff[0] == 1.0f); // det G / (det G P(0)), exact
         REQUIRE(m.stats.scaling_fit == ScalingFit::Lattice);
     }
     SECTION("two coincident") {
