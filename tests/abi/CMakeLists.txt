@@ -119,18 +119,19 @@ foreach(lib ${_abi_libs})
   fluidray_abi_test(abi.frame_fuzz.${lib} UNIT)
 endforeach()
 
-# Frames without particles on every rank (1 and 2 ranks): SUCCESS and a background image.
+# Frames without particles on every rank and coincident particles split over the ranks (1 and
+# 2 ranks, both distributions).
 if(TARGET fluidray)
-  add_executable(abi_empty_ranks empty_ranks.c)
-  target_compile_options(abi_empty_ranks PRIVATE ${_c99_flags})
-  set_target_properties(abi_empty_ranks PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
-  target_link_libraries(abi_empty_ranks PRIVATE fluidray MPI::MPI_C m)
+  add_executable(abi_mpi_inputs mpi_inputs.c)
+  target_compile_options(abi_mpi_inputs PRIVATE ${_c99_flags})
+  set_target_properties(abi_mpi_inputs PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+  target_link_libraries(abi_mpi_inputs PRIVATE fluidray MPI::MPI_C m)
   foreach(np 1 2)
     foreach(dist auto gather)
-      add_test(NAME abi.empty_ranks.np${np}.${dist}
+      add_test(NAME abi.mpi_inputs.np${np}.${dist}
         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS} -np ${np}
-                $<TARGET_FILE:abi_empty_ranks> ${dist})
-      fluidray_abi_test(abi.empty_ranks.np${np}.${dist} UNIT PROCESSORS ${np})
+                $<TARGET_FILE:abi_mpi_inputs> ${dist})
+      fluidray_abi_test(abi.mpi_inputs.np${np}.${dist} UNIT PROCESSORS ${np})
     endforeach()
   endforeach()
 endif()

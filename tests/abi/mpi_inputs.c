@@ -1,7 +1,10 @@
-/* Under mpirun -np K (1 or 2): a frame with no particles on any rank is a drained tank, not an
- * error (docs/ABI.md): fluidray_execute returns SUCCESS on every rank and rank 0 gets an image of
- * background only; a following frame with particles renders normally, and an empty frame after
- * it is empty again. argv[1] names config.distribution: auto (default), halo or gather. */
+/* Inputs of issue 7 that need several ranks, under mpirun -np K (1 or 2). A frame with no
+ * particles on any rank is a drained tank, not an error (docs/ABI.md): fluidray_execute returns
+ * SUCCESS on every rank and rank 0 gets an image of background only; a following frame with
+ * particles renders normally, and an empty frame after it is empty again. All particles at one
+ * point, split over the ranks (coincident across ranks, so each rank's halo holds copies at its
+ * own particles' position), give the image rank 0 renders alone. argv[1] names
+ * config.distribution: auto (default), halo or gather. */
 #include "fluidray/fluidray.h"
 #include "particles.h"
 #include <mpi.h>
@@ -18,6 +21,17 @@ static void check(int ok, int rank, const char* what, fluidray_context ctx) {
     if (ok) return;
     printf("rank %d: %s failed: %s\n", rank, what, ctx ? fluidray_get_last_error(ctx) : "");
     ++failures;
+}
+
+/* Copies rank 0's image into out (W * H * 4 bytes); 0 when there is none. */
+static int copy_image(fluidray_context ctx, uint8_t* out) {
+    const uint8_t* rgba = NULL;
+    int32_t w = 0, h = 0;
+    if (fluidray_get_image(ctx, &rgba, &w, &h) != FLUIDRAY_SUCCESS || rgba == NULL || w != W ||
+        h != H)
+        return 0;
+    memcpy(out, rgba, 4 * W * H);
+    return 1;
 }
 
 /* Pixels of rank 0's image that are not the white background; -1 when there is no image. */
@@ -85,10 +99,44 @@ int main(int argc, char** argv) {
     check(fluidray_execute(ctx, &empty) == FLUIDRAY_SUCCESS, rank, "second empty execute", ctx);
     if (rank == 0) check(covered(ctx) == 0, rank, "second empty image", ctx);
 
+    /* 4. All particles at one point, rank r owning every size-th of them. */
+    {
+        test_particle* q = malloc(40 * sizeof *q);
+        test_particle* mine = malloc(40 * sizeof *mine);
+        static uint8_t split[4 * W * H], alone[4 * W * H];
+        int64_t k, count = 0;
+        for (k = 0; k < 40; ++k) {
+            q[k] = p[k];
+            q[k].x[0] = 1.0f;
+            q[k].x[1] = 2.0f;
+            q[k].x[2] = 3.0f;
+            if (k % size == rank) mine[count++] = q[k];
+        }
+        test_frame(&full, mine, count, &pressure, 1);
+        full.step = 13;
+        check(fluidray_execute(ctx, &full) == FLUIDRAY_SUCCESS, rank, "coincident execute", ctx);
+        if (rank == 0) {
+            fluidray_context self = NULL;
+            c.comm = (int32_t)MPI_Comm_c2f(MPI_COMM_SELF);
+            check(copy_image(ctx, split), rank, "coincident image", ctx);
+            check(fluidray_context_create(&c, &self) == FLUIDRAY_SUCCESS, rank, "self create",
+                  NULL);
+            test_frame(&full, q, 40, &pressure, 1);
+            check(self != NULL && fluidray_execute(self, &full) == FLUIDRAY_SUCCESS &&
+                      copy_image(self, alone),
+                  rank, "coincident on one rank", self);
+            check(covered(self) > 50, rank, "coincident surface", self);
+            check(memcmp(split, alone, sizeof split) == 0, rank, "coincident split = alone", self);
+            if (self) fluidray_context_destroy(self);
+        }
+        free(q);
+        free(mine);
+    }
+
     fluidray_context_destroy(ctx);
     free(p);
     MPI_Allreduce(MPI_IN_PLACE, &failures, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
-    if (rank == 0) printf("empty_ranks on %d rank(s): %d failure(s)\n", size, failures);
+    if (rank == 0) printf("mpi_inputs on %d rank(s): %d failure(s)\n", size, failures);
     MPI_Finalize();
     return failures == 0 ? 0 : 1;
 }
