@@ -27,7 +27,7 @@ const double nan_value = std::numeric_limits<double>::quiet_NaN();
 struct Block {
     std::vector<test_particle> p;
     fluidray_attribute pressure{};
-    fluidray_frame frame{};
+    fluidray_frame frame; // filled by test_frame (fluidray_frame_init)
     int64_t n = 0;
 
     explicit Block(int nx = 8, int ny = 8, int nz = 8, double h = 1.0)
