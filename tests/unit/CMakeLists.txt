@@ -20,6 +20,21 @@ fluidray_unit(unit_core "test_core_*.cpp" fluidray_core)
 fluidray_unit(unit_preprocess "test_preprocess_*.cpp" fluidray_preprocess fluidray_io libcuckoo::libcuckoo)
 fluidray_unit(unit_io "test_io_*.cpp" fluidray_io)
 fluidray_unit(unit_render "test_render_*.cpp" fluidray_render fluidray_preprocess fluidray_io embree)
+# FLUIDRAY_UPDATE_GOLDEN=1 under CI must fail with its message (exit status of failed checks,
+# not a signal) and write nothing, here into a scratch folder instead of tests/data/golden.
+if(TARGET unit_render)
+  set(scratch ${CMAKE_CURRENT_BINARY_DIR}/golden_refusal)
+  add_test(NAME unit_render.golden_update_refused_under_ci
+           COMMAND sh -c "rm -rf \"$1\" && mkdir -p \"$1\" || exit 1
+out=$(CI=true FLUIDRAY_UPDATE_GOLDEN=1 FLUIDRAY_GOLDEN_DIR=\"$1\" \"$0\" '[golden]' 2>&1)
+rc=$?
+echo \"exit status $rc\"; echo \"$out\" | grep -m1 refused
+[ $rc -ne 0 ] && [ $rc -lt 128 ] || exit 1
+echo \"$out\" | grep -q 'FLUIDRAY_UPDATE_GOLDEN=1 is refused because CI is set' || exit 1
+[ -z \"$(ls -A \"$1\")\" ] || { echo 'golden files were written'; exit 1; }"
+                   $<TARGET_FILE:unit_render> ${scratch})
+  set_tests_properties(unit_render.golden_update_refused_under_ci PROPERTIES LABELS unit TIMEOUT 300)
+endif()
 if(TARGET fluidray_parallel)
   fluidray_unit(unit_parallel "test_parallel_*.cpp" fluidray_parallel)
   fluidray_unit(unit_insitu "test_insitu_*.cpp" fluidray_insitu nlohmann_json::nlohmann_json)

@@ -51,8 +51,11 @@ TriangleMesh floor_quad(const SurfaceModel& m) {
     return t;
 }
 
+// tests/data/golden, or FLUIDRAY_GOLDEN_DIR (the refusal test points it at a scratch folder).
 std::string golden_path(const std::string& name, const char* ext = ".png") {
-    return std::string(FLUIDRAY_TEST_DATA) + "/golden/render_" + name + ext;
+    const char* dir = std::getenv("FLUIDRAY_GOLDEN_DIR");
+    return (dir ? std::string(dir) : std::string(FLUIDRAY_TEST_DATA) + "/golden") + "/render_" +
+           name + ext;
 }
 
 // True when the goldens are to be rewritten. Under CI (CI set) the switch fails the test:
