@@ -164,3 +164,49 @@ TEST_CASE("misses have depth +inf and background colour; bad config is rejected"
     bad.h_avg = 0.0f;
     CHECK_THROWS_AS(Scene(bad), Error);
 }
+
+TEST_CASE("compare_depth: known quantiles, mismatches and errors", "[render]") {
+    // 1000 pixels both hit with errors k/1000 h (k = 0..999, shuffled), 10 hit by one image
+    // only, 10 by neither: median 0.5 (rank round(0.5 * 999) = 500 -> 0.500), p99 0.989
+    // (rank round(0.99 * 999) = 989), max 0.999, mismatch 10/1020.
+    const uint32_t seed = 77;
+    INFO("seed " << seed);
+    std::mt19937 rng(seed);
+    std::vector<int> k(1000);
+    for (int i = 0; i < 1000; ++i)
+        k[i] = i;
+    std::shuffle(k.begin(), k.end(), rng);
+    const double h = 0.25;
+    Image a, b;
+    a.width = b.width = 1020;
+    a.height = b.height = 1;
+    const float inf = std::numeric_limits<float>::infinity();
+    for (int i = 0; i < 1000; ++i) {
+        a.depth.push_back(2.0f);
+        b.depth.push_back(float(2.0 + h * k[i] / 1000.0));
+    }
+    for (int i = 0; i < 10; ++i) {
+        a.depth.push_back(i % 2 ? 1.0f : inf);
+        b.depth.push_back(i % 2 ? inf : 1.0f);
+    }
+    for (int i = 0; i < 10; ++i) {
+        a.depth.push_back(inf);
+        b.depth.push_back(inf);
+    }
+    const DepthError e = compare_depth(a, b, h);
+    const DepthError t = depth_error(a, b, h);
+    INFO("median " << e.median << " p99 " << e.p99 << " max " << e.max << " mismatch "
+                   << e.mismatch_fraction);
+    CHECK(e.both_hit == 1000);
+    CHECK(std::abs(e.median - 0.5) <= 1e-6); // float depths: 2 + 0.125 to float rounding
+    CHECK(std::abs(e.p99 - 0.989) <= 1e-6);
+    CHECK(std::abs(e.max - 0.999) <= 1e-6);
+    CHECK(e.mismatch_fraction == 10.0 / 1020.0);
+    CHECK(e.median == t.median); // the tests' own quantiles agree exactly
+    CHECK(e.p99 == t.p99);
+    CHECK(e.max == t.max);
+    b.width = 1019;
+    CHECK_THROWS_AS(compare_depth(a, b, h), Error);
+    b.width = 1020;
+    CHECK_THROWS_AS(compare_depth(a, b, 0.0), Error);
+}

@@ -118,7 +118,7 @@ void compare_depth_golden(const Image& img, const std::string& name, double h) {
     const Image ref = read_depth(path);
     REQUIRE(ref.width == img.width);
     REQUIRE(ref.height == img.height);
-    const DepthError e = compare_depth(img, ref, h);
+    const DepthError e = depth_error(img, ref, h);
     INFO("depth vs golden: max " << e.max << " h, hit mismatch " << e.mismatch_fraction
                                  << ", both hit " << e.both_hit);
     CHECK(e.both_hit > img.depth.size() / 5);
@@ -168,7 +168,7 @@ TEST_CASE("golden images of every mode", "[render][golden]") {
                                   img.depth.size() * sizeof(float)) == 0);
             } else {
                 // The transparent path finds the entry among all crossings of the ray.
-                const DepthError e = compare_depth(img, opaque, m.h_avg);
+                const DepthError e = depth_error(img, opaque, m.h_avg);
                 INFO("transparent vs opaque depth: max " << e.max << " h, mismatch "
                                                          << e.mismatch_fraction);
                 CHECK(e.max <= 2.5e-5); // measured 2.4e-6 h

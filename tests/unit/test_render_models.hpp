@@ -6,6 +6,7 @@
 #include "oracles.hpp"
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -132,6 +133,35 @@ inline SurfaceModel random_clusters(uint32_t seed, int clusters, int per_cluster
         }
     }
     return m;
+}
+
+// Depth difference of two images in units of h, computed here rather than by compare_depth()
+// (whose own test checks it against this): over the pixels both hit, the median and the 99th
+// percentile by nearest rank (sorted error at index round(q (n - 1))) and the maximum; the
+// fraction of pixels exactly one image hits.
+inline fluidray::DepthError depth_error(const fluidray::Image& a, const fluidray::Image& b,
+                                        double h) {
+    fluidray::DepthError e;
+    std::vector<double> err;
+    std::size_t one = 0;
+    for (std::size_t i = 0; i < a.depth.size(); ++i) {
+        const bool ha = std::isfinite(a.depth[i]), hb = std::isfinite(b.depth[i]);
+        if (ha && hb)
+            err.push_back(std::abs(double(a.depth[i]) - double(b.depth[i])) / h);
+        else if (ha != hb)
+            ++one;
+    }
+    e.both_hit = err.size();
+    e.mismatch_fraction = a.depth.empty() ? 0.0 : double(one) / double(a.depth.size());
+    if (err.empty()) return e;
+    std::sort(err.begin(), err.end());
+    const auto rank = [&](double q) {
+        return err[static_cast<std::size_t>(std::lround(q * double(err.size() - 1)))];
+    };
+    e.median = rank(0.5);
+    e.p99 = rank(0.99);
+    e.max = err.back();
+    return e;
 }
 
 // A camera looking at the model's bounds from an oblique direction.

@@ -237,7 +237,7 @@ TEST_CASE("default settings against the reference: lattice block and splash",
         RenderConfig ref = def;
         ref.reference = true;
         const Image a = render(scene, cam, def), b = render(scene, cam, ref);
-        const DepthError e = compare_depth(a, b, m.h_avg);
+        const DepthError e = depth_error(a, b, m.h_avg);
         INFO("scene " << scene_id << " median " << e.median << " p99 " << e.p99 << " max " << e.max
                       << " mismatch " << e.mismatch_fraction << " both " << e.both_hit);
         // Measured (h): lattice median 6.0e-7, p99 2.4e-6, mismatch 0 of 4800 pixels; splash
@@ -295,8 +295,8 @@ TEST_CASE("default settings against the reference on a preprocessed dam break",
     off.interval_skipping = false;
     const Image a = render(scene, cam, def), b = render(scene, cam, ref),
                 c = render(scene, cam, off);
-    const DepthError e = compare_depth(a, b, m.h_avg);
-    const DepthError p = compare_depth(a, c, m.h_avg);
+    const DepthError e = depth_error(a, b, m.h_avg);
+    const DepthError p = depth_error(a, c, m.h_avg);
     INFO("seed " << seed << " thick " << m.thick_count() << " vs reference: median " << e.median
                  << " p99 " << e.p99 << " mismatch " << e.mismatch_fraction << " both "
                  << e.both_hit << "; vs plain path: max " << p.max << " mismatch "
