@@ -165,6 +165,8 @@ async function frameLoop() {
       const response = await fetch("/frame?after=" + serial, {cache: "no-store"});
       if (response.status === 200) {
         await draw(response);
+        // At most one frame per display refresh; a hidden tab stops asking.
+        await new Promise(resolve => requestAnimationFrame(resolve));
       } else {
         if (response.status === 204)
           statusLine.textContent = statusText(await (await fetch("/status")).json());

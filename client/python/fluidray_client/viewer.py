@@ -314,6 +314,7 @@ class Handler(BaseHTTPRequestHandler):
     """GET /, /viewer.js, /style.css, /status, /frame?after=N, /snapshot/SEQ.png;
     POST /request with a JSON request. Anything else is a 4xx and the viewer carries on."""
     protocol_version = "HTTP/1.1"
+    default_request_version = "HTTP/1.0"  # so that even a garbled request gets a status line
     timeout = 10  # seconds a connection may take to send its request
     server_version = "fluidray-viewer"
 
@@ -419,6 +420,12 @@ class Handler(BaseHTTPRequestHandler):
         if reply is None:
             return self.refuse(504, "the viewer got no reply in time")
         self.reply(200, reply)
+
+    def send_error(self, code, message=None, explain=None):
+        # http.server answers a method it has no do_X for with 501; to a client that is a 4xx.
+        if code == 501:
+            code, message = 405, f"method {self.command} not allowed"
+        super().send_error(code, message, explain)
 
     def refuse_method(self):
         self.refuse(405, f"method {self.command} not allowed")
