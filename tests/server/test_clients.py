@@ -149,3 +149,28 @@ def test_curve_keys_and_allow_list(tmp_path):
     finally:
         p.kill()
         p.wait(10)
+
+
+@pytest.mark.parametrize("client", CLIENTS)
+def test_client_survives_a_server_restart(client, tmp_path):
+    with socket.socket() as s:  # a free port for both server runs
+        s.bind(("127.0.0.1", 0))
+        endpoint = f"tcp://127.0.0.1:{s.getsockname()[1]}"
+    first = subprocess.Popen([FAKE_SERVER, "--endpoint", endpoint, "--seconds", "1.5",
+                              "--fps", "20"], stdout=subprocess.PIPE, text=True)
+    assert first.stdout.readline().strip() == endpoint
+    # 20 fps for 1.5 s is at most 30 frames: the other 20 must come from the second server.
+    c = subprocess.Popen(CLIENTS[client] + [endpoint, "--frames", "50", "--timeout", "20",
+                                            "--quiet", "--stats", str(tmp_path / "s.json")],
+                         stderr=subprocess.PIPE, text=True)
+    first.wait(30)
+    second = subprocess.Popen([FAKE_SERVER, "--endpoint", endpoint, "--seconds", "30",
+                               "--fps", "20"], stdout=subprocess.PIPE, text=True)
+    try:
+        assert second.stdout.readline().strip() == endpoint
+        assert c.wait(60) == 0, c.stderr.read()
+        assert json.loads((tmp_path / "s.json").read_text())["frames"] == 50
+    finally:
+        c.kill()
+        second.kill()
+        second.wait(10)

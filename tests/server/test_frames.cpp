@@ -5,7 +5,9 @@
 #include "fake_target.hpp"
 #include "server/frame_server.hpp"
 #include <catch2/catch.hpp>
+#include <fstream>
 #include <thread>
+#include <unistd.h>
 
 using namespace fluidray;
 using namespace fluidray::server;
@@ -305,4 +307,51 @@ TEST_CASE("frames: solver commands are validated and queued in order", "[server]
     server.set_solver_parameter("inflow", 1.5);
     const auto list = c.request({{"type", "list"}});
     CHECK((*list)["solver_parameters"][0]["value"] == 1.5);
+}
+
+namespace {
+
+// Resident memory of this process in bytes (/proc/self/statm), 0 if unreadable.
+std::size_t resident_bytes() {
+    std::ifstream f("/proc/self/statm");
+    std::size_t pages = 0, resident = 0;
+    if (!(f >> pages >> resident)) return 0;
+    return resident * static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+}
+
+} // namespace
+
+TEST_CASE("frames: a 1000-frame soak with a stalled client holds memory flat", "[server]") {
+    ServerConfig config = loopback_config();
+    config.view.width = 320;
+    config.view.height = 240;
+    config.client_timeout_s = 600; // the stalled client stays silent for the whole soak
+    FakeTarget target(config.view);
+    FrameServer server(config, &target);
+    zmq::context_t ctx;
+    TestClient reader(ctx, server.endpoint()), stalled(ctx, server.endpoint());
+    REQUIRE(code(reader.hello()) == 0);
+    REQUIRE(code(stalled.hello()) == 0);
+    std::size_t after_warmup = 0;
+    int received = 0;
+    for (int i = 1; i <= 1000; ++i) {
+        server.publish(target.render(i));
+        const auto f = reader.receive_type("frame");
+        if (!f) break;
+        ++received;
+        reader.send({{"type", "ready"}});
+        if (i == 100) after_warmup = resident_bytes();
+    }
+    CHECK(received == 1000);
+    const std::size_t growth = resident_bytes() - std::min(after_warmup, resident_bytes());
+    // Measured 0-300 kB over the last 900 frames of 300 kB each; the bound is ~10x that.
+    CHECK(growth < 3u * 1024 * 1024);
+    // The stalled client holds frame 1 and nothing else; when it asks, it gets the newest.
+    REQUIRE(stalled.receive_type("frame"));
+    CHECK(!stalled.receive_type("frame", 100));
+    stalled.send({{"type", "ready"}});
+    const auto newest = stalled.receive_type("frame");
+    REQUIRE(newest);
+    CHECK(newest->header["step"] == 1000);
+    CHECK(newest->header["dropped"] == 998);
 }
