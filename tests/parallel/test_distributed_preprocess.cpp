@@ -101,9 +101,11 @@ int main(int argc, char** argv) {
         const SurfaceModel serial = preprocess(all.frame(), cfg);
         DistributedPreprocessStats ds;
         const SurfaceModel dist = preprocess_distributed(local.frame(), cfg, comm, &ds);
-        std::printf("rank %d (%s): owned %zu halo %zu; thick %zu vs %zu, components %zu vs %zu\n",
-                    comm.rank, split.c_str(), mine.size(), ds.halo_particles, dist.thick_count(),
-                    serial.thick_count(), dist.stats.components, serial.stats.components);
+        std::printf("rank %d (%s, seed %llu): owned %zu halo %zu; thick %zu vs %zu, components %zu "
+                    "vs %zu\n",
+                    comm.rank, split.c_str(), static_cast<unsigned long long>(seed), mine.size(),
+                    ds.halo_particles, dist.thick_count(), serial.thick_count(),
+                    dist.stats.components, serial.stats.components);
 
         // Discrete decisions.
         expect(dist.stats.particles == serial.stats.particles, "particle count");

@@ -101,7 +101,9 @@ TEST_CASE("an isolated isotropic kernel renders as the sphere of radius k_n h q*
 
 TEST_CASE("an ellipsoidal kernel renders as the analytic ellipsoid at the iso level", "[render]") {
     const double h = 0.5;
-    std::mt19937 rng(12345u);
+    const uint32_t seed = 12345;
+    INFO("seed " << seed);
+    std::mt19937 rng(seed);
     for (int trial = 0; trial < 3; ++trial) {
         SurfaceModel m;
         m.h_avg = float(h);

@@ -24,7 +24,7 @@ SurfaceModel golden_scene() {
     m.h_avg = h;
     m.origin = Vector3d(10.0, 0.0, -3.0);
     add_lattice_block(m, Vector3f(0, 0, 0), 16, 5, 12, h, 0.7f);
-    std::mt19937 rng(99u);
+    std::mt19937 rng(99u); // seed of the golden scene: a new seed needs new golden files
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     for (int i = 0; i < 25; ++i) {
         const Vector3f p(0.2f + 0.3f * u(rng), 0.25f + 0.3f * u(rng), 0.1f + 0.3f * u(rng));

@@ -211,7 +211,9 @@ TEST_CASE("the occlusion fast path gives the shadows and AO of the full intersec
 }
 
 TEST_CASE("the same image for any thread count", "[render]") {
-    const SurfaceModel m = random_clusters(41u, 3, 30, 0.2f);
+    const uint32_t seed = 41;
+    INFO("seed " << seed);
+    const SurfaceModel m = random_clusters(seed, 3, 30, 0.2f);
     Scene scene(m);
     const Camera cam = frame_model(m, 96.0 / 72.0);
     RenderConfig c1 = small_config(RenderMode::AO), c2 = c1;
@@ -228,7 +230,9 @@ TEST_CASE("the same image for any thread count", "[render]") {
 TEST_CASE("default settings against the reference: lattice block and splash",
           "[render][accuracy]") {
     for (int scene_id = 0; scene_id < 2; ++scene_id) {
-        const SurfaceModel m = scene_id == 0 ? lattice_scene() : splash_scene(5u);
+        const uint32_t seed = 5; // of the splash scene
+        INFO("scene " << scene_id << (scene_id == 1 ? " seed 5" : ""));
+        const SurfaceModel m = scene_id == 0 ? lattice_scene() : splash_scene(seed);
         Scene scene(m);
         const Camera cam = closer(frame_model(m, 4.0 / 3.0), 0.7);
         RenderConfig def;
@@ -251,7 +255,9 @@ TEST_CASE("default settings against the reference: lattice block and splash",
 }
 
 TEST_CASE("region renders only its pixels, identical to the full image there", "[render]") {
-    const SurfaceModel m = random_clusters(51u, 3, 30, 0.2f);
+    const uint32_t seed = 51;
+    INFO("seed " << seed);
+    const SurfaceModel m = random_clusters(seed, 3, 30, 0.2f);
     Scene scene(m);
     const Camera cam = frame_model(m, 96.0 / 72.0);
     const RenderConfig cfg = small_config();
