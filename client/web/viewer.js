@@ -23,7 +23,8 @@ function show(text, ok) {
 // One request through the viewer; resolves to the server's reply (error, code, message...).
 async function request(body) {
   try {
-    const r = await fetch("/request", {method: "POST", headers: {"Content-Type": "application/json"},
+    const r = await fetch("/request", {method: "POST",
+                                       headers: {"Content-Type": "application/json"},
                                        body: JSON.stringify(body)});
     return await r.json();
   } catch (e) {

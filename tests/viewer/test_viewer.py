@@ -19,6 +19,8 @@ import numpy as np
 import pytest
 import zmq
 
+from cdp import Browser
+
 FAKE_SERVER = os.environ["FLUIDRAY_FAKE_SERVER"]
 CHROMIUM = os.environ.get("FLUIDRAY_CHROMIUM", "")
 OUT = os.environ.get("FLUIDRAY_VIEWER_OUT", tempfile.gettempdir())
@@ -239,6 +241,77 @@ def test_orbit_zoom_and_colour_by(viewer):
     assert bad["error"] == 3 and bad["code"] == "invalid_value" and "mode" in bad["message"]
     reply = viewer.post({"type": "set", "params": {"camera": "auto", "color_by": "none"}})
     assert reply["error"] == 0, reply
+
+
+def azimuth_and_height(camera):
+    """Azimuth about +y (the fake camera's up) in degrees, and the eye's height over the target."""
+    d = np.subtract(camera["eye"], camera["target"])
+    return np.degrees(np.arctan2(d[0], d[2])), d[1], np.linalg.norm(d)
+
+
+def wait_for_camera(viewer, check, tries=200):
+    """The first frame header whose camera passes `check` (frames come every 20 ms)."""
+    header = None
+    for _ in range(tries):
+        header = viewer.frame_after(0)
+        if check(azimuth_and_height(header["camera"])):
+            return header
+    raise AssertionError(f"the camera never got there: {header and header['camera']}")
+
+
+def test_mouse_drag_orbits_wheel_zooms_selectors_steer(viewer):
+    assert CHROMIUM, "chromium not found when configuring (scripts/setup installs it)"
+    reply = viewer.post({"type": "set", "params": {"camera": "auto", "mode": "opaque"}})
+    assert reply["error"] == 0, reply
+    az0, y0, dist0 = azimuth_and_height(viewer.frame_after(reply["view_seq"])["camera"])
+    with tempfile.TemporaryDirectory() as profile:
+        b = Browser(CHROMIUM, f"http://127.0.0.1:{viewer.port}/", profile)
+        try:
+            for _ in range(300):  # 30 s at most for the page's first frame
+                if b.evaluate("typeof serial !== 'undefined' && serial > 0"):
+                    break
+                time.sleep(0.1)
+            else:
+                raise AssertionError("the page drew no frame")
+            box = b.evaluate("JSON.stringify(document.getElementById('frame')"
+                             ".getBoundingClientRect())")
+            box = json.loads(box)
+            x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+            # Drag 100 px right: 0.4 degrees per pixel of azimuth, in whatever pieces it goes.
+            b.mouse("mousePressed", x, y, button="left", buttons=1, clickCount=1)
+            for step in range(1, 11):
+                b.mouse("mouseMoved", x + 10 * step, y, button="left", buttons=1)
+            b.mouse("mouseReleased", x + 100, y, button="left", buttons=0, clickCount=1)
+            turned = lambda c: abs(abs((c[0] - az0 + 180) % 360 - 180) - 40) < 0.01
+            h = wait_for_camera(viewer, turned)
+            assert not h["camera_auto"]
+            _, y1, dist1 = azimuth_and_height(h["camera"])
+            assert y1 == pytest.approx(y0, abs=1e-6) and dist1 == pytest.approx(dist0, rel=1e-6)
+            # One wheel notch towards the screen: the distance is divided by exp(0.15).
+            b.mouse("mouseWheel", x, y, deltaX=0, deltaY=-100)
+            wait_for_camera(viewer, lambda c: abs(c[2] - dist0 / np.exp(0.15)) < 1e-4 * dist0)
+            # The selectors: colour-by holds the server's attributes; a change steers.
+            options = b.evaluate("[...document.getElementById('color_by').options]"
+                                 ".map(o => o.value)")
+            assert options == ["none", "speed", "kind"]
+            b.evaluate("(() => { const s = document.getElementById('mode'); s.value = 'shadows';"
+                       " s.dispatchEvent(new Event('change')); })()")
+            for _ in range(200):
+                if viewer.frame_after(0)["mode"] == "shadows":
+                    break
+            else:
+                raise AssertionError("the mode selector did not steer")
+            for _ in range(100):  # the reply is shown once the POST returns
+                text = b.evaluate("document.getElementById('message').textContent")
+                if text == "set mode: ok":
+                    break
+                time.sleep(0.1)
+            else:
+                raise AssertionError(f"the page shows '{text}', not the mode's reply")
+        finally:
+            b.close()
+    assert viewer.post({"type": "set", "params": {"camera": "auto", "mode": "opaque"}})[
+        "error"] == 0
 
 
 def test_snapshot_is_served_as_png(viewer):
