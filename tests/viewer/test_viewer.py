@@ -420,3 +420,41 @@ def test_bad_command_lines_exit_1():
         assert r.returncode == 1, args
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("fluidray_client.viewer: "), r.stderr
+
+
+def test_viewer_survives_a_server_restart():
+    with socket.socket() as s:  # a free port for both server runs
+        s.bind(("127.0.0.1", 0))
+        endpoint = f"tcp://127.0.0.1:{s.getsockname()[1]}"
+    first = subprocess.Popen([FAKE_SERVER, "--endpoint", endpoint, "--seconds", "1.5"],
+                             stdout=subprocess.PIPE, text=True)
+    assert first_line(first) == endpoint
+    p, port = start_viewer(endpoint, "--timeout", "1")
+    second = None
+    try:
+        v = Viewer(port)
+        v.frame_after(0)
+        assert v.post({"type": "set", "params": {"mode": "ao"}})["error"] == 0
+        first.wait(30)
+        serial = v.status()["serial"]
+        second = subprocess.Popen([FAKE_SERVER, "--endpoint", endpoint, "--seconds", "60"],
+                                  stdout=subprocess.PIPE, text=True)
+        assert first_line(second) == endpoint
+        for _ in range(100):  # joins again within a few heartbeats; 20 s at most
+            s = v.status()
+            if s["joined"] and s["serial"] > serial:
+                break
+            time.sleep(0.2)
+        else:
+            raise AssertionError(f"no frame from the restarted server: {s}")
+        assert not s["steering"]  # the new server knows no lease; the next set takes it
+        reply = v.post({"type": "set", "params": {"mode": "shadows"}})
+        assert reply["error"] == 0, reply
+        assert v.frame_after(reply["view_seq"])["mode"] == "shadows"
+    finally:
+        p.send_signal(signal.SIGTERM)
+        assert p.wait(10) == 0, p.stderr.read()
+        first.kill()
+        if second:
+            second.kill()
+            second.wait(10)
