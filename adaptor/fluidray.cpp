@@ -62,7 +62,6 @@ fluidray_status current_error(std::string& message) noexcept {
     }
 }
 
-
 // Live handles, so that NULL, destroyed and garbage handles are rejected with a message.
 std::mutex registry_mutex;
 std::unordered_set<const fluidray_context_impl*>& registry() {

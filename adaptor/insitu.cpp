@@ -1,7 +1,7 @@
 // The in-situ backend of libfluidray: turns the C structs into the engine's views and settings
 // and calls the engine (lib/insitu); it owns no policy of its own.
-#include "backend.hpp"
 #include "fluidray/insitu.hpp"
+#include "backend.hpp"
 #include "fluidray/io.hpp"
 #include "views.hpp"
 

@@ -1,7 +1,8 @@
 // Defaults and checks of fluidray_config and of the setters; every error names the field.
 #include "settings.hpp"
-#include "structs.hpp"
 #include "fluidray/error.hpp"
+#include "fluidray/names.hpp"
+#include "structs.hpp"
 #include <Eigen/Geometry>
 #include <cmath>
 #include <sstream>
@@ -26,13 +27,11 @@ std::string vec_text(const double v[3]) {
 } // namespace
 
 void check_struct_size(uint32_t size, uint32_t first, const char* what, const char* init) {
-    if (size == 0)
-        fail(std::string(what) + " is 0: fill the struct with " + init + " first");
+    if (size == 0) fail(std::string(what) + " is 0: fill the struct with " + init + " first");
     if (size < first || size > FLUIDRAY_STRUCT_SIZE_MAX || size % 8 != 0)
         fail(std::string(what) + " is " + std::to_string(size) + ", not a struct size this ABI " +
-             "accepts (" + std::to_string(first) + ".." +
-             std::to_string(FLUIDRAY_STRUCT_SIZE_MAX) + " bytes, a multiple of 8): fill the " +
-             "struct with " + init + " first");
+             "accepts (" + std::to_string(first) + ".." + std::to_string(FLUIDRAY_STRUCT_SIZE_MAX) +
+             " bytes, a multiple of 8): fill the " + "struct with " + init + " first");
 }
 
 fluidray_frame default_frame() {
@@ -71,22 +70,22 @@ fluidray_config default_config() {
 
 RenderMode checked_mode(int32_t mode, const char* what) {
     if (mode < FLUIDRAY_MODE_OPAQUE || mode > FLUIDRAY_MODE_TRANSPARENT)
-        fail(std::string(what) + " is " + std::to_string(mode) +
-             ", not a fluidray_mode (0 opaque, 1 shadows, 2 ao, 3 transparent)");
+        fail(std::string(what) + " is " + std::to_string(mode) + ", not a fluidray_mode (" +
+             value_list<RenderMode>() + ")");
     return static_cast<RenderMode>(mode);
 }
 
 Colormap checked_colormap(int32_t colormap, const char* what) {
     if (colormap < FLUIDRAY_COLORMAP_VIRIDIS || colormap > FLUIDRAY_COLORMAP_GREYSCALE)
-        fail(std::string(what) + " is " + std::to_string(colormap) +
-             ", not a fluidray_colormap (0 viridis, 1 coolwarm, 2 greyscale)");
+        fail(std::string(what) + " is " + std::to_string(colormap) + ", not a fluidray_colormap (" +
+             value_list<Colormap>() + ")");
     return static_cast<Colormap>(colormap);
 }
 
 Distribution checked_distribution(int32_t distribution, const char* what) {
     if (distribution < FLUIDRAY_DISTRIBUTION_AUTO || distribution > FLUIDRAY_DISTRIBUTION_GATHER)
         fail(std::string(what) + " is " + std::to_string(distribution) +
-             ", not a fluidray_distribution (0 auto, 1 halo, 2 gather)");
+             ", not a fluidray_distribution (" + value_list<Distribution>() + ")");
     return static_cast<Distribution>(distribution);
 }
 

@@ -1,6 +1,7 @@
 // Shape checks of the C ABI's strided arrays and their conversion to ArrayView (zero copy).
 #include "views.hpp"
 #include "fluidray/error.hpp"
+#include "fluidray/names.hpp"
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -18,17 +19,7 @@ namespace {
 constexpr int64_t max_particles = std::numeric_limits<int32_t>::max();
 
 const char* type_name(int32_t t) {
-    switch (t) {
-    case FLUIDRAY_TYPE_FLOAT32:
-        return "float32";
-    case FLUIDRAY_TYPE_FLOAT64:
-        return "float64";
-    case FLUIDRAY_TYPE_INT32:
-        return "int32";
-    case FLUIDRAY_TYPE_INT64:
-        return "int64";
-    }
-    return "unknown";
+    return name_of(static_cast<ScalarType>(t)); // checked to be in range before any use
 }
 
 enum class Allowed { Floats, Ints, Any };
@@ -43,8 +34,8 @@ ArrayView array_view(const fluidray_array& a, const std::string& name, int64_t c
         return v;
     }
     if (a.type < FLUIDRAY_TYPE_FLOAT32 || a.type > FLUIDRAY_TYPE_INT64)
-        fail(name + ".type is " + std::to_string(a.type) +
-             ", not a fluidray_type (0 float32, 1 float64, 2 int32, 3 int64)");
+        fail(name + ".type is " + std::to_string(a.type) + ", not a fluidray_type (" +
+             value_list<ScalarType>() + ")");
     const bool is_float = a.type == FLUIDRAY_TYPE_FLOAT32 || a.type == FLUIDRAY_TYPE_FLOAT64;
     if (allowed == Allowed::Floats && !is_float)
         fail(name + ".type is " + type_name(a.type) + ", must be float32 or float64");
@@ -88,8 +79,7 @@ ArrayView array_view(const fluidray_array& a, const std::string& name, int64_t c
 
 FrameInput frame_input(const fluidray_frame& frame) {
     const fluidray_frame* f = &frame;
-    if (f->reserved != 0)
-        fail("frame->reserved is " + std::to_string(f->reserved) + ", must be 0");
+    if (f->reserved != 0) fail("frame->reserved is " + std::to_string(f->reserved) + ", must be 0");
     if (f->owned_count < 0)
         fail("frame->owned_count is " + std::to_string(f->owned_count) + ", must be >= 0");
     if (f->ghost_count < 0)

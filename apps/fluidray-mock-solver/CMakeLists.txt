@@ -4,7 +4,9 @@ set(_mock_physics sph.cpp neighbours.cpp decomposition.cpp checksum.cpp main.cpp
 
 function(fluidray_mock_solver name coupling_src backend)
   add_executable(${name} ${_mock_physics} ${coupling_src})
-  target_link_libraries(${name} PRIVATE MPI::MPI_CXX OpenMP::OpenMP_CXX CLI11::CLI11 ${backend})
+  # fluidray_core for the C++ API's name tables only (fluidray/names.hpp).
+  target_link_libraries(${name} PRIVATE MPI::MPI_CXX OpenMP::OpenMP_CXX CLI11::CLI11 ${backend}
+                        fluidray_core)
   # The C API of MPI only; OpenMPI's deprecated C++ bindings do not compile -Wextra clean.
   target_compile_definitions(${name} PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
   if(NOT backend)

@@ -4,6 +4,7 @@
 #include "coupling.hpp"
 
 #include "fluidray/fluidray.h"
+#include "fluidray/names.hpp"
 
 #include <cstddef>
 #include <cstdio>
@@ -29,17 +30,11 @@ fluidray_array view(const void* data, fluidray_type type, int components, std::p
     return a;
 }
 
-int32_t mode_of(const std::string& m) {
-    if (m == "shadows") return FLUIDRAY_MODE_SHADOWS;
-    if (m == "ao") return FLUIDRAY_MODE_AO;
-    if (m == "transparent") return FLUIDRAY_MODE_TRANSPARENT;
-    return FLUIDRAY_MODE_OPAQUE;
-}
-
-int32_t colormap_of(const std::string& c) {
-    if (c == "coolwarm") return FLUIDRAY_COLORMAP_COOLWARM;
-    if (c == "greyscale") return FLUIDRAY_COLORMAP_GREYSCALE;
-    return FLUIDRAY_COLORMAP_VIRIDIS;
+// The C code of a name from the C++ API's one table (the values are pinned equal).
+template <class E> int32_t code_of(const std::string& name) {
+    E value{};
+    parse_name(name, value); // main.cpp admits only the table's names
+    return static_cast<int32_t>(value);
 }
 
 void report(int rank, const char* call, fluidray_status s, fluidray_context ctx, int64_t step) {
@@ -58,12 +53,12 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
     c.comm = static_cast<int32_t>(MPI_Comm_c2f(comm));
     c.width = o.width;
     c.height = o.height;
-    c.mode = mode_of(o.mode);
+    c.mode = code_of<RenderMode>(o.mode);
     c.threads = o.threads;
     c.every = 1; // the solver calls only on the steps it wants drawn
     c.out_dir = o.out_dir.empty() ? nullptr : o.out_dir.c_str();
     c.color_by = o.color_by.empty() ? nullptr : o.color_by.c_str();
-    c.colormap = colormap_of(o.colormap);
+    c.colormap = code_of<Colormap>(o.colormap);
     if (o.camera_tank) {
         // A fixed oblique view of the whole tank, so frames of one run line up as a movie.
         c.camera_auto = 0;

@@ -3,6 +3,7 @@
 // solver").
 #include "checksum.hpp"
 #include "coupling.hpp"
+#include "fluidray/names.hpp"
 #include "decomposition.hpp"
 #include "neighbours.hpp"
 #include "sph.hpp"
@@ -108,7 +109,7 @@ int run(int argc, char** argv, MPI_Comm comm) {
     app.add_option("--width", vis.width, "image width in pixels")->check(CLI::Range(1, 16384));
     app.add_option("--height", vis.height, "image height in pixels")->check(CLI::Range(1, 16384));
     app.add_option("--mode", vis.mode, "render mode")
-        ->check(CLI::IsMember({"opaque", "shadows", "ao", "transparent"}));
+        ->check(CLI::IsMember(fluidray::names_of<fluidray::RenderMode>()));
     app.add_option("--seed", sph.seed, "seed of the initial particle jitter");
     app.add_flag("--no-neighbours", no_neighbours,
                  "let fluidray search neighbours instead of passing the solver's lists");
@@ -121,7 +122,7 @@ int run(int argc, char** argv, MPI_Comm comm) {
     app.add_option("--color-by", vis.color_by, "colour-map an attribute")
         ->check(CLI::IsMember({"", "speed", "pressure", "density"}));
     app.add_option("--colormap", vis.colormap, "transfer function")
-        ->check(CLI::IsMember({"viridis", "coolwarm", "greyscale"}));
+        ->check(CLI::IsMember(fluidray::names_of<fluidray::Colormap>()));
     app.add_option("--camera", camera,
                    "tank: fixed view of the tank; auto: fluidray frames the fluid")
         ->check(CLI::IsMember({"tank", "auto"}));

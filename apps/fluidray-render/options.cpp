@@ -1,6 +1,7 @@
 // fluidray-render's options (CLI11): names and defaults follow SPEC "Offline command line";
 // the extra knobs (--obj, --iso, --step, ...) are listed under "Advanced" in --help.
 #include "options.hpp"
+#include "fluidray/names.hpp"
 #include <CLI/CLI.hpp>
 #include <cctype>
 #include <charconv>
@@ -161,16 +162,8 @@ bool parse_render_args(int argc, char** argv, RenderJob& job) {
                          " pixels is too large (at most 268 million pixels)");
     job.render.width = width;
     job.render.height = height;
-    if (mode == "opaque")
-        job.render.mode = RenderMode::Opaque;
-    else if (mode == "shadows")
-        job.render.mode = RenderMode::Shadows;
-    else if (mode == "ao")
-        job.render.mode = RenderMode::AO;
-    else if (mode == "transparent")
-        job.render.mode = RenderMode::Transparent;
-    else
-        throw UsageError("--mode must be opaque, shadows, ao or transparent, got '" + mode + "'");
+    if (!parse_name(mode, job.render.mode))
+        throw UsageError("--mode must be " + name_list<RenderMode>() + ", got '" + mode + "'");
     if (camera != "auto")
         throw UsageError("--camera accepts only 'auto' (or give --eye x,y,z), got '" + camera +
                          "'");
@@ -194,14 +187,8 @@ bool parse_render_args(int argc, char** argv, RenderJob& job) {
     job.render.colour_map = !job.color_by.empty();
     if (app.count("--color-by") > 0 && job.color_by.empty())
         throw UsageError("--color-by needs an attribute name");
-    if (colormap == "viridis")
-        job.render.colormap = Colormap::Viridis;
-    else if (colormap == "coolwarm")
-        job.render.colormap = Colormap::Coolwarm;
-    else if (colormap == "greyscale" || colormap == "grayscale")
-        job.render.colormap = Colormap::Greyscale;
-    else
-        throw UsageError("--colormap must be viridis, coolwarm or greyscale, got '" + colormap +
+    if (!parse_name(colormap, job.render.colormap))
+        throw UsageError("--colormap must be " + name_list<Colormap>() + ", got '" + colormap +
                          "'");
     if (!range.empty()) {
         const auto r = parse_list("--range", range, 2);

@@ -48,6 +48,4 @@ void run(const RenderJob& job);
 // `fluidray-render compare A.exr B.exr [--h-avg X | --stats S.json] [--out R.json]`.
 int compare_main(int argc, char** argv);
 
-// Lower-case name of a mode ("opaque", "shadows", "ao", "transparent").
-
 } // namespace fluidray::cli

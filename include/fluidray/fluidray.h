@@ -129,22 +129,22 @@ typedef struct fluidray_config {
 
 /* One timestep of particles as the solver holds them: owned particles first, then ghosts. */
 typedef struct fluidray_frame {
-    uint32_t struct_size;                 /* sizeof(fluidray_frame) as the caller knows it */
-    uint32_t reserved;                    /* 0 */
-    int64_t step;                         /* solver step number; names frame_%06d.png */
-    double time;                          /* simulation time, solver units, finite */
-    double solver_step_s;                 /* solver wall-clock seconds per step, finite; < 0 unknown */
-    int64_t owned_count;                  /* particles owned by this rank, >= 0 (0: an empty rank) */
-    int64_t ghost_count;                  /* ghost copies stored after the owned ones, >= 0 */
-    double constant_h;                    /* h of all particles if smoothing_length is absent, > 0 */
-    fluidray_array position;              /* 3 x float32/float64, finite; required if any particles */
-    fluidray_array velocity;              /* 3 x float32/float64, finite, optional */
-    fluidray_array smoothing_length;      /* 1 x float32/float64, > 0, optional if constant_h > 0 */
-    fluidray_array kind;                  /* 1 x int32/int64 fluidray_kind codes 0..3, optional */
+    uint32_t struct_size;            /* sizeof(fluidray_frame) as the caller knows it */
+    uint32_t reserved;               /* 0 */
+    int64_t step;                    /* solver step number; names frame_%06d.png */
+    double time;                     /* simulation time, solver units, finite */
+    double solver_step_s;            /* solver wall-clock seconds per step, finite; < 0 unknown */
+    int64_t owned_count;             /* particles owned by this rank, >= 0 (0: an empty rank) */
+    int64_t ghost_count;             /* ghost copies stored after the owned ones, >= 0 */
+    double constant_h;               /* h of all particles if smoothing_length is absent, > 0 */
+    fluidray_array position;         /* 3 x float32/float64, finite; required if any particles */
+    fluidray_array velocity;         /* 3 x float32/float64, finite, optional */
+    fluidray_array smoothing_length; /* 1 x float32/float64, > 0, optional if constant_h > 0 */
+    fluidray_array kind;             /* 1 x int32/int64 fluidray_kind codes 0..3, optional */
     const fluidray_attribute* attributes; /* attribute_count named attributes, optional */
     int64_t attribute_count;              /* entries in attributes, 0..1024; names non-empty */
-    fluidray_array neighbour_offsets;     /* CSR offsets, owned_count + 1 int32/int64, with indices */
-    fluidray_array neighbour_indices;     /* CSR column indices into owned + ghosts, with offsets */
+    fluidray_array neighbour_offsets; /* CSR offsets, owned_count + 1 int32/int64, with indices */
+    fluidray_array neighbour_indices; /* CSR column indices into owned + ghosts, with offsets */
 } fluidray_frame;
 
 /* What a context has done so far; for tests, the stub backend and the solver's own logs. */
@@ -187,8 +187,7 @@ FLUIDRAY_API const char* fluidray_status_string(fluidray_status status);
 FLUIDRAY_API fluidray_status fluidray_config_init_sized(fluidray_config* config,
                                                         uint32_t struct_size);
 /* Fills the struct_size bytes at frame with zeros, absent arrays and solver_step_s = -1. */
-FLUIDRAY_API fluidray_status fluidray_frame_init_sized(fluidray_frame* frame,
-                                                       uint32_t struct_size);
+FLUIDRAY_API fluidray_status fluidray_frame_init_sized(fluidray_frame* frame, uint32_t struct_size);
 /* Fills *config with the defaults (the caller's sizeof, so a newer library never overruns). */
 static inline fluidray_status fluidray_config_init(fluidray_config* config) {
     return fluidray_config_init_sized(config, (uint32_t)sizeof(fluidray_config));

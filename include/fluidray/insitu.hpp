@@ -70,8 +70,8 @@ using FrameSource = std::function<FrameInput()>;
 struct PublishedFrame {
     int64_t step = 0;
     double time = 0.0;
-    bool rerender = false;  // from render_again (same model, another view)
-    const Image* image;     // RGBA8, row 0 at the top
+    bool rerender = false;         // from render_again (same model, another view)
+    const Image* image;            // RGBA8, row 0 at the top
     const std::string* stats_json; // the frame's stats, one JSON object (docs/ABI.md)
 };
 // Called on rank 0 on the thread that runs the engine; must not throw.
@@ -104,8 +104,8 @@ class InSituEngine {
 
     // The frame `source` makes, with `settings`: shape and data checks once (all ranks agree),
     // then, unless skipped by `every` or nobody needs an image (no output, no keep_image, no
-    // sink), the model (distribution from settings), the image, and publishing on rank 0. A frame with no particles on any rank
-    // gives an image of the background (and the static triangles).
+    // sink), the model (distribution from settings), the image, and publishing on rank 0. A frame
+    // with no particles on any rank gives an image of the background (and the static triangles).
     void execute(const FrameSource& source, const EngineSettings& settings);
     // Renders the last model again with `view` (its colour attribute must be the model's, or
     // ""), and the meshes of `settings`; publishes to the sink, writes no files. Throws

@@ -59,7 +59,7 @@ std::string what_text(Stage stage, int rank, const std::string& message) {
 } // namespace
 
 Error::Error(Stage stage, ErrorCode code, const std::string& message, int rank)
-    : std::runtime_error(what_text(stage, rank, message)), stage_(stage), code_(code),
-      rank_(rank), message_(message) {}
+    : std::runtime_error(what_text(stage, rank, message)), stage_(stage), code_(code), rank_(rank),
+      message_(message) {}
 
 } // namespace fluidray

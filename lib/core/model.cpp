@@ -1,19 +1,12 @@
 // SurfaceModel helpers: overall bounds and a brute-force field for tests and tools.
 #include "fluidray/model.hpp"
+#include "fluidray/names.hpp"
 #include <Eigen/LU>
 
 namespace fluidray {
 
 const char* scaling_fit_name(ScalingFit f) noexcept {
-    switch (f) {
-    case ScalingFit::Polynomial:
-        return "polynomial";
-    case ScalingFit::Constant:
-        return "constant";
-    case ScalingFit::Lattice:
-        return "lattice";
-    }
-    return "unknown";
+    return name_of(f); // the one table, include/fluidray/names.hpp
 }
 
 AABB SurfaceModel::bounds_all() const {

@@ -1,9 +1,10 @@
 // The in-situ engine: checks -> distribution -> model -> scene -> sort-first render ->
 // publish. Every step that can fail on one rank runs under all_or_none, so all ranks fail it
 // together with the first failing rank's error.
-#include "fluidray/insitu.hpp"
 #include "core/timing.hpp"
 #include "fluidray/error.hpp"
+#include "fluidray/insitu.hpp"
+#include "fluidray/names.hpp"
 #include "fluidray/preprocess.hpp"
 #include "fluidray/stats.hpp"
 #include "insitu/publish.hpp"
@@ -24,8 +25,9 @@ SurfaceModel empty_model(const std::string& attribute) {
     return m;
 }
 
+// What the stats call the path that ran: "local" with one rank, else the distribution's name.
 const char* distribution_label(bool parallel, bool halo) {
-    return !parallel ? "local" : halo ? "halo" : "gather";
+    return !parallel ? "local" : name_of(halo ? Distribution::Halo : Distribution::Gather);
 }
 
 } // namespace

@@ -2,8 +2,8 @@
 #include "communicator.hpp"
 #include "fluidray/error.hpp"
 #include "mpi_util.hpp"
-#include <memory>
 #include <algorithm>
+#include <memory>
 #include <new>
 #include <omp.h>
 #include <vector>

@@ -1,6 +1,7 @@
 // render/render.cpp — render(): validates the config, splits the image (or a PixelRegion) into
 // tiles traced in parallel with OpenMP dynamic scheduling, and sums the statistics.
 #include "fluidray/error.hpp"
+#include "fluidray/names.hpp"
 #include "render/camera.hpp"
 #include "render/shade.hpp"
 #include <algorithm>
@@ -15,18 +16,9 @@
 namespace fluidray {
 
 const char* mode_name(RenderMode m) noexcept {
-    switch (m) {
-    case RenderMode::Opaque:
-        return "opaque";
-    case RenderMode::Shadows:
-        return "shadows";
-    case RenderMode::AO:
-        return "ao";
-    case RenderMode::Transparent:
-        return "transparent";
-    }
-    return "unknown";
+    return name_of(m); // the one table, include/fluidray/names.hpp
 }
+
 namespace {
 
 void validate_config(const RenderConfig& c) {

@@ -55,8 +55,7 @@ static_assert(static_cast<int>(fluidray::Colormap::Coolwarm) == FLUIDRAY_COLORMA
 static_assert(static_cast<int>(fluidray::Colormap::Greyscale) == FLUIDRAY_COLORMAP_GREYSCALE, "");
 static_assert(static_cast<int>(fluidray::Distribution::Auto) == FLUIDRAY_DISTRIBUTION_AUTO, "");
 static_assert(static_cast<int>(fluidray::Distribution::Halo) == FLUIDRAY_DISTRIBUTION_HALO, "");
-static_assert(static_cast<int>(fluidray::Distribution::Gather) == FLUIDRAY_DISTRIBUTION_GATHER,
-              "");
+static_assert(static_cast<int>(fluidray::Distribution::Gather) == FLUIDRAY_DISTRIBUTION_GATHER, "");
 
 // --- signatures ---
 #define PIN(fn, type) static_assert(std::is_same<decltype(&fn), type>::value, #fn)

@@ -484,8 +484,8 @@ TEST_CASE("the distribution is a setting, checked like the others", "[abi][misus
     CHECK(set_int(f.ctx, 3) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(f.error() == "fluidray_set_distribution: distribution is 3, not a fluidray_distribution "
                        "(0 auto, 1 halo, 2 gather)");
-    for (fluidray_distribution d : {FLUIDRAY_DISTRIBUTION_GATHER, FLUIDRAY_DISTRIBUTION_HALO,
-                                    FLUIDRAY_DISTRIBUTION_AUTO}) {
+    for (fluidray_distribution d :
+         {FLUIDRAY_DISTRIBUTION_GATHER, FLUIDRAY_DISTRIBUTION_HALO, FLUIDRAY_DISTRIBUTION_AUTO}) {
         CHECK(fluidray_set_distribution(f.ctx, d) == FLUIDRAY_SUCCESS);
         CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
     }
@@ -595,8 +595,8 @@ TEST_CASE("the colour attribute is checked up front; a huge value stretches the 
     SECTION("coloured by: NaN and Inf are bad arguments naming the attribute") {
         REQUIRE(fluidray_set_color_map(f.ctx, "Pressure", FLUIDRAY_COLORMAP_VIRIDIS, 0, 1, 1) ==
                 FLUIDRAY_SUCCESS);
-        for (float bad : {std::numeric_limits<float>::quiet_NaN(),
-                          -std::numeric_limits<float>::infinity()}) {
+        for (float bad :
+             {std::numeric_limits<float>::quiet_NaN(), -std::numeric_limits<float>::infinity()}) {
             p.pressure = bad;
             f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
                              "attribute 'pressure' (colour mapped) has a non-finite value",
@@ -663,8 +663,8 @@ TEST_CASE("documented limits: image size, attribute names, neighbour pairs, fini
     f.frame.neighbour_indices = {offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0};
     f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
                      "frame->neighbour_offsets.data is NULL but frame->neighbour_indices is given");
-    for (double bad : {std::numeric_limits<double>::quiet_NaN(),
-                       std::numeric_limits<double>::infinity()}) {
+    for (double bad :
+         {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
         f.frame.time = bad;
         f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->time is not finite");
         f.frame.solver_step_s = -bad;
