@@ -17,7 +17,11 @@ if(FLUIDRAY_BUILD_TESTS)
   set_tests_properties(docs.benchmarks PROPERTIES LABELS docs TIMEOUT 60)
 endif()
 
-# The frame server's encoders (bench_server_encode) live in fluidray_server.
-if(TARGET bench_server_encode AND TARGET fluidray_server)
-  target_link_libraries(bench_server_encode PRIVATE fluidray_server)
+# The frame server's benchmarks (bench_server_*) link fluidray_server.
+if(TARGET fluidray_server)
+  foreach(b bench_server_encode bench_server_latency)
+    if(TARGET ${b})
+      target_link_libraries(${b} PRIVATE fluidray_server)
+    endif()
+  endforeach()
 endif()

@@ -344,8 +344,9 @@ TEST_CASE("frames: a 1000-frame soak with a stalled client holds memory flat", "
     }
     CHECK(received == 1000);
     const std::size_t growth = resident_bytes() - std::min(after_warmup, resident_bytes());
-    // Measured 0-300 kB over the last 900 frames of 300 kB each; the bound is ~10x that.
-    CHECK(growth < 3u * 1024 * 1024);
+    // Measured 72 kB over the last 900 frames of 300 kB raw each: keeping one frame in ten
+    // would cost 27 MB.
+    CHECK(growth < 1024u * 1024);
     // The stalled client holds frame 1 and nothing else; when it asks, it gets the newest.
     REQUIRE(stalled.receive_type("frame"));
     CHECK(!stalled.receive_type("frame", 100));
