@@ -30,7 +30,8 @@ TEST_CASE("kernel_profile is 1 - (6x^5 - 15x^4 + 10x^3) on [0, 1] and 0 beyond",
         const double d = -30.0 * x * x * (x - 1.0) * (x - 1.0);
         worst_d = std::max(worst_d, std::abs(kernel_profile_derivative(x) - d));
     }
-    INFO(std::setprecision(3) << "max |P - oracle| " << worst << ", max |P' - closed form| " << worst_d);
+    INFO(std::setprecision(3) << "max |P - oracle| " << worst << ", max |P' - closed form| "
+                              << worst_d);
     CHECK(worst <= 5e-14);   // measured 4.4e-15 (pow() against Horner)
     CHECK(worst_d <= 1e-14); // measured 6.7e-16
 }

@@ -60,7 +60,8 @@ TEST_CASE("ellipsoid bounds are tight: the extreme points touch every face",
             const Eigen::Vector3d hi = c + Gi * u, lo = c - Gi * u;
             REQUIRE((G * (hi - c)).norm() == Approx(1.0).epsilon(1e-14)); // the oracle itself
             const double ext = std::max(1.0, std::abs(c(k)));
-            worst = std::max({worst, std::abs(b.hi(k) - hi(k)) / ext, std::abs(b.lo(k) - lo(k)) / ext});
+            worst = std::max(
+                {worst, std::abs(b.hi(k) - hi(k)) / ext, std::abs(b.lo(k) - lo(k)) / ext});
             REQUIRE(b.hi(k) >= hi(k)); // conservative (rounded outward)
             REQUIRE(b.lo(k) <= lo(k));
         }
@@ -151,7 +152,8 @@ TEST_CASE("density: rho is the sum over containing ellipsoids, brute force agree
     for (std::size_t o = 0; o < m.thick_count(); ++o) {
         const uint32_t i = m.source_index[o];
         REQUIRE(i % 2 == 1);
-        coeff_err = std::max(coeff_err, std::abs(m.coeff[o] / (ws.G[i].determinant() / rho[i]) - 1));
+        coeff_err =
+            std::max(coeff_err, std::abs(m.coeff[o] / (ws.G[i].determinant() / rho[i]) - 1));
         centre_err = std::max(centre_err, (m.centre[o].cast<double>() - ws.xs[i]).norm());
     }
     // The model stores floats: coefficients and centres to float rounding.

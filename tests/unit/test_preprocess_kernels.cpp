@@ -30,7 +30,8 @@ Eigen::Matrix3d random_rotation(std::mt19937_64& rng) {
 
 } // namespace
 
-TEST_CASE("lattice k_s is det(C)^(-1/3) of the full lattice neighbourhood", "[preprocess][kernels]") {
+TEST_CASE("lattice k_s is det(C)^(-1/3) of the full lattice neighbourhood",
+          "[preprocess][kernels]") {
     // From first principles: every point of the simple-cubic lattice at the paper's ideal
     // spacing 0.4 h within h (the particle itself with w = 1), eq. 5 weights 1 - (d/h)^3, the
     // weighted mean and covariance of eq. 6-7 in units of h, k_s = det(C)^(-1/3).
@@ -154,7 +155,8 @@ TEST_CASE("isolated kernel: semi-axes k_n h m_a along v and k_n h m_b across",
         const Eigen::Vector3d d = v.normalized();
         // G^-1 maps the unit sphere onto the ellipsoid: along v it stretches by k_n h m_a.
         Eigen::Vector3d t = d.cross(Eigen::Vector3d(U(rng), U(rng), U(rng))).normalized();
-        worst_iso = std::max({worst_iso, (Gi * d - cfg.k_n * h * ma * d).norm() / (cfg.k_n * h * ma),
+        worst_iso = std::max({worst_iso,
+                              (Gi * d - cfg.k_n * h * ma * d).norm() / (cfg.k_n * h * ma),
                               (Gi * t - cfg.k_n * h * mb * t).norm() / (cfg.k_n * h * mb)});
     }
     INFO("seed " << seed << " worst relative axis error " << worst_iso);
