@@ -4,6 +4,7 @@ import base64
 import http.client
 import json
 import os
+import signal
 import struct
 import socket
 import subprocess
@@ -83,14 +84,14 @@ class Browser:
              "--no-first-run", "--disable-background-networking", "--disable-component-update",
              "--disable-sync", "--user-data-dir=" + profile, "--remote-debugging-port=0",
              "--window-size=%d,%d" % size, url],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         port_file = os.path.join(profile, "DevToolsActivePort")
         for _ in range(300):  # 30 s at most for DevTools to listen
             if os.path.exists(port_file) and open(port_file).read().count("\n") >= 1:
                 break
             time.sleep(0.1)
         else:
-            self.process.kill()
+            self.kill()
             raise AssertionError("Chromium did not open DevTools")
         port = int(open(port_file).read().split()[0])
         c = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
@@ -122,6 +123,19 @@ class Browser:
         self.call("Input.dispatchMouseEvent", type=kind, x=x, y=y, **extra)
 
     def close(self):
+        """Asks Chromium to quit, so that its helpers let go of the profile; kills it after 10 s."""
+        try:
+            self.ws.send(json.dumps({"id": self.id + 1, "method": "Browser.close"}))
+            self.process.wait(10)
+        except (OSError, subprocess.TimeoutExpired):
+            pass
         self.ws.close()
-        self.process.kill()
+        self.kill()
+
+    def kill(self):
+        """Ends the browser and its helper processes (its own process group)."""
+        try:
+            os.killpg(self.process.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
         self.process.wait(30)

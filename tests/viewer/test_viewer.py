@@ -164,15 +164,24 @@ def screenshot(port, name):
     path = os.path.join(OUT, name)
     if os.path.exists(path):
         os.remove(path)
-    with tempfile.TemporaryDirectory() as profile:
-        r = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
-                            "--disable-quic", "--no-first-run", "--disable-background-networking",
-                            "--disable-component-update", "--disable-sync",
-                            "--user-data-dir=" + profile, "--window-size=1024,768",
-                            "--virtual-time-budget=3000", "--screenshot=" + path,
-                            f"http://127.0.0.1:{port}/"], capture_output=True, text=True,
-                           timeout=120)
-    assert r.returncode == 0 and os.path.exists(path), r.stderr[-2000:]
+    with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
+        p = subprocess.Popen([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+                              "--disable-quic", "--no-first-run",
+                              "--disable-background-networking", "--disable-component-update",
+                              "--disable-sync", "--user-data-dir=" + profile,
+                              "--window-size=1024,768", "--virtual-time-budget=3000",
+                              "--screenshot=" + path, f"http://127.0.0.1:{port}/"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             start_new_session=True)
+        try:
+            _, stderr = p.communicate(timeout=120)
+        finally:
+            try:  # its helper processes too, which may outlive it briefly
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.wait(30)
+    assert p.returncode == 0 and os.path.exists(path), stderr[-2000:]
     return read_png(path)
 
 
@@ -264,7 +273,7 @@ def test_mouse_drag_orbits_wheel_zooms_selectors_steer(viewer):
     reply = viewer.post({"type": "set", "params": {"camera": "auto", "mode": "opaque"}})
     assert reply["error"] == 0, reply
     az0, y0, dist0 = azimuth_and_height(viewer.frame_after(reply["view_seq"])["camera"])
-    with tempfile.TemporaryDirectory() as profile:
+    with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
         b = Browser(CHROMIUM, f"http://127.0.0.1:{viewer.port}/", profile)
         try:
             for _ in range(300):  # 30 s at most for the page's first frame
