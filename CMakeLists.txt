@@ -37,6 +37,30 @@ if(FLUIDRAY_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# Sanitizer builds with clang (docs/TESTING.md): the libFuzzer targets of tests/fuzz with
+# ASan + UBSan, and ThreadSanitizer with clang's OpenMP runtime (libgomp is not instrumented).
+# clang links sanitizer runtimes into executables only, so shared libraries are linked
+# without --no-undefined there (FLUIDRAY_SANITIZER_IN_EXE) and resolve them when loaded.
+option(FLUIDRAY_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+option(FLUIDRAY_TSAN "Build with ThreadSanitizer (needs clang and libomp)" OFF)
+if(FLUIDRAY_FUZZ OR FLUIDRAY_TSAN)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FLUIDRAY_FUZZ and FLUIDRAY_TSAN need clang: -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  if(FLUIDRAY_FUZZ AND FLUIDRAY_TSAN)
+    message(FATAL_ERROR "FLUIDRAY_FUZZ (ASan) and FLUIDRAY_TSAN cannot be combined")
+  endif()
+  set(FLUIDRAY_SANITIZER_IN_EXE ON)
+endif()
+if(FLUIDRAY_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(FLUIDRAY_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
 
 # --- dependencies (Debian packages; see SPEC.md) ---
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

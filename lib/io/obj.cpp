@@ -22,14 +22,17 @@ TriangleMesh read_obj(Source s) {
         if (t.empty() || t[0].front() == '#') continue;
         if (t[0] == "v") {
             if (t.size() < 4) fail("a vertex needs x y z");
-            double c[3];
-            for (int k = 0; k < 3; ++k)
-                if (!parse_number(t[static_cast<std::size_t>(k) + 1], c[k]) ||
-                    !std::isfinite(c[k]))
-                    fail("vertex coordinate '" + std::string(t[static_cast<std::size_t>(k) + 1]) +
-                         "' is not a finite number");
-            mesh.vertices.emplace_back(static_cast<float>(c[0]), static_cast<float>(c[1]),
-                                       static_cast<float>(c[2]));
+            // The mesh is single precision: 1e300 would become inf there, so the float is checked.
+            float c[3];
+            for (int k = 0; k < 3; ++k) {
+                const std::string_view w = t[static_cast<std::size_t>(k) + 1];
+                double d = 0.0;
+                if (!parse_number(w, d) || !std::isfinite(static_cast<float>(d)))
+                    fail("vertex coordinate '" + std::string(w.substr(0, 40)) +
+                         "' is not a finite single-precision number");
+                c[k] = static_cast<float>(d);
+            }
+            mesh.vertices.emplace_back(c[0], c[1], c[2]);
         } else if (t[0] == "f") {
             if (t.size() < 4) fail("a face needs at least 3 vertices");
             std::vector<uint32_t> face;

@@ -97,6 +97,8 @@ RawParticles read_ply(Source s) {
                 }
         }
         const std::string what = "element '" + e.name + "'";
+        // Records without properties take no bytes: a count of 2^40 must not loop 2^40 times.
+        if (e.properties.empty()) continue;
         if (format == Format::Ascii) {
             for (std::size_t r = 0; r < e.count; ++r)
                 for (std::size_t p = 0; p < e.properties.size(); ++p) {

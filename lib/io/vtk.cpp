@@ -85,21 +85,23 @@ class VtkReader {
                 section_count_ = count(t[1], "CELL_DATA");
             } else if (kw == "scalars") {
                 if (t.size() < 3) bad_line("SCALARS", "a name and a type");
-                const int nc = t.size() >= 4 ? static_cast<int>(count(t[3], "SCALARS")) : 1;
+                // Range-checked before it narrows to int (2^32 + 1 must not read as 1).
+                const std::size_t nc = t.size() >= 4 ? count(t[3], "SCALARS") : 1;
                 if (nc < 1 || nc > 4)
                     s_.fail("SCALARS '" + std::string(t[1]) + "' has " + std::to_string(nc) +
                             " components (1 to 4 allowed)");
                 const ValueType vt = type_of(t[2], "SCALARS");
                 if (s_.accept_word("LOOKUP_TABLE")) s_.line();
-                attribute(decode_name(t[1]), vt, nc, section_count_, "SCALARS");
+                attribute(decode_name(t[1]), vt, static_cast<int>(nc), section_count_, "SCALARS");
             } else if (kw == "vectors" || kw == "normals") {
                 if (t.size() < 3) bad_line(std::string(t[0]), "a name and a type");
                 attribute(decode_name(t[1]), type_of(t[2], t[0]), 3, section_count_, t[0]);
             } else if (kw == "texture_coordinates") {
                 if (t.size() < 4) bad_line("TEXTURE_COORDINATES", "a name, a dimension and a type");
-                const int dim = static_cast<int>(count(t[2], "TEXTURE_COORDINATES"));
+                const std::size_t dim = count(t[2], "TEXTURE_COORDINATES");
                 if (dim < 1 || dim > 3) s_.fail("TEXTURE_COORDINATES dimension must be 1 to 3");
-                attribute(decode_name(t[1]), type_of(t[3], t[0]), dim, section_count_, t[0]);
+                attribute(decode_name(t[1]), type_of(t[3], t[0]), static_cast<int>(dim),
+                          section_count_, t[0]);
             } else if (kw == "tensors" || kw == "tensors6") {
                 if (t.size() < 3) bad_line(std::string(t[0]), "a name and a type");
                 attribute(decode_name(t[1]), type_of(t[2], t[0]), kw == "tensors" ? 9 : 6,
