@@ -3,6 +3,7 @@
 // touched by another thread and publish() never waits on one.
 #include "server/frame_server.hpp"
 #include "server/curve.hpp"
+#include "fluidray/names.hpp"
 #include <atomic>
 #include <chrono>
 #include <deque>
@@ -258,9 +259,9 @@ json FrameServer::Impl::frame_header(const ClientState& client, const char* type
             {"view_seq", f.view_seq},
             {"camera", camera_json(f.view.camera)},
             {"camera_auto", f.view.camera_auto},
-            {"mode", mode_name(f.view.mode)},
+            {"mode", name_of(f.view.mode)},
             {"color_by", f.view.color_by},
-            {"colormap", colormap_name(f.view.colormap)},
+            {"colormap", name_of(f.view.colormap)},
             {"width", f.width},
             {"height", f.height},
             {"encoding", encoding_name(f.view.encoding)},

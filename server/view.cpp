@@ -1,6 +1,7 @@
 // server/view.cpp — the parameter table: one entry per settable key with its type, range and
 // how it changes a ViewState; validation and the "list" description both read it.
 #include "server/view.hpp"
+#include "fluidray/names.hpp"
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -15,9 +16,6 @@ namespace {
 using nlohmann::json;
 using Vec3 = Eigen::Vector3d;
 
-const RenderMode kModes[] = {RenderMode::Opaque, RenderMode::Shadows, RenderMode::AO,
-                             RenderMode::Transparent};
-const Colormap kColormaps[] = {Colormap::Viridis, Colormap::Coolwarm, Colormap::Greyscale};
 
 // Why a value was refused; thrown inside the table, turned into a reply by apply_set.
 struct Refusal {
@@ -85,14 +83,12 @@ Vec3 vec3(const std::string& key, const json& v) {
     return {n[0], n[1], n[2]};
 }
 
-template <class E, std::size_t N, class Name>
-E choice(const std::string& key, const json& v, const E (&all)[N], Name name) {
+// A value of an enum of the C++ API by its name (fluidray/names.hpp: any case, aliases too).
+template <class E> E choice(const std::string& key, const json& v) {
     const std::string w = word(key, v);
-    for (E e : all)
-        if (w == name(e)) return e;
-    std::string list;
-    for (E e : all) list += std::string(list.empty() ? "" : ", ") + name(e);
-    refuse(ErrorCode::InvalidValue, key, "'" + w + "' is not one of " + list);
+    E e{};
+    if (!parse_name(w, e)) refuse(ErrorCode::InvalidValue, key, "'" + w + "' is not " + name_list<E>());
+    return e;
 }
 
 // Rotates the eye about the target: azimuth about `up`, then elevation towards it, kept 1°
@@ -130,12 +126,6 @@ json entry(const char* type, json value, json extra = json::object()) {
     json e = {{"type", type}, {"value", std::move(value)}};
     e.update(extra);
     return e;
-}
-
-template <class E, std::size_t N, class Name> json names(const E (&all)[N], Name name) {
-    json a = json::array();
-    for (E e : all) a.push_back(name(e));
-    return a;
 }
 
 // The table, in the order keys are applied. Camera entries need the newest frame's camera.
@@ -207,10 +197,10 @@ std::vector<Param> table(const Camera& current) {
          }},
         {"mode",
          [](ViewState& v, const json& j, const auto&) {
-             v.mode = choice("mode", j, kModes, mode_name);
+             v.mode = choice<RenderMode>("mode", j);
          },
          [](const ViewState& v, const auto&) {
-             return entry("enum", mode_name(v.mode), {{"choices", names(kModes, mode_name)}});
+             return entry("enum", name_of(v.mode), {{"choices", names_of<RenderMode>()}});
          }},
         {"width",
          [](ViewState& v, const json& j, const auto&) { v.width = int_in("width", j, 16, 7680); },
@@ -248,11 +238,10 @@ std::vector<Param> table(const Camera& current) {
          }},
         {"colormap",
          [](ViewState& v, const json& j, const auto&) {
-             v.colormap = choice("colormap", j, kColormaps, colormap_name);
+             v.colormap = choice<Colormap>("colormap", j);
          },
          [](const ViewState& v, const auto&) {
-             return entry("enum", colormap_name(v.colormap),
-                          {{"choices", names(kColormaps, colormap_name)}});
+             return entry("enum", name_of(v.colormap), {{"choices", names_of<Colormap>()}});
          }},
         {"range",
          [](ViewState& v, const json& j, const auto&) {
@@ -277,8 +266,10 @@ std::vector<Param> table(const Camera& current) {
          }},
         {"encoding",
          [](ViewState& v, const json& j, const auto&) {
-             const Encoding all[] = {Encoding::Jpeg, Encoding::Png, Encoding::Raw};
-             v.encoding = choice("encoding", j, all, encoding_name);
+             const std::string w = word("encoding", j);
+             const auto e = parse_encoding(w);
+             if (!e) refuse(ErrorCode::InvalidValue, "encoding", "'" + w + "' is not jpeg, png or raw");
+             v.encoding = *e;
          },
          [](const ViewState& v, const auto&) {
              return entry("enum", encoding_name(v.encoding),
@@ -295,18 +286,6 @@ std::vector<Param> table(const Camera& current) {
 }
 
 } // namespace
-
-const char* colormap_name(Colormap c) noexcept {
-    switch (c) {
-    case Colormap::Viridis:
-        return "viridis";
-    case Colormap::Coolwarm:
-        return "coolwarm";
-    case Colormap::Greyscale:
-        return "greyscale";
-    }
-    return "unknown";
-}
 
 json camera_json(const Camera& c) {
     return {{"eye", {c.eye.x(), c.eye.y(), c.eye.z()}},

@@ -26,9 +26,6 @@ struct ViewState {
     int quality = 80;                  // JPEG quality, 1..100
 };
 
-// Lower-case colormap names as the protocol spells them ("viridis", "coolwarm", "greyscale").
-const char* colormap_name(Colormap c) noexcept;
-
 // Result of validating one "set" request against the parameter table: all or nothing.
 struct SetResult {
     ErrorCode error = ErrorCode::Ok;
