@@ -204,7 +204,16 @@ void FrameServer::Impl::run() {
                       "a request is one message part of JSON");
                 continue;
             }
-            handle_message(id, parts[1]);
+            try {
+                handle_message(id, parts[1]);
+            } catch (const std::exception& e) {
+                // Whatever a client sent, the server thread lives on (and says why).
+                count(&ServerStats::errors);
+                try {
+                    reply(id, "", nullptr, ErrorCode::BadRequest, e.what());
+                } catch (const std::exception&) {
+                }
+            }
         }
         expire_clients();
     }
@@ -409,7 +418,10 @@ void FrameServer::Impl::handle_message(const std::string& id, zmq::message_t& pa
             }
             ClientState c;
             c.number = next_client_number++;
-            if (curve) c.may_steer = payload.gets("User-Id") == std::string("steer");
+            if (curve) { // the role the ZAP handler gave this client's key
+                const char* role = zmq_msg_gets(payload.handle(), "User-Id");
+                c.may_steer = role && std::string(role) == role_name(Role::Steer);
+            }
             it = clients.emplace(id, c).first;
             client_count = static_cast<int>(clients.size());
         }

@@ -207,3 +207,48 @@ TEST_CASE("security: CURVE admits listed keys with their roles and rejects the r
     server.publish(target.render(1));
     CHECK(w.receive_type("frame"));
 }
+
+TEST_CASE("security: 2000 mutated requests from a steering client; the server lives", "[server]") {
+    ServerConfig config = loopback_config();
+    FakeTarget target(config.view);
+    FrameServer server(config, &target);
+    zmq::context_t ctx;
+    TestClient c(ctx, server.endpoint());
+    REQUIRE(code(c.hello()) == 0);
+    REQUIRE(code(c.request({{"type", "acquire"}})) == 0);
+    const std::vector<std::string> seeds = {
+        R"({"type":"set","seq":1,"params":{"camera.eye":[1,2,3],"width":"320","range":"0,1"}})",
+        R"({"type":"set","seq":2,"params":{"orbit":[10,5],"zoom":2,"mode":"ao"}})",
+        R"({"type":"solver","seq":3,"command":"set","name":"inflow","value":1})",
+        R"({"type":"snapshot","seq":4})",
+        R"({"type":"list","seq":5})",
+    };
+    std::mt19937 rng(2024);
+    for (int i = 0; i < 2000; ++i) {
+        std::string m = seeds[rng() % seeds.size()];
+        const int edits = 1 + static_cast<int>(rng() % 4);
+        for (int e = 0; e < edits; ++e) {
+            const std::size_t at = rng() % m.size();
+            switch (rng() % 3) {
+            case 0:
+                m[at] = static_cast<char>(rng());
+                break;
+            case 1:
+                m.erase(at, 1 + rng() % 4);
+                break;
+            default:
+                m.insert(at, 1, "{}[],:\"0e-"[rng() % 10]);
+            }
+            if (m.empty()) m = "x";
+        }
+        c.send_raw(m);
+    }
+    // Every mutated message was answered or dropped; the server still serves this client.
+    // Drain what came back (replies beyond the per-client queue of 64 were dropped).
+    int answers = 0;
+    while (answers < 5000 && c.receive(500)) ++answers;
+    CHECK(answers > 0);
+    server.publish(target.render(1));
+    CHECK(code(c.request({{"type", "ping"}})) == 0);
+    CHECK(server.stats().requests >= 2000);
+}
