@@ -126,6 +126,11 @@ class Scene {
 Image render(const Scene& scene, const Camera& camera, const RenderConfig& config,
              RenderStats* stats = nullptr, const PixelRegion* region = nullptr);
 
+// Renders only `region` of the config's image into an image of the region's size (pixel
+// (x, y) at (x - x0, y - y0)), each pixel exactly as render() of the whole image traces it.
+Image render_region(const Scene& scene, const Camera& camera, const RenderConfig& config,
+                    const PixelRegion& region, RenderStats* stats = nullptr);
+
 // Error of one depth image against another (usually the reference).
 struct DepthError {
     double median = 0.0; // median |depth_a - depth_b| / h_avg over pixels both hit

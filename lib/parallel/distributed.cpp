@@ -151,29 +151,25 @@ Image render_distributed(const Scene& scene, const Camera& camera, const RenderC
         return img;
     }
     const int w = config.width, h = config.height;
-    // 1. Render this rank's bands and pack their rows; a failure anywhere stops every rank
-    // before the gathers below.
+    // 1. Render this rank's bands (each into an image of the band's size) and pack their rows;
+    // a failure anywhere stops every rank before the gathers below.
     std::vector<uint8_t> rgba;
     std::vector<float> dep;
     all_or_none(comm, [&] {
         for (const PixelRegion& r : rank_regions(w, h, comm.rank, comm.size)) {
             RenderStats s;
-            const Image part = render(scene, camera, config, &s, &r);
+            const Image part = render_region(scene, camera, config, r, &s);
             local.render.render_s += s.render_s;
             local.render.rays += s.rays;
             local.render.secondary_rays += s.secondary_rays;
             local.render.kernels_gathered += s.kernels_gathered;
             local.render.samples += s.samples;
             local.render.full_pass_rays += s.full_pass_rays;
-            const std::size_t row = static_cast<std::size_t>(w);
-            const std::size_t y0 = static_cast<std::size_t>(r.y0),
-                              y1 = static_cast<std::size_t>(r.y1);
-            rgba.insert(rgba.end(), part.rgba.begin() + y0 * row * 4,
-                        part.rgba.begin() + y1 * row * 4);
+            rgba.insert(rgba.end(), part.rgba.begin(), part.rgba.end());
             if (depth) {
-                if (part.depth.size() != row * static_cast<std::size_t>(h))
+                if (part.depth.size() != part.rgba.size() / 4)
                     fail("render returned no depth channel to gather");
-                dep.insert(dep.end(), part.depth.begin() + y0 * row, part.depth.begin() + y1 * row);
+                dep.insert(dep.end(), part.depth.begin(), part.depth.end());
             }
         }
     });

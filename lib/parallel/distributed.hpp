@@ -1,7 +1,8 @@
-// Distribution over MPI ranks, first baseline: every rank gathers all owned particles and
-// preprocesses the same full frame; the image is split sort-first into interleaved row bands and
-// rank 0 gathers the pixels. A later refinement (per-rank preprocessing with ghosts and merged
-// components) replaces the internals behind the same functions.
+// Distribution over MPI ranks: the gather baseline (every rank gathers all owned particles and
+// preprocesses the same full frame; Distribution::Gather) and the sort-first render every
+// distribution shares (interleaved row bands, each rendered into an image of its own size, and
+// the pixels gathered at rank 0). Per-rank preprocessing with halos, the default, is
+// preprocess_mpi.hpp.
 #pragma once
 #include "communicator.hpp"
 #include "fluidray/frame.hpp"

@@ -104,8 +104,13 @@ class Progress {
 
 } // namespace
 
-Image render(const Scene& scene, const Camera& camera, const RenderConfig& config,
-             RenderStats* stats, const PixelRegion* region) {
+namespace {
+
+// render() and render_region(): with `crop`, the image holds only the region (pixel (x, y) of
+// the full image at (x - x0, y - y0)); every pixel is traced exactly as in the full image (the
+// per-pixel sample seeds use the full image's index), so bands stitch to it bit for bit.
+Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig& config,
+                    RenderStats* stats, const PixelRegion* region, bool crop) {
     const auto t_start = std::chrono::steady_clock::now();
     validate_config(config);
     const Scene::Impl& S = scene.impl();
@@ -158,9 +163,10 @@ Image render(const Scene& scene, const Camera& camera, const RenderConfig& confi
     sp.seed = config.seed;
 
     Image img;
-    img.width = W;
-    img.height = H;
-    const std::size_t npix = std::size_t(W) * std::size_t(H);
+    const int ox = crop ? R.x0 : 0, oy = crop ? R.y0 : 0; // full-image origin of the output
+    img.width = crop ? R.x1 - R.x0 : W;
+    img.height = crop ? R.y1 - R.y0 : H;
+    const std::size_t npix = std::size_t(img.width) * std::size_t(img.height);
     img.rgba.resize(4 * npix);
     for (std::size_t i = 0; i < npix; ++i) {
         img.rgba[4 * i + 0] = to_byte(config.background.x());
@@ -192,9 +198,10 @@ Image render(const Scene& scene, const Camera& camera, const RenderConfig& confi
             const int x1 = std::min(x0 + ts, R.x1), y1 = std::min(y0 + ts, R.y1);
             for (int y = y0; y < y1; ++y) {
                 for (int x = x0; x < x1; ++x) {
-                    const std::size_t i = std::size_t(y) * W + x;
+                    const std::size_t p = std::size_t(y) * W + x; // seeds the pixel's samples
                     const detail::PixelResult r = detail::shade_pixel(
-                        sp, tracer, S, org, rays.direction(x, y), i, crossings, pc);
+                        sp, tracer, S, org, rays.direction(x, y), p, crossings, pc);
+                    const std::size_t i = std::size_t(y - oy) * img.width + (x - ox);
                     img.rgba[4 * i + 0] = to_byte(r.colour.x());
                     img.rgba[4 * i + 1] = to_byte(r.colour.y());
                     img.rgba[4 * i + 2] = to_byte(r.colour.z());
@@ -226,6 +233,18 @@ Image render(const Scene& scene, const Camera& camera, const RenderConfig& confi
         stats->samples_per_ray_mean = rays_n ? double(samples) / double(rays_n) : 0.0;
     }
     return img;
+}
+
+} // namespace
+
+Image render(const Scene& scene, const Camera& camera, const RenderConfig& config,
+             RenderStats* stats, const PixelRegion* region) {
+    return render_pixels(scene, camera, config, stats, region, false);
+}
+
+Image render_region(const Scene& scene, const Camera& camera, const RenderConfig& config,
+                    const PixelRegion& region, RenderStats* stats) {
+    return render_pixels(scene, camera, config, stats, &region, true);
 }
 
 } // namespace fluidray

@@ -1,10 +1,11 @@
 // lib/parallel without MPI: the row bands tile the image exactly once, a single-process gather
 // reproduces the frame, all_or_none passes errors through, render_distributed of
-// one process equals render().
+// one process equals render(), and a band's own image equals its rows of the whole image.
 #include "fluidray/error.hpp"
 #include "fluidray/preprocess.hpp"
 #include "parallel/communicator.hpp"
 #include "parallel/distributed.hpp"
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <vector>
@@ -114,4 +115,20 @@ TEST_CASE("render_distributed of one process is render() of the whole image", "[
     CHECK(d.depth == a.depth);
     CHECK(dist.render.rays == plain.rays);
     CHECK(render_distributed(scene, cam, rc, Communicator::none()).depth.empty());
+
+    // Each band renders into an image of its own size, equal to the band's rows of the whole
+    // image (AO and shadow seeds follow the full image's pixel index): what every rank sends.
+    rc.mode = RenderMode::AO;
+    const Image whole = render(scene, cam, rc);
+    std::size_t rows = 0;
+    for (const PixelRegion& r : rank_regions(40, 30, 1, 3)) {
+        const Image band = render_region(scene, cam, rc, r);
+        REQUIRE(band.width == 40);
+        REQUIRE(band.height == r.y1 - r.y0);
+        rows += static_cast<std::size_t>(band.height);
+        const std::size_t from = static_cast<std::size_t>(r.y0) * 40;
+        CHECK(std::equal(band.rgba.begin(), band.rgba.end(), whole.rgba.begin() + 4 * from));
+        CHECK(std::equal(band.depth.begin(), band.depth.end(), whole.depth.begin() + from));
+    }
+    CHECK(rows == 10); // bands 1, 4, 7, 10 of 12 over 30 rows: 3 + 2 + 3 + 2
 }
