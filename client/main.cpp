@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
     app.add_option("--timeout", o.timeout_s, "seconds to wait for an answer or a frame")
         ->check(CLI::PositiveNumber);
     app.add_option("--out", o.out_dir, "write each frame into this folder");
-    app.add_option("--set", o.sets, "steer: KEY=VALUE (e.g. mode=ao, camera.eye=1,2,3)");
+    app.add_option("--set", o.sets, "steer: KEY=VALUE (e.g. mode=ao, camera.eye=1,2,3)")
+        ->allow_extra_args(false); // one value per --set, so ENDPOINT may follow it
     app.add_option("--stats", o.stats_file, "write session stats as JSON");
     app.add_flag("--quiet", o.quiet, "no line per frame");
     app.add_option("--server-key", o.server_key_file, "CURVE: the server's public key file");
