@@ -1,6 +1,7 @@
 // The stub backend (libfluidray_stub): same ABI, checks every argument and array exactly like
 // libfluidray and records the calls, but renders nothing; needs neither Embree nor ZeroMQ.
 #include "backend.hpp"
+#include "parallel/mpi_util.hpp"
 #include "views.hpp"
 // Only MPI's C API is used; OpenMPI's deprecated C++ bindings would need libmpi_cxx.
 #ifndef OMPI_SKIP_MPICXX
@@ -23,18 +24,19 @@ class StubBackend final : public Backend {
         info_.is_stub = 1;
         if (settings.comm != FLUIDRAY_COMM_NONE) {
             int initialised = 0, finalised = 0;
-            MPI_Initialized(&initialised);
-            MPI_Finalized(&finalised);
+            detail::check_mpi(MPI_Initialized(&initialised), "MPI_Initialized");
+            detail::check_mpi(MPI_Finalized(&finalised), "MPI_Finalized");
             if (!initialised || finalised)
                 throw Error(Stage::Parallel,
                             "config->comm is a communicator but MPI is not initialised "
                             "(call MPI_Init first, or pass FLUIDRAY_COMM_NONE)");
             MPI_Comm comm = MPI_Comm_f2c(settings.comm);
-            int rank = 0, size = 1;
-            if (comm == MPI_COMM_NULL || MPI_Comm_rank(comm, &rank) != MPI_SUCCESS ||
-                MPI_Comm_size(comm, &size) != MPI_SUCCESS)
+            if (comm == MPI_COMM_NULL)
                 throw Error(Stage::Adaptor, "config->comm " + std::to_string(settings.comm) +
                                                 " is not a valid communicator");
+            int rank = 0, size = 1;
+            detail::check_mpi(MPI_Comm_rank(comm, &rank), "MPI_Comm_rank of config->comm");
+            detail::check_mpi(MPI_Comm_size(comm, &size), "MPI_Comm_size of config->comm");
             info_.rank = rank;
             info_.size = size;
         }

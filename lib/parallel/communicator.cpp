@@ -14,8 +14,8 @@ Communicator Communicator::from_fortran(int handle) {
     Communicator c;
     if (handle == -1) return c;
     int initialised = 0, finalised = 0;
-    MPI_Initialized(&initialised);
-    MPI_Finalized(&finalised);
+    detail::check_mpi(MPI_Initialized(&initialised), "MPI_Initialized");
+    detail::check_mpi(MPI_Finalized(&finalised), "MPI_Finalized");
     if (!initialised || finalised)
         throw Error(Stage::Parallel, "a communicator was given but MPI is not initialised "
                                      "(call MPI_Init first, or pass -1 for no MPI)");
@@ -36,12 +36,11 @@ Communicator Communicator::from_fortran(int handle) {
     detail::check_mpi(MPI_Comm_rank(c.comm, &c.rank), "MPI_Comm_rank");
     detail::check_mpi(MPI_Comm_size(c.comm, &c.size), "MPI_Comm_size");
     MPI_Comm node = MPI_COMM_NULL;
-    if (MPI_Comm_split_type(c.comm, MPI_COMM_TYPE_SHARED, c.rank, MPI_INFO_NULL, &node) ==
-            MPI_SUCCESS &&
-        node != MPI_COMM_NULL) {
-        MPI_Comm_size(node, &c.node_ranks);
-        MPI_Comm_free(&node);
-    }
+    detail::check_mpi(
+        MPI_Comm_split_type(c.comm, MPI_COMM_TYPE_SHARED, c.rank, MPI_INFO_NULL, &node),
+        "MPI_Comm_split_type of the node's ranks");
+    detail::check_mpi(MPI_Comm_size(node, &c.node_ranks), "MPI_Comm_size of the node's ranks");
+    detail::check_mpi(MPI_Comm_free(&node), "MPI_Comm_free of the node's communicator");
     return c;
 }
 
@@ -59,6 +58,7 @@ Communicator& Communicator::operator=(Communicator&& o) noexcept {
 
 Communicator::~Communicator() {
     if (!mpi || comm == MPI_COMM_NULL) return;
+    // A destructor cannot report: the return codes of these two are deliberately not checked.
     int finalised = 0;
     MPI_Finalized(&finalised);
     if (!finalised) MPI_Comm_free(&comm);

@@ -656,6 +656,9 @@ TEST_CASE("documented limits: image size, attribute names, neighbour pairs, fini
 
     f.pressure.name = "";
     f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->attributes[0].name is NULL or empty");
+    f.frame.attribute_count = 1025; // refused before any entry is read
+    f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                     "frame->attribute_count is 1025, more than 1024");
     std::vector<int32_t> offsets(static_cast<std::size_t>(f.n) + 1, 0);
     f.frame.neighbour_offsets = {offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0};
     f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
