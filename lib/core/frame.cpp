@@ -105,7 +105,8 @@ template <class Index> void check_rows_indices_as(const ParticleFrame& f) {
             uint32_t& seen = stamp[static_cast<std::size_t>(j)];
             if (seen == static_cast<uint32_t>(i)) {
                 std::ostringstream s;
-                s << array_label("neighbour_indices") << " repeats index " << j << " in the row of particle "
+                s << array_label("neighbour_indices") << " repeats index " << j
+                  << " in the row of particle "
                   << i << " (entries " << b << ".." << e - 1
                   << "); a row lists each particle at most once";
                 fail(s.str());
@@ -155,7 +156,8 @@ double edge_slack(const ParticleFrame& f, double r, const Eigen::Vector3d& a,
 [[noreturn]] void fail_missing(const ParticleFrame& f, const ValidateOptions& o, std::size_t i,
                                std::size_t j, double d, std::size_t sampled) {
     std::ostringstream s;
-    s << array_label("neighbour_indices") << ": the row of particle " << i << " misses particle " << j
+    s << array_label("neighbour_indices") << ": the row of particle " << i
+      << " misses particle " << j
       << " at distance " << d / f.h(i) << " h_i (a row must list every particle within "
       << o.neighbour_radius << " h_i; checked on " << sampled << " sampled rows)";
     if (j < f.count && row_lists(f, j, i))
@@ -270,7 +272,8 @@ void check_distinct_ghosts(const ParticleFrame& f) {
         for (; table[s].second != empty; s = (s + 1) & mask)
             if (table[s].first == key && f.position.vec3(table[s].second) == p) {
                 std::ostringstream m;
-                m << array_label("position") << ": ghosts at index " << table[s].second << " and " << j
+                m << array_label("position") << ": ghosts at index " << table[s].second
+                  << " and " << j
                   << " have the same position (each ghost must be a distinct particle of "
                      "another rank)";
                 fail(m.str());
