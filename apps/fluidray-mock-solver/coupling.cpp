@@ -48,6 +48,8 @@ void report(int rank, const char* call, fluidray_status s, fluidray_context ctx,
 Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_unique<Impl>()) {
     MPI_Comm_rank(comm, &impl_->rank);
     impl_->neighbours = o.neighbours;
+    // fluidray_config_init sets every field (and struct_size) to its default, fields of later
+    // ABI versions included; the solver sets what it wants, one line per field.
     fluidray_config c;
     fluidray_config_init(&c);
     c.comm = static_cast<int32_t>(MPI_Comm_c2f(comm));
