@@ -344,9 +344,15 @@ TEST_CASE("frames: a 1000-frame soak with a stalled client holds memory flat", "
     }
     CHECK(received == 1000);
     const std::size_t growth = resident_bytes() - std::min(after_warmup, resident_bytes());
+#if defined(__SANITIZE_ADDRESS__)
+    // AddressSanitizer holds freed memory in quarantine (256 MB), so resident memory says
+    // nothing there; LeakSanitizer checks for leaks instead.
+    (void)growth;
+#else
     // Measured 72 kB over the last 900 frames of 300 kB raw each: keeping one frame in ten
     // would cost 27 MB.
     CHECK(growth < 1024u * 1024);
+#endif
     // The stalled client holds frame 1 and nothing else; when it asks, it gets the newest.
     REQUIRE(stalled.receive_type("frame"));
     CHECK(!stalled.receive_type("frame", 100));
