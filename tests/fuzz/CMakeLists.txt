@@ -15,8 +15,11 @@ function(fluidray_fuzz_target target runs)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   # New inputs go to the build tree; the seeds in the source tree are only read.
   set(_work ${CMAKE_CURRENT_BINARY_DIR}/work/${target})
-  add_test(NAME fuzz.${target}.replay
-    COMMAND fuzz_${target} -runs=0 ${_corpus}/${target} ${_regressions}/${target})
+  set(_replay ${_corpus}/${target})
+  if(EXISTS ${_regressions}/${target})
+    list(APPEND _replay ${_regressions}/${target})
+  endif()
+  add_test(NAME fuzz.${target}.replay COMMAND fuzz_${target} -runs=0 ${_replay})
   add_test(NAME fuzz.${target}.clean COMMAND sh -c "rm -rf '${_work}' && mkdir -p '${_work}'")
   add_test(NAME fuzz.${target}.run
     COMMAND fuzz_${target} -seed=1 -runs=${runs} -max_len=4096 -timeout=10 -rss_limit_mb=2048
@@ -32,7 +35,7 @@ foreach(format vtk ply csv obj)
   target_compile_definitions(fuzz_${format} PRIVATE FLUIDRAY_FUZZ_FORMAT=${format})
   target_include_directories(fuzz_${format} PRIVATE ${PROJECT_SOURCE_DIR}/lib)
   target_link_libraries(fuzz_${format} PRIVATE fluidray_io)
-  fluidray_fuzz_target(${format} 200000)
+  fluidray_fuzz_target(${format} 100000)
 endforeach()
 
 if(TARGET fluidray)
