@@ -26,7 +26,7 @@ ViewSettings to_engine_view(const ViewState& v) {
     e.range_min = v.range_min;
     e.range_max = v.range_max;
     e.camera_auto = v.camera_auto;
-    e.auto_fov_deg = v.camera.fov_deg;
+    e.auto_fov_deg = v.auto_fov_deg;
     e.camera = v.camera;
     return e;
 }

@@ -15,6 +15,9 @@ namespace fluidray::server {
 struct ViewState {
     Camera camera;            // used when camera_auto is false
     bool camera_auto = true;  // the engine frames the fluid (Camera::frame)
+    // Vertical field of view of the automatic camera, degrees: the configured one. Steering
+    // camera.fov changes only the explicit camera, so "camera=auto" goes back to this framing.
+    double auto_fov_deg = 45.0;
     RenderMode mode = RenderMode::Opaque;
     int width = 960, height = 540;     // pixels
     std::string color_by;              // attribute name; empty = no colour mapping

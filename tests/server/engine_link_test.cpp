@@ -78,3 +78,58 @@ TEST_CASE("engine link: steering re-renders the cached model and the frame says 
     CHECK(f->header["camera"]["eye"] != auto_eye);         // orbited
     CHECK(f->header["camera"]["target"] == first->header["camera"]["target"]);
 }
+
+// Issue 13's round trip through steering: automatic camera, then an explicit one with another
+// field of view, then "camera=auto" again must give the first automatic image byte for byte.
+TEST_CASE("engine link: camera auto -> manual -> auto gives the first image again", "[server]") {
+    ServerConfig config;
+    config.endpoint = "tcp://127.0.0.1:*";
+    config.view.width = 64;
+    config.view.height = 48;
+    config.view.encoding = Encoding::Raw;
+    EngineLink link(config.view);
+    FrameServer server(config, &link);
+    link.attach(&server);
+
+    InSituEngine engine(-1);
+    engine.set_sink(link.sink());
+    const ParticleData data = generate_dam_break(2000, 7);
+    EngineSettings settings;
+    settings.view = link.next_view().view;
+    engine.execute(
+        [&] {
+            FrameInput in;
+            in.particles = data.frame();
+            return in;
+        },
+        settings);
+
+    zmq::context_t ctx;
+    TestClient c(ctx, server.endpoint());
+    REQUIRE(code(c.hello()) == 0);
+    const auto first = c.receive_type("frame");
+    REQUIRE(first);
+    REQUIRE(first->parts.size() == 1);
+    REQUIRE(code(c.request({{"type", "acquire"}})) == 0);
+
+    // One steered change, re-rendered between "solver steps"; returns the frame it produced.
+    auto steer = [&](nlohmann::json params) {
+        REQUIRE(code(c.request({{"type", "set"}, {"params", std::move(params)}})) == 0);
+        c.send({{"type", "ready"}});
+        const auto next = link.next_view();
+        REQUIRE(next.changed);
+        engine.render_again(next.view, settings);
+        const auto f = c.receive_type("frame");
+        REQUIRE(f);
+        REQUIRE(f->parts.size() == 1);
+        return *f;
+    };
+    const Message manual = steer({{"camera.fov", 23}});
+    CHECK(manual.header["camera"]["fov"] == 23.0);
+    const bool manual_differs = manual.parts[0] != first->parts[0]; // not printed: binary
+    CHECK(manual_differs);
+    const Message back = steer({{"camera", "auto"}});
+    CHECK(back.header["camera"] == first->header["camera"]);
+    const bool same_image = back.parts[0] == first->parts[0];
+    CHECK(same_image);
+}
