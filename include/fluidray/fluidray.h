@@ -136,10 +136,10 @@ typedef struct fluidray_frame {
     double solver_step_s;            /* solver wall-clock seconds per step, finite; < 0 unknown */
     int64_t owned_count;             /* particles owned by this rank, >= 0 (0: an empty rank) */
     int64_t ghost_count;             /* ghost copies stored after the owned ones, >= 0 */
-    double constant_h;               /* h of all particles if smoothing_length is absent, > 0 */
+    double constant_h;               /* h of all particles if smoothing_length is absent, 1e-12..1e12 */
     fluidray_array position;         /* 3 x float32/float64, finite; required if any particles */
     fluidray_array velocity;         /* 3 x float32/float64, finite, optional */
-    fluidray_array smoothing_length; /* 1 x float32/float64, > 0, optional if constant_h > 0 */
+    fluidray_array smoothing_length; /* 1 x float32/float64, 1e-12..1e12, optional if constant_h */
     fluidray_array kind;             /* 1 x int32/int64 fluidray_kind codes 0..3, optional */
     const fluidray_attribute* attributes; /* attribute_count named attributes, optional */
     int64_t attribute_count;              /* entries in attributes, 0..1024; names non-empty */

@@ -51,6 +51,26 @@ ErrorCode default_code(Stage s) noexcept {
 
 namespace {
 
+// Messages quote tokens from files and clients as they came; a NUL would cut what() short and
+// control bytes would garble a terminal or a log line, so every byte below 0x20 and 0x7f is
+// written as \xNN. A message stays one printable line.
+std::string printable(const std::string& message) {
+    static const char hex[] = "0123456789abcdef";
+    std::string out;
+    out.reserve(message.size());
+    for (const char ch : message) {
+        const auto c = static_cast<unsigned char>(ch);
+        if (c < 0x20 || c == 0x7f) {
+            out += "\\x";
+            out += hex[c >> 4];
+            out += hex[c & 15];
+        } else {
+            out += ch;
+        }
+    }
+    return out;
+}
+
 std::string what_text(Stage stage, int rank, const std::string& message) {
     std::string w = rank >= 0 ? "rank " + std::to_string(rank) + ": " : std::string();
     return w + stage_name(stage) + ": " + message;
@@ -59,7 +79,7 @@ std::string what_text(Stage stage, int rank, const std::string& message) {
 } // namespace
 
 Error::Error(Stage stage, ErrorCode code, const std::string& message, int rank)
-    : std::runtime_error(what_text(stage, rank, message)), stage_(stage), code_(code), rank_(rank),
-      message_(message) {}
+    : std::runtime_error(what_text(stage, rank, printable(message))), stage_(stage), code_(code),
+      rank_(rank), message_(printable(message)) {}
 
 } // namespace fluidray

@@ -65,6 +65,15 @@ void check_view(const ArrayView& v, const char* name, int components, std::size_
     }
 }
 
+// The surface model stores kernels in float: det G ~ h^-3 must stay a normal float, so h is
+// refused outside [1e-12, 1e12] length units up front instead of failing late in a stage.
+constexpr double kMinH = 1e-12, kMaxH = 1e12;
+constexpr const char* h_range_text =
+    ", outside 1e-12..1e12 length units (the float surface model's range); rescale the length unit";
+bool h_representable(double h) {
+    return h >= kMinH && h <= kMaxH;
+}
+
 void check_finite(const ArrayView& v, const char* name, std::size_t n) {
     if (v.empty()) return;
     for (std::size_t i = 0; i < n; ++i)
@@ -352,6 +361,11 @@ void validate(const ParticleFrame& f, const ValidateOptions& options) {
               << " is not a positive finite number";
             fail(s.str());
         }
+        if (!h_representable(f.constant_h)) {
+            std::ostringstream s;
+            s << "constant h = " << f.constant_h << h_range_text;
+            fail(s.str());
+        }
     }
     check_finite(f.position, "position", n);
     check_finite(f.velocity, "velocity", n);
@@ -362,6 +376,12 @@ void validate(const ParticleFrame& f, const ValidateOptions& options) {
                 std::ostringstream s;
                 s << array_label("smoothing_length") << " has h = " << h << " at index " << i
                   << " (must be positive and finite)";
+                fail(s.str());
+            }
+            if (!h_representable(h)) {
+                std::ostringstream s;
+                s << array_label("smoothing_length") << " has h = " << h << " at index " << i
+                  << h_range_text;
                 fail(s.str());
             }
         }
