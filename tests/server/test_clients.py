@@ -52,10 +52,12 @@ def test_frames_files_and_stats(client, server, tmp_path):
     assert s["frames"] == 4
     assert s["fps"] > 0
     assert len(s["latencies_ms"]) == 3
-    # Measured ~20 ms: the fake server publishes every 20 ms.
-    assert 0 < s["latency_ms_median"] < 2000
+    # Timings are reported, not bounded (no wall-clock assertions; bench_server_latency
+    # measures them): the median is one of the measured latencies, and everything is positive.
+    assert s["latency_ms_median"] > 0
+    assert min(s["latencies_ms"]) <= s["latency_ms_median"] <= max(s["latencies_ms"])
     assert s["bytes_mean"] > 0
-    assert 0 < s["first_frame_s"] < 30
+    assert s["first_frame_s"] > 0
 
 
 @pytest.mark.parametrize("client", CLIENTS)
