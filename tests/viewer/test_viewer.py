@@ -230,8 +230,8 @@ def test_page_shows_the_frame_and_a_mode_change(viewer):
     assert frame_region(image, dict(header, mode="opaque"))[0] == 0  # the old colour is gone
     s = viewer.status()
     assert s["steering"] and s["mode"] == "ao"
-    # Measured ~25 ms: the fake server publishes every 20 ms.
-    assert s["latency_ms"] is not None and 0 < s["latency_ms"] < 2000
+    # The latency is reported (measured ~25 ms), not bounded: no wall-clock assertions in tests.
+    assert s["latency_ms"] is not None and s["latency_ms"] > 0
     assert s["fps"] > 0
 
 
