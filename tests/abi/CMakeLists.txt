@@ -69,9 +69,15 @@ fluidray_abi_test(abi.stub UNIT)
 # one stops the configure with its name rather than skipping the tests.
 find_program(FLUIDRAY_MPIFORT NAMES mpifort mpif90 REQUIRED)
 find_program(FLUIDRAY_GFORTRAN NAMES gfortran REQUIRED)
+# A sanitized libfluidray needs the sanitizer runtimes in the program itself (first in the
+# library list), so the Fortran program is compiled with the same -fsanitize flags.
+set(_fortran_flags "")
+if(FLUIDRAY_SANITIZE)
+  set(_fortran_flags -fsanitize=address,undefined)
+endif()
 foreach(lib ${_abi_libs})
   add_test(NAME abi.fortran.${lib}
-    COMMAND ${CMAKE_COMMAND} -DFC=${FLUIDRAY_MPIFORT}
+    COMMAND ${CMAKE_COMMAND} -DFC=${FLUIDRAY_MPIFORT} "-DFFLAGS=${_fortran_flags}"
             -DMODULE=${PROJECT_SOURCE_DIR}/include/fluidray/fluidray.f90
             -DPROGRAM=${CMAKE_CURRENT_SOURCE_DIR}/fortran_frame.f90
             -DLIBDIR=$<TARGET_FILE_DIR:${lib}> -DLIB=${lib}
@@ -79,6 +85,13 @@ foreach(lib ${_abi_libs})
             -DMPIEXEC=${MPIEXEC_EXECUTABLE} "-DMPIEXEC_FLAGS=${MPIEXEC_FLAGS}"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/fortran.cmake)
   fluidray_abi_test(abi.fortran.${lib})
+  if(FLUIDRAY_SANITIZE)
+    # Memory errors are still checked; leak checking is off for this one program because
+    # OpenMPI's Fortran bindings (libmpi_usempi*, plugins without symbols) leak at exit in
+    # ways no suppression can name. The C tests check fluidray's own leaks.
+    set_tests_properties(abi.fortran.${lib} PROPERTIES
+      ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  endif()
 endforeach()
 
 # The K-rank image equals the 1-rank image, pixel for pixel.

@@ -1,11 +1,11 @@
 # Fortran test: compiles the installed-style module include/fluidray/fluidray.f90 and a small
 # program with mpifort (gfortran underneath) against a fluidray library, then runs it.
 # -DFC=mpifort -DMODULE=fluidray.f90 -DPROGRAM=fortran_frame.f90 -DLIBDIR=... -DLIB=fluidray
-# -DWORK=dir -DMPIEXEC=mpirun "-DMPIEXEC_FLAGS=..."
+# -DWORK=dir -DMPIEXEC=mpirun "-DMPIEXEC_FLAGS=..." ["-DFFLAGS=..." extra compiler flags]
 file(REMOVE_RECURSE ${WORK})
 file(MAKE_DIRECTORY ${WORK})
 execute_process(
-  COMMAND ${FC} -std=f2008 -Wall -Werror -fimplicit-none -J ${WORK} -o ${WORK}/fortran_frame
+  COMMAND ${FC} -std=f2008 -Wall -Werror -fimplicit-none ${FFLAGS} -J ${WORK} -o ${WORK}/fortran_frame
           ${MODULE} ${PROGRAM} -L${LIBDIR} -l${LIB} -Wl,-rpath,${LIBDIR}
   WORKING_DIRECTORY ${WORK} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
