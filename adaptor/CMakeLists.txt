@@ -26,12 +26,13 @@ function(fluidray_abi_library name)
   endif()
 endfunction()
 
-# The in-situ backend calls the engine (lib/insitu), which needs the parallel stage.
+# The in-situ backend calls the engine (lib/insitu), which needs the parallel stage, and runs
+# the frame server (server/) on rank 0 when asked to.
 if(TARGET fluidray_insitu)
   add_library(fluidray SHARED ${_abi_common} insitu.cpp)
   add_library(fluidray::fluidray ALIAS fluidray)
   fluidray_abi_library(fluidray)
-  target_link_libraries(fluidray PRIVATE fluidray_cxx MPI::MPI_C)
+  target_link_libraries(fluidray PRIVATE fluidray_cxx fluidray_server MPI::MPI_C)
 endif()
 
 # Checks and records calls only: links neither Embree nor ZeroMQ.

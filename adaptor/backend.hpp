@@ -26,6 +26,19 @@ class Backend {
     virtual void write_image(const std::string& path) = 0;
     // Counters and timings so far (last_status and frames_failed are the context's).
     virtual fluidray_info info() const = 0;
+    // Waits for the frame running in the background (async mode) and throws its error, if it
+    // failed; returns at once without one. Collective.
+    virtual void wait() = 0;
+    // The next solver command queued by a steering client (rank 0's queue, broadcast: the same
+    // on every rank); kind FLUIDRAY_COMMAND_NONE when there is none or no server. Collective.
+    // Fills every field but struct_size.
+    virtual fluidray_command next_command() = 0;
+    // Declares a solver parameter clients may set (or updates its value); arguments checked by
+    // the caller. No-op without a server.
+    virtual void declare_parameter(const std::string& name, double min, double max, double value,
+                                   const std::string& description) = 0;
+    // The server's bound endpoint on rank 0; "" elsewhere or without a server.
+    virtual const std::string& server_endpoint() const = 0;
 };
 
 // Creates the backend of this library for the (already checked) settings; it keeps a

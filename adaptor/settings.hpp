@@ -6,12 +6,25 @@
 #include "fluidray/insitu.hpp"
 #include "fluidray/render.hpp"
 #include <cstdint>
+#include <string>
 
 namespace fluidray::detail {
 
+// The frame server's part of fluidray_config (serve_*, reduced_scale), checked.
+struct ServeSettings {
+    std::string endpoint;  // "" = no server
+    bool allow_remote = false;
+    int max_clients = 64;
+    std::string secret_key_file, allow_list_file; // both or neither
+    double heartbeat_s = 1.0, timeout_s = 5.0;
+    int reduced_scale = 2; // 1 = no reduced frame first
+};
+
 struct Settings {
     int32_t comm = FLUIDRAY_COMM_NONE; // Fortran communicator handle; -1 = no MPI
+    bool async = false;                // fluidray_config::async
     EngineSettings engine;
+    ServeSettings serve;
 };
 
 // The documented defaults of fluidray_config and fluidray_frame (struct_size = sizeof).

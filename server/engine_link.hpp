@@ -1,23 +1,28 @@
 // server/engine_link.hpp — the seam between the frame server and the in-situ engine
-// (fluidray/insitu.hpp): a SteeringTarget that records what clients asked for, hands the
-// engine's driver the view to render next, and turns every frame the engine publishes into a
-// server Frame. Neither side learns the other's internals.
+// (fluidray/insitu.hpp): the server's SteeringTarget and the engine's LiveView. It records
+// what clients asked for, hands the engine the view of each frame and of each re-render, and
+// turns every frame the engine publishes into a server Frame. Neither side learns the other's
+// internals.
 #pragma once
 #include "fluidray/insitu.hpp"
 #include "server/frame_server.hpp"
+#include <condition_variable>
+#include <deque>
 #include <mutex>
 
 namespace fluidray::server {
 
 // The engine's view settings for a server view state. iso and encoding have no place there:
-// the iso value is a preprocessing setting (it applies from the next solver step) and the
-// encoding is the server's.
+// the iso value is a preprocessing setting (EngineSettings::iso, from the next solver step)
+// and the encoding is the server's.
 ViewSettings to_engine_view(const ViewState& view);
 
-class EngineLink : public SteeringTarget {
+class EngineLink : public SteeringTarget, public LiveView {
   public:
-    // `initial` is the server's initial view (ServerConfig::view).
-    explicit EngineLink(const ViewState& initial);
+    // `initial` is the server's initial view (ServerConfig::view). Snapshots are also written
+    // into snapshot_dir ("" = returned to the client only): snapshot_<step>_<view_seq>.png
+    // and the depth as .exr.
+    explicit EngineLink(const ViewState& initial, std::string snapshot_dir = "");
     // Where published frames go; set before the engine publishes (null: frames are dropped).
     void attach(FrameServer* server);
 
@@ -26,36 +31,43 @@ class EngineLink : public SteeringTarget {
     std::vector<std::string> attributes() override;
     nlohmann::json stats() override;
 
-    // The engine's side, on the thread that drives InSituEngine.
-    struct Next {
-        ViewSettings view; // for EngineSettings::view or InSituEngine::render_again
-        ViewState state;   // the whole steered state (iso, encoding...)
-        uint64_t view_seq = 0;
-        bool changed = false; // differs from the view last handed out: a re-render is due
-        bool paused = false;  // pause_view: render and publish nothing
-    };
-    // The view to render next; frames published from now on are tagged with it.
-    Next next_view();
-    // Names color_by may take (the model's attribute); the server's "list" shows them.
-    void set_attributes(std::vector<std::string> names);
-    // For InSituEngine::set_sink: copies the image into a Frame tagged with the view of the
-    // last next_view(), with the timings and the camera used from the frame's stats.
-    FrameSink sink();
+    // LiveView, called by the engine. Until a client has steered, frames follow the solver's
+    // configured view; from then on the steered one.
+    Choice frame_view(const ViewSettings& configured, double iso) override;
+    Choice wait_rerender(double timeout_s) override;
+    bool rerender_due() override;
+    void stop() override;
+    // A frame rendered with an older view than one already re-rendered is not shown (it would
+    // flicker back): the newest model is re-rendered with the current view instead.
+    void publish(const PublishedFrame& frame) noexcept override;
+    void set_attributes(const std::vector<std::string>& names) override;
 
   private:
-    void publish(const PublishedFrame& frame);
+    // Remembers the view state handed out under a new tag (lock held).
+    Choice hand_out(bool due);
+    void publish_locked(const PublishedFrame& frame, FrameServer*& server, Frame& f);
 
     std::mutex mutex_;
+    std::condition_variable changed_;
     FrameServer* server_ = nullptr;
-    ViewState requested_;       // newest accepted by the server
+    std::string snapshot_dir_;
+    ViewState requested_;   // newest accepted from a client, or the configured view
     uint64_t requested_seq_ = 0;
-    ViewState rendering_;       // handed out by next_view()
-    uint64_t rendering_seq_ = 0;
-    bool handed_out_ = false;
+    bool steered_ = false;  // a client has changed the view
     bool paused_ = false;
-    bool depth_wanted_ = false; // a snapshot is pending: send depth with the next frame
+    bool due_ = false;      // a re-render is wanted
+    bool wake_ = false;     // stop(): wait_rerender returns
+    bool depth_wanted_ = false; // a snapshot is pending: send depth with the next full frame
+    struct Handed {
+        uint64_t tag, view_seq;
+        ViewState view;
+    };
+    std::deque<Handed> handed_; // the last views handed out, by tag
+    uint64_t next_tag_ = 1;
+    uint64_t shown_seq_ = 0; // the newest view_seq of a re-render published
     std::vector<std::string> attributes_;
-    uint64_t frames_ = 0, rerenders_ = 0;
+    uint64_t frames_ = 0, rerenders_ = 0, reduced_ = 0, stale_ = 0, snapshots_written_ = 0;
+    std::string snapshot_error_; // the last failure to write a snapshot file
 };
 
 } // namespace fluidray::server

@@ -57,6 +57,7 @@ struct ClientState {
     uint64_t sent = 0, dropped = 0;
     Clock::time_point last_seen;
     std::optional<uint64_t> snapshot_view_seq; // waiting for a frame reflecting it
+    uint64_t snapshot_after = 0; // ... with a larger frame id (the renderer makes a new one)
     json snapshot_seq;                         // the request's seq, echoed in the snapshot
 };
 
@@ -278,7 +279,9 @@ json FrameServer::Impl::frame_header(const ClientState& client, const char* type
             {"bytes", newest_bytes.size()},
             {"timings", {{"preprocess_s", f.preprocess_s},
                          {"render_s", f.render_s},
-                         {"encode_s", encode_s}}},
+                         {"encode_s", encode_s},
+                         {"blocked_s", f.blocked_s >= 0 ? json(f.blocked_s) : json(nullptr)}}},
+            {"reduced", f.reduced},
             {"dropped", client.dropped}};
 }
 
@@ -300,7 +303,9 @@ void FrameServer::Impl::offer_frame(const std::string& id, ClientState& client) 
 }
 
 void FrameServer::Impl::offer_snapshot(const std::string& id, ClientState& client) {
-    if (!newest || newest->view_seq < *client.snapshot_view_seq) return;
+    if (!newest || newest->view_seq < *client.snapshot_view_seq ||
+        newest_id <= client.snapshot_after)
+        return;
     std::vector<uint8_t> png;
     try {
         png = encode(newest->rgba.data(), newest->width, newest->height, Encoding::Png, 100);
@@ -535,6 +540,8 @@ void FrameServer::Impl::handle_request(const std::string& id, ClientState& clien
         reply(id, type, seq, ErrorCode::Ok, "", answer.data);
         if (kind == Request::Kind::Snapshot) {
             client.snapshot_view_seq = req.view_seq;
+            // A renderer that answers "renders": true makes a frame for it (with depth).
+            client.snapshot_after = answer.data.value("renders", false) ? newest_id : 0;
             client.snapshot_seq = seq;
             offer_snapshot(id, client);
         }
@@ -750,10 +757,19 @@ ServerStats FrameServer::stats() const {
     return s;
 }
 
-void FrameServer::set_solver_parameter(const std::string& name, double value) {
+void FrameServer::follow_view(const ViewState& view) {
+    std::lock_guard<std::mutex> lock(impl_->state_mutex);
+    if (impl_->view_seq == 0) impl_->view = view;
+}
+
+void FrameServer::declare_solver_parameter(const SolverParameter& parameter) {
     std::lock_guard<std::mutex> lock(impl_->state_mutex);
     for (auto& p : impl_->config.solver_parameters)
-        if (p.name == name) p.value = value;
+        if (p.name == parameter.name) {
+            p = parameter;
+            return;
+        }
+    impl_->config.solver_parameters.push_back(parameter);
 }
 
 } // namespace fluidray::server

@@ -77,8 +77,12 @@ class FrameServer {
     ViewState view() const;
     uint64_t view_seq() const;
     ServerStats stats() const;
-    // The solver reports a parameter's current value (shown by "list").
-    void set_solver_parameter(const std::string& name, double value);
+    // The renderer's own view while no client has steered (view_seq 0): "set" and "list"
+    // start from it. Ignored once steered.
+    void follow_view(const ViewState& view);
+    // Adds a parameter "solver set" may name, or replaces the one of that name (the solver
+    // reports its current value so; "list" shows it).
+    void declare_solver_parameter(const SolverParameter& parameter);
 
     struct Impl;
 

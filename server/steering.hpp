@@ -58,6 +58,8 @@ struct Frame {
     double preprocess_s = 0.0;  // wall time of the preprocessing that built the model (0 when
                                 // the frame re-renders a cached model)
     double render_s = 0.0;
+    double blocked_s = -1.0;    // the solver's wait in its call (< 0: a re-render, no call)
+    bool reduced = false;       // a fast reduced-size frame after a view change; the full follows
 };
 
 // A command for the solver, queued until the solver asks (FrameServer::next_solver_command).

@@ -125,6 +125,21 @@ typedef struct fluidray_config {
     double target[3];     /* point looked at, world units, not eye; default (0, 0, 0) */
     double up[3];         /* up direction, not along the view; default (0, 1, 0) */
     double fov_deg;       /* vertical field of view in degrees, (0, 180); default 45 */
+    /* Since API 0.3: the live service (docs/PROTOCOL.md) and asynchronous execution. */
+    const char* serve_endpoint; /* rank 0 runs a frame server bound here: "tcp://127.0.0.1:PORT"
+                                   (PORT "*" = any free one, see fluidray_get_server_endpoint) or
+                                   "ipc://PATH"; default NULL = no server */
+    int32_t serve_allow_remote; /* 1: serve_endpoint may name a non-loopback address; default 0 */
+    int32_t serve_max_clients;  /* clients served at once, 1..1024; default 0 = 64 */
+    const char* serve_secret_key_file; /* CURVE: the server's secret key (Z85, docs/PROTOCOL.md);
+                                          with serve_allow_list_file; default NULL = no CURVE */
+    const char* serve_allow_list_file; /* CURVE: lines "<client public key> watch|steer" */
+    double serve_heartbeat_s;   /* clients ping at least this often, (0, 60]; default 0 = 1 s */
+    double serve_timeout_s;     /* a silent client is dropped after it, > heartbeat; 0 = 5 s */
+    int32_t async;              /* 1: fluidray_execute copies what it needs and returns; the frame
+                                   is built in the background (docs/ABI.md); default 0 */
+    int32_t reduced_scale;      /* server re-renders after a view change: first a frame with each
+                                   side divided by this, 1..8 (1 = none); default 0 = 2 */
 } fluidray_config;
 
 /* One timestep of particles as the solver holds them: owned particles first, then ghosts. */
@@ -168,7 +183,31 @@ typedef struct fluidray_info {
     int32_t size;             /* ranks in the communicator */
     int32_t is_stub;          /* 1 in libfluidray_stub (validates and records only) */
     int32_t reserved;         /* 0 */
+    /* Since API 0.3 */
+    double blocked_s;          /* wall seconds the solver spent in the last fluidray_execute */
+    int64_t frames_skipped;    /* async: frames not started because the last one still ran */
+    int64_t frames_published;  /* rank 0: frames handed to the frame server (re-renders too) */
+    int32_t server_clients;    /* rank 0: clients connected now; 0 without a server */
+    int32_t async;             /* 1 when the context runs frames in the background */
 } fluidray_info;
+
+/* What fluidray_next_command hands the solver: a command a steering client queued. */
+typedef enum fluidray_command_kind {
+    FLUIDRAY_COMMAND_NONE = 0,   /* nothing queued */
+    FLUIDRAY_COMMAND_PAUSE = 1,  /* hold the simulation (keep calling fluidray_next_command) */
+    FLUIDRAY_COMMAND_RESUME = 2, /* go on after a pause */
+    FLUIDRAY_COMMAND_STOP = 3,   /* end the run cleanly */
+    FLUIDRAY_COMMAND_SET = 4     /* set the parameter `name` (declared with
+                                    fluidray_declare_parameter, value within its range) */
+} fluidray_command_kind;
+
+typedef struct fluidray_command {
+    uint32_t struct_size; /* sizeof(fluidray_command) as the caller knows it; set by the call */
+    int32_t kind;         /* a fluidray_command_kind value */
+    int64_t seq;          /* the server's order of solver commands, from 1; 0 with NONE */
+    double value;         /* SET: the new value */
+    char name[64];        /* SET: the parameter, NUL-terminated; "" otherwise */
+} fluidray_command;
 
 /* Called on every error with the user pointer, status and message (valid during the call). */
 typedef void (*fluidray_error_function)(void* user_ptr, fluidray_status status,
@@ -258,6 +297,29 @@ FLUIDRAY_API fluidray_status fluidray_clear_triangles(fluidray_context ctx);
 /* Sets how several ranks build the model from the next frame on (a fluidray_distribution). */
 FLUIDRAY_API fluidray_status fluidray_set_distribution(fluidray_context ctx,
                                                        fluidray_distribution distribution);
+
+/* Since API 0.3: the live service and asynchronous execution. */
+/* Waits for the frame running in the background (async) and returns its status (collective);
+ * SUCCESS at once without one. fluidray_context_destroy waits too. */
+FLUIDRAY_API fluidray_status fluidray_wait(fluidray_context ctx);
+/* The next command a steering client queued for the solver, or kind NONE (collective: rank 0's
+ * queue, the same command on every rank). Call it at the solver's own pace, e.g. every step. */
+FLUIDRAY_API fluidray_status fluidray_next_command_sized(fluidray_context ctx,
+                                                         fluidray_command* command,
+                                                         uint32_t struct_size);
+static inline fluidray_status fluidray_next_command(fluidray_context ctx,
+                                                    fluidray_command* command) {
+    return fluidray_next_command_sized(ctx, command, (uint32_t)sizeof(fluidray_command));
+}
+/* Declares (or updates the value of) a numeric solver parameter that steering clients may set
+ * within [min, max]; name 1..63 characters of [A-Za-z0-9_.-]. A no-op without a server. */
+FLUIDRAY_API fluidray_status fluidray_declare_parameter(fluidray_context ctx, const char* name,
+                                                        double min, double max, double value,
+                                                        const char* description);
+/* The frame server's bound endpoint on rank 0 ("tcp://127.0.0.1:41234"); "" on other ranks and
+ * without a server. Valid while ctx lives. */
+FLUIDRAY_API fluidray_status fluidray_get_server_endpoint(fluidray_context ctx,
+                                                          const char** endpoint);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -33,6 +33,9 @@ struct FrameStats {
         double gather_particles_s = 0.0;    // the particle allgather, or halo + model gather
         double gather_pixels_s = 0.0;       // the pixel gather at rank 0
         std::string image;                  // file name of the frame; "" = none written
+        double blocked_s = -1.0; // the solver's wall time in fluidray_execute; < 0: none (a
+                                 // re-render, written as null)
+        bool async = false;      // the frame ran on the background thread
     };
     std::optional<InSitu> in_situ;
 

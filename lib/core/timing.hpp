@@ -12,6 +12,10 @@ class Stopwatch {
   public:
     Stopwatch() : t0_(clock::now()) {}
     double seconds() const { return std::chrono::duration<double>(clock::now() - t0_).count(); }
+    // Seconds of the steady clock since an arbitrary epoch: differences of two are durations.
+    static double now_s() {
+        return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
+    }
     double lap() {
         const auto t = clock::now();
         const double s = std::chrono::duration<double>(t - t0_).count();

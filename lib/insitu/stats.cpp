@@ -78,6 +78,11 @@ std::string stats_json(const FrameStats& s, int indent) {
         else
             j["solver_step_s"] = nullptr;
         j["ranks"] = k.ranks;
+        if (k.blocked_s >= 0.0)
+            j["blocked_s"] = k.blocked_s;
+        else
+            j["blocked_s"] = nullptr;
+        j["async"] = k.async;
         if (!k.image.empty())
             j["image"] = k.image;
         else

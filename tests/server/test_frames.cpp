@@ -304,9 +304,16 @@ TEST_CASE("frames: solver commands are validated and queued in order", "[server]
     CHECK(d->kind == SolverCommand::Kind::Resume);
     CHECK(a->seq < b->seq);
     CHECK(!server.next_solver_command());
-    server.set_solver_parameter("inflow", 1.5);
+    server.declare_solver_parameter({"inflow", 0.0, 2.0, 1.5, "inflow speed, m/s"});
+    server.declare_solver_parameter({"viscosity", 0.0, 1.0, 0.1, "alpha"}); // added later
     const auto list = c.request({{"type", "list"}});
+    REQUIRE((*list)["solver_parameters"].size() == 2);
     CHECK((*list)["solver_parameters"][0]["value"] == 1.5);
+    CHECK((*list)["solver_parameters"][1]["name"] == "viscosity");
+    CHECK(code(c.request({{"type", "solver"},
+                          {"command", "set"},
+                          {"name", "viscosity"},
+                          {"value", 0.5}})) == 0); // now it exists
 }
 
 namespace {
