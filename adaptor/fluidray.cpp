@@ -6,6 +6,7 @@
 #include "settings.hpp"
 #include "structs.hpp"
 #include "views.hpp"
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -23,8 +24,8 @@ struct fluidray_context_impl {
     void* error_user = nullptr;
     std::string last_error; // kept until read
     std::string read_error; // what fluidray_get_last_error returned last; owns the pointer
-    fluidray_status last_status = FLUIDRAY_SUCCESS; // of the last execute or render_again
-    int64_t frames_failed = 0;                      // execute and render_again calls that failed
+    fluidray_status last_status = FLUIDRAY_SUCCESS; // of the last execute, render_again or wait
+    int64_t frames_failed = 0;                      // those calls that failed
 };
 
 namespace {
@@ -101,7 +102,7 @@ fluidray_status record(fluidray_context ctx, fluidray_status status, const std::
 
 // Runs body on a live context under its lock; every exception becomes a status and a message
 // "<function>: <what went wrong>". ctx is checked first so a bad handle never gets dereferenced.
-// Frame calls (execute, render_again) also record their status for fluidray_get_info.
+// Frame calls (execute, render_again, wait) also record their status for fluidray_get_info.
 enum class Track { No, FrameCall };
 
 template <class Body>
@@ -165,6 +166,38 @@ template <class Enum> int32_t raw_value(const Enum& e) noexcept {
 
 [[noreturn]] void invalid(const std::string& message) {
     throw fluidray::Error(fluidray::Stage::Adaptor, message);
+}
+
+// The longest parameter name (fluidray_command.name holds it and its NUL) and description.
+constexpr std::size_t max_parameter_name = sizeof(fluidray_command::name) - 1;
+constexpr std::size_t max_parameter_description = 256;
+
+// Checks the arguments of fluidray_declare_parameter. Names go into the protocol's JSON and
+// into the solver's fixed-size command, so only a plain identifier alphabet is allowed.
+void check_parameter(const char* name, double min, double max, double value,
+                     const char* description) {
+    const std::string rule = std::to_string(max_parameter_name) + " characters of [A-Za-z0-9_.-]";
+    if (name == nullptr) invalid("name is NULL; it must be 1.." + rule);
+    const std::size_t length = std::strlen(name);
+    if (length == 0 || length > max_parameter_name)
+        invalid("name is " + std::to_string(length) + " characters long; it must be 1.." + rule);
+    for (std::size_t i = 0; i < length; ++i) {
+        const char ch = name[i];
+        // Spelled out rather than std::isalnum, which follows the solver's locale.
+        const bool plain = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') ||
+                           (ch >= '0' && ch <= '9') || ch == '_' || ch == '.' || ch == '-';
+        if (!plain)
+            invalid("name '" + std::string(name) +
+                    "' has a character other than [A-Za-z0-9_.-] at index " + std::to_string(i));
+    }
+    fluidray::detail::check_range(min, max, "min", "max");
+    if (!std::isfinite(value)) invalid("value is not finite");
+    if (value < min || value > max)
+        invalid("value " + std::to_string(value) + " is outside [min, max] = [" +
+                std::to_string(min) + ", " + std::to_string(max) + "]");
+    if (description != nullptr && std::strlen(description) > max_parameter_description)
+        invalid("description is " + std::to_string(std::strlen(description)) +
+                " characters long, more than " + std::to_string(max_parameter_description));
 }
 
 } // namespace
@@ -431,6 +464,44 @@ FLUIDRAY_API fluidray_status fluidray_set_distribution(fluidray_context ctx,
     return guarded("fluidray_set_distribution", ctx, [&](fluidray_context_impl& c) {
         c.settings.engine.distribution =
             fluidray::detail::checked_distribution(raw_value(distribution), "distribution");
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_wait(fluidray_context ctx) {
+    return guarded(
+        "fluidray_wait", ctx, [&](fluidray_context_impl& c) { c.backend->wait(); },
+        Track::FrameCall);
+}
+
+FLUIDRAY_API fluidray_status fluidray_next_command_sized(fluidray_context ctx,
+                                                         fluidray_command* command,
+                                                         uint32_t struct_size) {
+    return guarded("fluidray_next_command", ctx, [&](fluidray_context_impl& c) {
+        if (command == nullptr) invalid("command is NULL");
+        // Checked before the command is taken off the queue, so a bad call loses none.
+        fluidray::detail::check_struct_size(struct_size, fluidray::detail::command_size_v1,
+                                            "struct_size", "fluidray_next_command");
+        fluidray::detail::write_struct(command, struct_size, c.backend->next_command(),
+                                       fluidray::detail::command_size_v1, "struct_size",
+                                       "fluidray_next_command");
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_declare_parameter(fluidray_context ctx, const char* name,
+                                                        double min, double max, double value,
+                                                        const char* description) {
+    return guarded("fluidray_declare_parameter", ctx, [&](fluidray_context_impl& c) {
+        check_parameter(name, min, max, value, description);
+        c.backend->declare_parameter(name, min, max, value,
+                                     description != nullptr ? description : "");
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_get_server_endpoint(fluidray_context ctx,
+                                                          const char** endpoint) {
+    return guarded("fluidray_get_server_endpoint", ctx, [&](fluidray_context_impl& c) {
+        if (endpoint == nullptr) invalid("endpoint is NULL");
+        *endpoint = c.backend->server_endpoint().c_str();
     });
 }
 

@@ -24,6 +24,70 @@ std::string vec_text(const double v[3]) {
     return s.str();
 }
 
+std::string num_text(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+}
+
+// Longest serve_endpoint accepted: far beyond any real address, short enough for a message.
+constexpr std::size_t max_endpoint_length = 1024;
+// Most clients one server takes: each holds a frame in flight, so memory grows with them.
+constexpr int32_t max_serve_clients = 1024;
+
+// The server's settings; only the form is checked here, the server binds and reads the files
+// (and refuses a non-loopback address without serve_allow_remote).
+ServeSettings checked_serve(const fluidray_config& c) {
+    ServeSettings s;
+    if (c.serve_endpoint != nullptr) {
+        const std::string e(c.serve_endpoint);
+        if (e.size() > max_endpoint_length)
+            fail("config->serve_endpoint is " + std::to_string(e.size()) +
+                 " characters long, more than " + std::to_string(max_endpoint_length));
+        if (e.rfind("tcp://", 0) != 0 && e.rfind("ipc://", 0) != 0)
+            fail("config->serve_endpoint is '" + e +
+                 "'; it must start with \"tcp://\" or \"ipc://\" (NULL = no server)");
+        s.endpoint = e;
+    }
+    s.allow_remote = checked_flag(c.serve_allow_remote, "config->serve_allow_remote");
+    if (c.serve_max_clients < 0 || c.serve_max_clients > max_serve_clients)
+        fail("config->serve_max_clients is " + std::to_string(c.serve_max_clients) +
+             "; it must be in 1.." + std::to_string(max_serve_clients) + " (0 = the default " +
+             std::to_string(s.max_clients) + ")");
+    if (c.serve_max_clients != 0) s.max_clients = c.serve_max_clients;
+    const char* key = c.serve_secret_key_file;
+    const char* allow = c.serve_allow_list_file;
+    if ((key == nullptr) != (allow == nullptr))
+        fail(std::string(key != nullptr ? "config->serve_secret_key_file is set but "
+                                          "config->serve_allow_list_file is NULL"
+                                        : "config->serve_allow_list_file is set but "
+                                          "config->serve_secret_key_file is NULL") +
+             "; CURVE needs both (or neither)");
+    if (key != nullptr && key[0] == '\0')
+        fail("config->serve_secret_key_file is empty; it names the key file (NULL = no CURVE)");
+    if (allow != nullptr && allow[0] == '\0')
+        fail("config->serve_allow_list_file is empty; it names the list (NULL = no CURVE)");
+    if (key != nullptr) {
+        s.secret_key_file = key;
+        s.allow_list_file = allow;
+    }
+    if (!(c.serve_heartbeat_s >= 0.0 && c.serve_heartbeat_s <= 60.0))
+        fail("config->serve_heartbeat_s is " + num_text(c.serve_heartbeat_s) +
+             "; it must be in (0, 60] (0 = the default " + num_text(s.heartbeat_s) + " s)");
+    if (c.serve_heartbeat_s != 0.0) s.heartbeat_s = c.serve_heartbeat_s;
+    const double timeout = c.serve_timeout_s != 0.0 ? c.serve_timeout_s : s.timeout_s;
+    if (!(timeout > s.heartbeat_s && timeout <= 3600.0))
+        fail("config->serve_timeout_s is " + num_text(c.serve_timeout_s) +
+             "; it must be above config->serve_heartbeat_s (" + num_text(s.heartbeat_s) +
+             " s) and at most 3600 s (0 = the default " + num_text(s.timeout_s) + " s)");
+    s.timeout_s = timeout;
+    if (c.reduced_scale < 0 || c.reduced_scale > 8)
+        fail("config->reduced_scale is " + std::to_string(c.reduced_scale) +
+             "; it must be in 1..8 (0 = the default " + std::to_string(s.reduced_scale) + ")");
+    if (c.reduced_scale != 0) s.reduced_scale = c.reduced_scale;
+    return s;
+}
+
 } // namespace
 
 void check_struct_size(uint32_t size, uint32_t first, const char* what, const char* init) {
@@ -65,6 +129,7 @@ fluidray_config default_config() {
     c.target[0] = 0.0, c.target[1] = 0.0, c.target[2] = 0.0;
     c.up[0] = 0.0, c.up[1] = 1.0, c.up[2] = 0.0;
     c.fov_deg = 45.0;
+    // The live service's fields (API 0.3) are all 0 / NULL: no server, synchronous frames.
     return c;
 }
 
@@ -180,6 +245,8 @@ Settings settings_from_config(const fluidray_config& c) {
         v.camera = checked_camera(c.eye, c.target, c.up, c.fov_deg, "config->");
     else
         v.camera.fov_deg = c.fov_deg;
+    out.serve = checked_serve(c);
+    out.async = checked_flag(c.async, "config->async");
     return out;
 }
 

@@ -1,6 +1,6 @@
-// Extensible C structs (fluidray_config, fluidray_frame, fluidray_info): checks a caller's
-// struct_size, copies the prefix it covers over the library's defaults, and writes back only the
-// bytes the caller has. Adding a field to one of the structs needs no change here.
+// Extensible C structs (fluidray_config, fluidray_frame, fluidray_info, fluidray_command): checks
+// a caller's struct_size, copies the prefix it covers over the library's defaults, and writes back
+// only the bytes the caller has. Adding a field to one of the structs needs no change here.
 #pragma once
 #include "fluidray/error.hpp"
 #include "fluidray/fluidray.h"
@@ -11,14 +11,17 @@
 
 namespace fluidray::detail {
 
-// Sizes of the first version of each struct that carries struct_size (ABI 2); a smaller size
-// cannot come from any header and is rejected.
+// Sizes of the first version of each struct that carries struct_size (ABI 2, API 0.2; the
+// command since API 0.3); a smaller size cannot come from any header and is rejected, a size
+// between it and sizeof is an older header's struct.
 constexpr uint32_t config_size_v2 = 168;
 constexpr uint32_t frame_size_v2 = 216;
 constexpr uint32_t info_size_v2 = 128;
+constexpr uint32_t command_size_v1 = 88;
 static_assert(sizeof(fluidray_config) >= config_size_v2, "fields are only appended");
 static_assert(sizeof(fluidray_frame) >= frame_size_v2, "fields are only appended");
 static_assert(sizeof(fluidray_info) >= info_size_v2, "fields are only appended");
+static_assert(sizeof(fluidray_command) >= command_size_v1, "fields are only appended");
 
 // Throws Error(Stage::Adaptor) unless size could be the struct_size of the named struct: at
 // least `first`, at most FLUIDRAY_STRUCT_SIZE_MAX and a multiple of 8 (every struct holds

@@ -12,6 +12,8 @@
 #endif
 #include <mpi.h>
 
+#include <chrono>
+
 namespace fluidray::detail {
 
 namespace {
@@ -19,6 +21,9 @@ namespace {
 class StubBackend final : public Backend {
   public:
     explicit StubBackend(const Settings& settings) : settings_(settings) {
+        if (!settings.serve.endpoint.empty())
+            throw Error(Stage::Adaptor, ErrorCode::Unsupported,
+                        "the stub backend has no frame server (config->serve_endpoint)");
         info_.last_step = -1;
         info_.size = 1;
         info_.is_stub = 1;
@@ -43,6 +48,7 @@ class StubBackend final : public Backend {
     }
 
     void execute(const fluidray_frame& frame) override {
+        const auto start = std::chrono::steady_clock::now();
         // The same checks as the engine's: shapes on every call, data on processed steps.
         const FrameInput in = frame_input(frame);
         if (in.step % settings_.engine.every == 0) {
@@ -58,6 +64,8 @@ class StubBackend final : public Backend {
         ++info_.execute_calls;
         info_.last_step = in.step;
         info_.last_time = in.time;
+        info_.blocked_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
 
     void render_again() override {
@@ -76,9 +84,26 @@ class StubBackend final : public Backend {
 
     fluidray_info info() const override { return info_; }
 
+    // Frames run inside fluidray_execute even with config->async (info.async stays 0), so
+    // there is nothing to wait for.
+    void wait() override {}
+
+    // Without a server no client can queue a command.
+    fluidray_command next_command() override {
+        fluidray_command none{};
+        none.kind = FLUIDRAY_COMMAND_NONE;
+        return none;
+    }
+
+    void declare_parameter(const std::string&, double, double, double,
+                           const std::string&) override {}
+
+    const std::string& server_endpoint() const override { return no_endpoint_; }
+
   private:
     const Settings& settings_;
     fluidray_info info_{};
+    const std::string no_endpoint_;
 };
 
 } // namespace

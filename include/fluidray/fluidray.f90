@@ -42,6 +42,12 @@ module fluidray
   integer(c_int32_t), parameter :: FLUIDRAY_DISTRIBUTION_AUTO = 0
   integer(c_int32_t), parameter :: FLUIDRAY_DISTRIBUTION_HALO = 1
   integer(c_int32_t), parameter :: FLUIDRAY_DISTRIBUTION_GATHER = 2
+  ! fluidray_command_kind
+  integer(c_int32_t), parameter :: FLUIDRAY_COMMAND_NONE = 0
+  integer(c_int32_t), parameter :: FLUIDRAY_COMMAND_PAUSE = 1
+  integer(c_int32_t), parameter :: FLUIDRAY_COMMAND_RESUME = 2
+  integer(c_int32_t), parameter :: FLUIDRAY_COMMAND_STOP = 3
+  integer(c_int32_t), parameter :: FLUIDRAY_COMMAND_SET = 4
 
   ! fluidray_array: a strided view of solver memory (data = c_loc(first element)).
   type, bind(c) :: fluidray_array
@@ -57,8 +63,8 @@ module fluidray
     type(fluidray_array) :: array
   end type
 
-  ! fluidray_config: call fluidray_config_init first (it sets struct_size); set strings with the
-  ! setters below.
+  ! fluidray_config: call fluidray_config_init first (it sets struct_size); set out_dir and
+  ! color_by with the setters below, the serve_* files and endpoint with fluidray_c_chars.
   type, bind(c) :: fluidray_config
     integer(c_int32_t) :: struct_size
     integer(c_int32_t) :: comm, width, height, mode, threads, every
@@ -68,6 +74,12 @@ module fluidray
     integer(c_int32_t) :: auto_range, camera_auto
     real(c_double) :: eye(3), target(3), up(3)
     real(c_double) :: fov_deg
+    ! API 0.3: the frame server and asynchronous frames (0 / c_null_ptr = the defaults).
+    type(c_ptr) :: serve_endpoint
+    integer(c_int32_t) :: serve_allow_remote, serve_max_clients
+    type(c_ptr) :: serve_secret_key_file, serve_allow_list_file
+    real(c_double) :: serve_heartbeat_s, serve_timeout_s
+    integer(c_int32_t) :: async, reduced_scale
   end type
 
   ! fluidray_frame: call fluidray_frame_init first (it sets struct_size).
@@ -91,6 +103,18 @@ module fluidray
     integer(c_int64_t) :: last_owned, last_ghosts, last_particles, thick_particles
     real(c_double) :: preprocess_s, render_s, gather_s
     integer(c_int32_t) :: rank, size, is_stub, reserved
+    ! API 0.3
+    real(c_double) :: blocked_s
+    integer(c_int64_t) :: frames_skipped, frames_published
+    integer(c_int32_t) :: server_clients, async
+  end type
+
+  ! fluidray_command: what fluidray_next_command hands the solver (name: see fluidray_command_name).
+  type, bind(c) :: fluidray_command
+    integer(c_int32_t) :: struct_size, kind
+    integer(c_int64_t) :: seq
+    real(c_double) :: value
+    character(kind=c_char) :: name(64)
   end type
 
   interface
@@ -104,7 +128,8 @@ module fluidray
       import :: c_int32_t
       integer(c_int32_t), intent(out) :: major, minor, patch
     end subroutine
-    ! The sized C calls behind fluidray_config_init, fluidray_frame_init and fluidray_get_info.
+    ! The sized C calls behind fluidray_config_init, fluidray_frame_init, fluidray_get_info and
+    ! fluidray_next_command.
     function fluidray_config_init_sized(config, struct_size) &
         bind(c, name="fluidray_config_init_sized")
       import :: c_int, c_int32_t, fluidray_config
@@ -124,6 +149,14 @@ module fluidray
       type(fluidray_info), intent(out) :: info
       integer(c_int32_t), value :: struct_size
       integer(c_int) :: fluidray_get_info_sized
+    end function
+    function fluidray_next_command_sized(ctx, command, struct_size) &
+        bind(c, name="fluidray_next_command_sized")
+      import :: c_int, c_int32_t, c_ptr, fluidray_command
+      type(c_ptr), value :: ctx
+      type(fluidray_command), intent(out) :: command
+      integer(c_int32_t), value :: struct_size
+      integer(c_int) :: fluidray_next_command_sized
     end function
     ! Creates a context (collective over config%comm).
     function fluidray_context_create(config, ctx) bind(c, name="fluidray_context_create")
@@ -217,6 +250,12 @@ module fluidray
       real(c_float), intent(in) :: rgb(3)
       integer(c_int) :: fluidray_add_triangles
     end function
+    ! Waits for the frame running in the background (async) and returns its status (collective).
+    function fluidray_wait(ctx) bind(c, name="fluidray_wait")
+      import :: c_int, c_ptr
+      type(c_ptr), value :: ctx
+      integer(c_int) :: fluidray_wait
+    end function
 
     ! The raw C calls behind the string wrappers below.
     function fluidray_version_string_c() bind(c, name="fluidray_version_string")
@@ -252,6 +291,21 @@ module fluidray
       character(kind=c_char), intent(in) :: path(*)
       integer(c_int) :: fluidray_write_image_c
     end function
+    function fluidray_declare_parameter_c(ctx, name, min, max, value, description) &
+        bind(c, name="fluidray_declare_parameter")
+      import :: c_int, c_ptr, c_char, c_double
+      type(c_ptr), value :: ctx
+      character(kind=c_char), intent(in) :: name(*), description(*)
+      real(c_double), value :: min, max, value
+      integer(c_int) :: fluidray_declare_parameter_c
+    end function
+    function fluidray_get_server_endpoint_c(ctx, endpoint) &
+        bind(c, name="fluidray_get_server_endpoint")
+      import :: c_int, c_ptr
+      type(c_ptr), value :: ctx
+      type(c_ptr), intent(out) :: endpoint
+      integer(c_int) :: fluidray_get_server_endpoint_c
+    end function
     function c_strlen(s) bind(c, name="strlen")
       import :: c_ptr, c_size_t
       type(c_ptr), value :: s
@@ -282,6 +336,71 @@ contains
     integer(c_int) :: status
     status = fluidray_get_info_sized(ctx, info, int(c_sizeof(info), c_int32_t))
   end function
+
+  ! The next command a steering client queued, or kind FLUIDRAY_COMMAND_NONE (collective).
+  function fluidray_next_command(ctx, command) result(status)
+    type(c_ptr), intent(in) :: ctx
+    type(fluidray_command), intent(out) :: command
+    integer(c_int) :: status
+    status = fluidray_next_command_sized(ctx, command, int(c_sizeof(command), c_int32_t))
+  end function
+
+  ! The parameter a FLUIDRAY_COMMAND_SET names, as a Fortran string.
+  function fluidray_command_name(command) result(s)
+    type(fluidray_command), intent(in) :: command
+    character(len=:), allocatable :: s
+    integer :: i, n
+    n = 0
+    do while (n < size(command%name))
+      if (command%name(n + 1) == c_null_char) exit
+      n = n + 1
+    end do
+    allocate(character(len=n) :: s)
+    do i = 1, n
+      s(i:i) = command%name(i)
+    end do
+  end function
+
+  ! Declares (or updates) a solver parameter steering clients may set within [min, max].
+  function fluidray_declare_parameter(ctx, name, min, max, value, description) result(status)
+    type(c_ptr), intent(in) :: ctx
+    character(len=*), intent(in) :: name
+    real(c_double), intent(in) :: min, max, value
+    character(len=*), intent(in), optional :: description
+    integer(c_int) :: status
+    if (present(description)) then
+      status = fluidray_declare_parameter_c(ctx, c_string(name), min, max, value, &
+                                            c_string(description))
+    else
+      status = fluidray_declare_parameter_c(ctx, c_string(name), min, max, value, c_string(''))
+    end if
+  end function
+
+  ! The frame server's bound endpoint on rank 0; "" elsewhere and without a server.
+  function fluidray_get_server_endpoint(ctx, endpoint) result(status)
+    type(c_ptr), intent(in) :: ctx
+    character(len=:), allocatable, intent(out) :: endpoint
+    integer(c_int) :: status
+    type(c_ptr) :: p
+    p = c_null_ptr
+    status = fluidray_get_server_endpoint_c(ctx, p)
+    endpoint = f_string(p)
+  end function
+
+  ! A NUL-terminated copy of s for a string field of fluidray_config:
+  !   call fluidray_c_chars('tcp://127.0.0.1:*', endpoint); cfg%serve_endpoint = c_loc(endpoint)
+  ! with endpoint declared character(kind=c_char), allocatable, target :: endpoint(:); it must
+  ! live until fluidray_context_create returns (the library copies the string).
+  subroutine fluidray_c_chars(s, chars)
+    character(len=*), intent(in) :: s
+    character(kind=c_char), allocatable, intent(out) :: chars(:)
+    integer :: i
+    allocate(chars(len_trim(s) + 1))
+    do i = 1, len_trim(s)
+      chars(i) = s(i:i)
+    end do
+    chars(len_trim(s) + 1) = c_null_char
+  end subroutine
 
   ! Fortran string -> NUL-terminated C string.
   pure function c_string(s) result(c)

@@ -165,11 +165,11 @@ typedef struct fluidray_frame {
 /* What a context has done so far; for tests, the stub backend and the solver's own logs. */
 typedef struct fluidray_info {
     uint32_t struct_size;     /* sizeof(fluidray_info) as the caller knows it; set by get_info */
-    int32_t last_status;      /* fluidray_status of the last execute or render_again; 0 = none */
+    int32_t last_status;      /* fluidray_status of the last execute, render_again or wait */
     int64_t execute_calls;    /* successful fluidray_execute calls, skipped steps included */
     int64_t frames_processed; /* frames that were not skipped by `every` */
     int64_t frames_rendered;  /* frames (and render_again calls) that produced an image */
-    int64_t frames_failed;    /* execute and render_again calls that returned an error */
+    int64_t frames_failed;    /* execute, render_again and wait calls that returned an error */
     int64_t last_step;        /* step of the last successful execute; -1 before any */
     double last_time;         /* time of the last successful execute */
     int64_t last_owned;       /* owned particles of this rank in the last successful frame */
@@ -201,6 +201,7 @@ typedef enum fluidray_command_kind {
                                     fluidray_declare_parameter, value within its range) */
 } fluidray_command_kind;
 
+/* One solver command; extensible like the structs above (struct_size first, fields appended). */
 typedef struct fluidray_command {
     uint32_t struct_size; /* sizeof(fluidray_command) as the caller knows it; set by the call */
     int32_t kind;         /* a fluidray_command_kind value */

@@ -148,3 +148,23 @@ if(TARGET fluidray)
     endforeach()
   endforeach()
 endif()
+
+# The live service through the ABI (issue 8): a served context, server errors at creation, and
+# asynchronous frames with one rank (abi.serve) and two (abi.mpi_async.*: refused without
+# MPI_THREAD_MULTIPLE, the synchronous image with it).
+if(TARGET fluidray)
+  add_executable(abi_serve serve.cpp $<TARGET_OBJECTS:fluidray_catch_main>)
+  target_link_libraries(abi_serve PRIVATE fluidray Catch2::Catch2)
+  add_test(NAME abi.serve COMMAND abi_serve)
+  fluidray_abi_test(abi.serve UNIT)
+
+  add_executable(abi_mpi_async mpi_async.c)
+  target_compile_options(abi_mpi_async PRIVATE ${_c99_flags})
+  set_target_properties(abi_mpi_async PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+  target_link_libraries(abi_mpi_async PRIVATE fluidray MPI::MPI_C m)
+  foreach(threads single multiple)
+    add_test(NAME abi.mpi_async.${threads}
+      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_FLAGS} -np 2 $<TARGET_FILE:abi_mpi_async> ${threads})
+    fluidray_abi_test(abi.mpi_async.${threads} UNIT PROCESSORS 2)
+  endforeach()
+endif()

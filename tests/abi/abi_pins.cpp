@@ -32,6 +32,10 @@ static_assert(FLUIDRAY_COLORMAP_GREYSCALE == 2, "");
 static_assert(FLUIDRAY_DISTRIBUTION_AUTO == 0 && FLUIDRAY_DISTRIBUTION_HALO == 1, "");
 static_assert(FLUIDRAY_DISTRIBUTION_GATHER == 2, "");
 static_assert(sizeof(fluidray_distribution) == 4, "");
+static_assert(FLUIDRAY_COMMAND_NONE == 0 && FLUIDRAY_COMMAND_PAUSE == 1, "");
+static_assert(FLUIDRAY_COMMAND_RESUME == 2 && FLUIDRAY_COMMAND_STOP == 3, "");
+static_assert(FLUIDRAY_COMMAND_SET == 4, "");
+static_assert(sizeof(fluidray_command_kind) == 4, "");
 static_assert(FLUIDRAY_STRUCT_SIZE_MAX == 1024, "");
 static_assert(FLUIDRAY_ABI_VERSION == 2, "ABI 2: the structs carry struct_size");
 static_assert(sizeof(fluidray_status) == 4 && sizeof(fluidray_mode) == 4, "");
@@ -90,6 +94,11 @@ PIN(fluidray_add_triangles,
     st (*)(ctx_t, const fluidray_array*, int64_t, const fluidray_array*, int64_t, const float*));
 PIN(fluidray_clear_triangles, st (*)(ctx_t));
 PIN(fluidray_set_distribution, st (*)(ctx_t, fluidray_distribution));
+PIN(fluidray_wait, st (*)(ctx_t));
+PIN(fluidray_next_command_sized, st (*)(ctx_t, fluidray_command*, uint32_t));
+PIN(fluidray_next_command, st (*)(ctx_t, fluidray_command*)); // static inline in the header
+PIN(fluidray_declare_parameter, st (*)(ctx_t, const char*, double, double, double, const char*));
+PIN(fluidray_get_server_endpoint, st (*)(ctx_t, const char**));
 static_assert(
     std::is_same<fluidray_error_function, void (*)(void*, fluidray_status, const char*)>::value,
     "");
@@ -107,8 +116,9 @@ AT(fluidray_attribute, name, 0);
 AT(fluidray_attribute, array, 8);
 
 // ABI 2: struct_size first in every struct the library reads or fills; the first sizes with it
-// are the minimum struct_size the library accepts (adaptor/structs.hpp).
-static_assert(sizeof(fluidray_config) == 168, "");
+// are the minimum struct_size the library accepts (adaptor/structs.hpp): config 168, frame 216,
+// info 128 (API 0.2), command 88 (API 0.3). The sizes below are the current header's.
+static_assert(sizeof(fluidray_config) == 224, "");
 AT(fluidray_config, struct_size, 0);
 static_assert(sizeof(fluidray_config::struct_size) == 4, "");
 AT(fluidray_config, comm, 4);
@@ -132,6 +142,16 @@ AT(fluidray_config, eye, 88);
 AT(fluidray_config, target, 112);
 AT(fluidray_config, up, 136);
 AT(fluidray_config, fov_deg, 160);
+// API 0.3
+AT(fluidray_config, serve_endpoint, 168);
+AT(fluidray_config, serve_allow_remote, 176);
+AT(fluidray_config, serve_max_clients, 180);
+AT(fluidray_config, serve_secret_key_file, 184);
+AT(fluidray_config, serve_allow_list_file, 192);
+AT(fluidray_config, serve_heartbeat_s, 200);
+AT(fluidray_config, serve_timeout_s, 208);
+AT(fluidray_config, async, 216);
+AT(fluidray_config, reduced_scale, 220);
 
 static_assert(sizeof(fluidray_frame) == 216, "");
 AT(fluidray_frame, struct_size, 0);
@@ -152,7 +172,7 @@ AT(fluidray_frame, attribute_count, 160);
 AT(fluidray_frame, neighbour_offsets, 168);
 AT(fluidray_frame, neighbour_indices, 192);
 
-static_assert(sizeof(fluidray_info) == 128, "");
+static_assert(sizeof(fluidray_info) == 160, "");
 AT(fluidray_info, struct_size, 0);
 static_assert(sizeof(fluidray_info::struct_size) == 4, "");
 AT(fluidray_info, last_status, 4);
@@ -173,9 +193,25 @@ AT(fluidray_info, rank, 112);
 AT(fluidray_info, size, 116);
 AT(fluidray_info, is_stub, 120);
 AT(fluidray_info, reserved, 124);
+// API 0.3
+AT(fluidray_info, blocked_s, 128);
+AT(fluidray_info, frames_skipped, 136);
+AT(fluidray_info, frames_published, 144);
+AT(fluidray_info, server_clients, 152);
+AT(fluidray_info, async, 156);
+
+static_assert(sizeof(fluidray_command) == 88, "");
+AT(fluidray_command, struct_size, 0);
+static_assert(sizeof(fluidray_command::struct_size) == 4, "");
+AT(fluidray_command, kind, 4);
+AT(fluidray_command, seq, 8);
+AT(fluidray_command, value, 16);
+AT(fluidray_command, name, 24);
+static_assert(sizeof(fluidray_command::name) == 64, "");
 
 static_assert(std::is_standard_layout<fluidray_frame>::value, "");
 static_assert(std::is_trivially_copyable<fluidray_config>::value, "");
+static_assert(std::is_trivially_copyable<fluidray_command>::value, "");
 
 // Run time: the library linked is the one the header describes.
 int main() {
@@ -221,10 +257,18 @@ int main() {
     fluidray_frame frame;
     std::memset(&config, 0xab, sizeof config);
     std::memset(&frame, 0xab, sizeof frame);
-    if (fluidray_config_init(&config) != FLUIDRAY_SUCCESS || config.struct_size != 168 ||
+    if (fluidray_config_init(&config) != FLUIDRAY_SUCCESS || config.struct_size != 224 ||
         fluidray_frame_init(&frame) != FLUIDRAY_SUCCESS || frame.struct_size != 216 ||
         frame.reserved != 0) {
         std::printf("init: struct_size %u / %u\n", config.struct_size, frame.struct_size);
+        ++failures;
+    }
+    // Every field appended in API 0.3 defaults to 0 / NULL (what an older header's caller gets).
+    if (config.serve_endpoint != nullptr || config.serve_allow_remote != 0 ||
+        config.serve_max_clients != 0 || config.serve_secret_key_file != nullptr ||
+        config.serve_allow_list_file != nullptr || config.serve_heartbeat_s != 0.0 ||
+        config.serve_timeout_s != 0.0 || config.async != 0 || config.reduced_scale != 0) {
+        std::printf("init: an API 0.3 field of the config is not 0\n");
         ++failures;
     }
     std::printf("%s: %s\n", fluidray_version_string(), failures == 0 ? "ABI pins hold" : "FAILED");

@@ -1,6 +1,7 @@
 /* A solver's view of the C ABI in plain C99 (-std=c99 -pedantic -Werror): MPI_Init, a context on
- * MPI_COMM_WORLD, one full frame from strided arrays written to disk, a re-render with another
- * camera and mode, the image fetched; run against libfluidray or libfluidray_stub. */
+ * MPI_COMM_WORLD, one full frame from strided arrays written to disk, the steering calls, a
+ * re-render with another camera and mode, the image fetched; run against libfluidray or
+ * libfluidray_stub. */
 #include "fluidray/fluidray.h"
 #include "particles.h"
 #include <mpi.h>
@@ -63,6 +64,8 @@ int main(int argc, char** argv) {
     fluidray_frame frame;
     fluidray_attribute pressure;
     fluidray_info info;
+    fluidray_command command;
+    const char* endpoint = NULL;
     test_particle* particles;
     int64_t n;
     int errors = 0, rank = 0, stub;
@@ -127,6 +130,18 @@ int main(int argc, char** argv) {
     CHECK(info.execute_calls == 1);
     CHECK(info.last_step == 42);
     CHECK(info.last_owned == n);
+    CHECK(info.async == 0 && info.frames_skipped == 0 && info.server_clients == 0);
+    CHECK(info.blocked_s > 0.0);
+
+    /* The steering calls without a server: a parameter declared, no command, no endpoint; a
+     * synchronous context has no frame in the background. */
+    CALL(fluidray_declare_parameter(ctx, "inflow.speed", 0.0, 2.0, 1.0, "inflow speed, m/s"));
+    memset(&command, 0x5a, sizeof command);
+    CALL(fluidray_next_command(ctx, &command));
+    CHECK(command.struct_size == sizeof command && command.kind == FLUIDRAY_COMMAND_NONE);
+    CALL(fluidray_get_server_endpoint(ctx, &endpoint));
+    CHECK(endpoint != NULL && endpoint[0] == '\0');
+    CALL(fluidray_wait(ctx));
     if (stub) {
         CHECK(fluidray_get_image(ctx, &rgba, &w, &h) == FLUIDRAY_ERROR_UNSUPPORTED);
         CHECK(strstr(fluidray_get_last_error(ctx), "stub") != NULL);

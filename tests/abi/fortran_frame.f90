@@ -1,5 +1,6 @@
 ! A Fortran solver's use of fluidray through the shipped iso_c_binding module: MPI_COMM_WORLD's
-! handle, one frame from (3, n) arrays, the image fetched, a bad argument reported by name.
+! handle, one frame from (3, n) arrays, the image fetched, a bad argument reported by name, the
+! steering calls, and a context with a frame server (refused by the stub).
 program fortran_frame
   use, intrinsic :: iso_c_binding
   use mpi
@@ -8,6 +9,10 @@ program fortran_frame
   type(fluidray_config) :: cfg
   type(fluidray_frame) :: frame
   type(fluidray_info) :: info
+  type(fluidray_command) :: command
+  type(c_ptr) :: served
+  character(kind=c_char), allocatable, target :: endpoint_chars(:)
+  character(len=:), allocatable :: endpoint
   type(c_ptr) :: ctx, rgba
   real(c_double), allocatable, target :: x(:, :), v(:, :)
   integer(c_int32_t) :: w, h
@@ -21,7 +26,8 @@ program fortran_frame
 
   status = fluidray_config_init(cfg)
   ! The module's init passes c_sizeof(cfg), which must be the C struct's size (ABI 2).
-  if (cfg%struct_size /= 168 .or. cfg%distribution /= FLUIDRAY_DISTRIBUTION_AUTO) then
+  if (cfg%struct_size /= 224 .or. c_associated(cfg%serve_endpoint) .or. cfg%async /= 0 .or. &
+      cfg%distribution /= FLUIDRAY_DISTRIBUTION_AUTO) then
     print '(a, i0)', 'config struct_size ', cfg%struct_size
     failures = failures + 1
   end if
@@ -88,7 +94,7 @@ program fortran_frame
   ! fluidray_get_info says that the last frame failed.
   status = fluidray_get_info(ctx, info)
   if (info%last_status /= FLUIDRAY_ERROR_INVALID_ARGUMENT .or. info%frames_failed /= 1 .or. &
-      info%struct_size /= 128) then
+      info%struct_size /= 160) then
     print '(a, i0, a, i0)', 'info after a failure: last_status ', info%last_status, &
       ', frames_failed ', info%frames_failed
     failures = failures + 1
@@ -99,7 +105,53 @@ program fortran_frame
   status = fluidray_execute(ctx, frame)
   if (status /= FLUIDRAY_SUCCESS) failures = failures + 1
 
+
+  ! The steering calls without a server: nothing to wait for, no command, no endpoint.
+  status = fluidray_wait(ctx)
+  if (status /= FLUIDRAY_SUCCESS) failures = failures + 1
+  status = fluidray_next_command(ctx, command)
+  if (status /= FLUIDRAY_SUCCESS .or. command%struct_size /= 88 .or. &
+      command%kind /= FLUIDRAY_COMMAND_NONE .or. fluidray_command_name(command) /= '') then
+    print '(a, i0, a, i0)', 'next_command: status ', status, ', kind ', command%kind
+    failures = failures + 1
+  end if
+  status = fluidray_declare_parameter(ctx, 'inflow.speed', 0d0, 2d0, 1d0, 'inflow speed, m/s')
+  if (status /= FLUIDRAY_SUCCESS) failures = failures + 1
+  status = fluidray_declare_parameter(ctx, 'inflow speed', 0d0, 2d0, 1d0)
+  message = fluidray_get_last_error(ctx)
+  if (status /= FLUIDRAY_ERROR_INVALID_ARGUMENT .or. index(message, "name 'inflow speed'") == 0) then
+    print '(a, a)', 'declare_parameter: ', message
+    failures = failures + 1
+  end if
+  status = fluidray_get_server_endpoint(ctx, endpoint)
+  if (status /= FLUIDRAY_SUCCESS .or. endpoint /= '') failures = failures + 1
   status = fluidray_context_destroy(ctx)
+
+  ! A context serving frames on a free loopback port; the stub has no frame server.
+  status = fluidray_config_init(cfg)
+  cfg%comm = MPI_COMM_WORLD
+  call fluidray_c_chars('tcp://127.0.0.1:*', endpoint_chars)
+  cfg%serve_endpoint = c_loc(endpoint_chars)
+  status = fluidray_context_create(cfg, served)
+  message = fluidray_get_last_error(c_null_ptr)
+  if (info%is_stub /= 0) then
+    if (status /= FLUIDRAY_ERROR_UNSUPPORTED .or. index(message, 'config->serve_endpoint') == 0) then
+      print '(a, i0, a, a)', 'stub with an endpoint: ', status, ': ', message
+      failures = failures + 1
+    end if
+  else
+    if (status /= FLUIDRAY_SUCCESS) then
+      print '(a, a)', 'create with an endpoint: ', message
+      failures = failures + 1
+    else
+      status = fluidray_get_server_endpoint(served, endpoint)
+      print '(a, a)', 'serving on ', endpoint
+      if (index(endpoint, 'tcp://127.0.0.1:') /= 1 .or. index(endpoint, '*') /= 0) &
+        failures = failures + 1
+      status = fluidray_context_destroy(served)
+    end if
+  end if
+
   call MPI_Finalize(ierr)
   if (failures /= 0) then
     print '(a, i0, a)', 'fortran frame: FAILED (', failures, ')'

@@ -73,6 +73,8 @@ TEST_CASE("null context is rejected by every call, with a message", "[abi][misus
     const uint8_t* rgba = nullptr;
     int32_t w = 0, h = 0;
     const double v[3] = {0, 0, 0};
+    fluidray_command command;
+    const char* endpoint = nullptr;
     const fluidray_status statuses[] = {
         fluidray_context_destroy(nullptr),
         fluidray_execute(nullptr, &frame),
@@ -88,6 +90,10 @@ TEST_CASE("null context is rejected by every call, with a message", "[abi][misus
         fluidray_set_keep_image(nullptr, 1),
         fluidray_set_output(nullptr, "d", 1, 1),
         fluidray_clear_triangles(nullptr),
+        fluidray_wait(nullptr),
+        fluidray_next_command(nullptr, &command),
+        fluidray_declare_parameter(nullptr, "dt", 0, 1, 0.5, nullptr),
+        fluidray_get_server_endpoint(nullptr, &endpoint),
         fluidray_set_error_callback(nullptr, nullptr, nullptr),
     };
     for (fluidray_status s : statuses)
@@ -137,6 +143,15 @@ TEST_CASE("creation checks config and out, naming the field", "[abi][misuse]") {
         {"config->distribution", [](fluidray_config& c) { c.distribution = 3; }},
         {"config->struct_size is 0", [](fluidray_config& c) { c.struct_size = 0; }},
         {"config->struct_size is 160", [](fluidray_config& c) { c.struct_size = 160; }},
+        {"config->serve_endpoint", [](fluidray_config& c) { c.serve_endpoint = "udp://x:1"; }},
+        {"config->serve_allow_remote", [](fluidray_config& c) { c.serve_allow_remote = -1; }},
+        {"config->serve_max_clients", [](fluidray_config& c) { c.serve_max_clients = 1025; }},
+        {"config->serve_secret_key_file",
+         [](fluidray_config& c) { c.serve_secret_key_file = "k"; }},
+        {"config->serve_heartbeat_s", [](fluidray_config& c) { c.serve_heartbeat_s = 61; }},
+        {"config->serve_timeout_s", [](fluidray_config& c) { c.serve_timeout_s = 0.5; }},
+        {"config->async", [](fluidray_config& c) { c.async = 2; }},
+        {"config->reduced_scale", [](fluidray_config& c) { c.reduced_scale = 9; }},
     };
     for (const Case& k : cases) {
         fluidray_config c;
@@ -674,3 +689,281 @@ TEST_CASE("documented limits: image size, attribute names, neighbour pairs, fini
         f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->solver_step_s is not finite");
     }
 }
+
+namespace {
+
+// The message fluidray_context_create gives for config (empty when it succeeds).
+std::string create_error(const fluidray_config& config, fluidray_status* status = nullptr) {
+    fluidray_context ctx = nullptr;
+    const fluidray_status s = fluidray_context_create(&config, &ctx);
+    if (status != nullptr) *status = s;
+    if (ctx != nullptr) fluidray_context_destroy(ctx);
+    return s == FLUIDRAY_SUCCESS ? std::string() : std::string(fluidray_get_last_error(nullptr));
+}
+
+} // namespace
+
+TEST_CASE("the live service's config fields are checked, each message naming its field",
+          "[abi][misuse][issue8]") {
+    const std::string create = "fluidray_context_create: ";
+    const std::string long_endpoint = "tcp://127.0.0.1:" + std::string(1009, '1');
+    struct Case {
+        std::function<void(fluidray_config&)> spoil;
+        std::string message;
+    };
+    const std::vector<Case> cases = {
+        {[](fluidray_config& c) { c.serve_endpoint = ""; },
+         "config->serve_endpoint is ''; it must start with \"tcp://\" or \"ipc://\" (NULL = no "
+         "server)"},
+        {[](fluidray_config& c) { c.serve_endpoint = "http://127.0.0.1:80"; },
+         "config->serve_endpoint is 'http://127.0.0.1:80'; it must start with \"tcp://\" or "
+         "\"ipc://\" (NULL = no server)"},
+        {[&](fluidray_config& c) { c.serve_endpoint = long_endpoint.c_str(); },
+         "config->serve_endpoint is 1025 characters long, more than 1024"},
+        {[](fluidray_config& c) { c.serve_allow_remote = 2; },
+         "config->serve_allow_remote is 2, must be 0 or 1"},
+        {[](fluidray_config& c) { c.serve_max_clients = -1; },
+         "config->serve_max_clients is -1; it must be in 1..1024 (0 = the default 64)"},
+        {[](fluidray_config& c) { c.serve_max_clients = 1025; },
+         "config->serve_max_clients is 1025; it must be in 1..1024 (0 = the default 64)"},
+        {[](fluidray_config& c) { c.serve_secret_key_file = "server.key"; },
+         "config->serve_secret_key_file is set but config->serve_allow_list_file is NULL; CURVE "
+         "needs both (or neither)"},
+        {[](fluidray_config& c) { c.serve_allow_list_file = "allow.txt"; },
+         "config->serve_allow_list_file is set but config->serve_secret_key_file is NULL; CURVE "
+         "needs both (or neither)"},
+        {[](fluidray_config& c) {
+             c.serve_secret_key_file = "";
+             c.serve_allow_list_file = "allow.txt";
+         },
+         "config->serve_secret_key_file is empty; it names the key file (NULL = no CURVE)"},
+        {[](fluidray_config& c) {
+             c.serve_secret_key_file = "server.key";
+             c.serve_allow_list_file = "";
+         },
+         "config->serve_allow_list_file is empty; it names the list (NULL = no CURVE)"},
+        {[](fluidray_config& c) { c.serve_heartbeat_s = -1; },
+         "config->serve_heartbeat_s is -1; it must be in (0, 60] (0 = the default 1 s)"},
+        {[](fluidray_config& c) { c.serve_heartbeat_s = 60.5; },
+         "config->serve_heartbeat_s is 60.5; it must be in (0, 60] (0 = the default 1 s)"},
+        {[](fluidray_config& c) { c.serve_heartbeat_s = std::nan(""); },
+         "config->serve_heartbeat_s is nan; it must be in (0, 60] (0 = the default 1 s)"},
+        {[](fluidray_config& c) { c.serve_timeout_s = 1; },
+         "config->serve_timeout_s is 1; it must be above config->serve_heartbeat_s (1 s) and at "
+         "most 3600 s (0 = the default 5 s)"},
+        {[](fluidray_config& c) { c.serve_heartbeat_s = 10; }, // the default 5 s is too short
+         "config->serve_timeout_s is 0; it must be above config->serve_heartbeat_s (10 s) and at "
+         "most 3600 s (0 = the default 5 s)"},
+        {[](fluidray_config& c) { c.serve_timeout_s = 3601; },
+         "config->serve_timeout_s is 3601; it must be above config->serve_heartbeat_s (1 s) and "
+         "at most 3600 s (0 = the default 5 s)"},
+        {[](fluidray_config& c) { c.serve_timeout_s = -std::numeric_limits<double>::infinity(); },
+         "config->serve_timeout_s is -inf; it must be above config->serve_heartbeat_s (1 s) and "
+         "at most 3600 s (0 = the default 5 s)"},
+        {[](fluidray_config& c) { c.async = -1; }, "config->async is -1, must be 0 or 1"},
+        {[](fluidray_config& c) { c.reduced_scale = 9; },
+         "config->reduced_scale is 9; it must be in 1..8 (0 = the default 2)"},
+        {[](fluidray_config& c) { c.reduced_scale = -2; },
+         "config->reduced_scale is -2; it must be in 1..8 (0 = the default 2)"},
+    };
+    for (const Case& k : cases) {
+        fluidray_config c;
+        REQUIRE(fluidray_config_init(&c) == FLUIDRAY_SUCCESS);
+        k.spoil(c);
+        fluidray_status status = FLUIDRAY_SUCCESS;
+        CHECK(create_error(c, &status) == create + k.message);
+        CHECK(status == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    }
+    // The limits themselves are accepted (no endpoint: nothing is bound).
+    fluidray_config c;
+    REQUIRE(fluidray_config_init(&c) == FLUIDRAY_SUCCESS);
+    c.serve_max_clients = 1024;
+    c.serve_heartbeat_s = 60;
+    c.serve_timeout_s = 3600;
+    c.reduced_scale = 8;
+    c.serve_allow_remote = 1;
+    c.async = 1;
+    CHECK(create_error(c) == "");
+    c.serve_max_clients = 1;
+    c.serve_heartbeat_s = 0.01;
+    c.serve_timeout_s = 0.02;
+    c.reduced_scale = 1;
+    CHECK(create_error(c) == "");
+}
+
+TEST_CASE("a config from an API 0.2 header (168 bytes) works; nothing beyond it is read",
+          "[abi][misuse][struct_size][issue8]") {
+    // The caller's struct ends at 168 bytes; what follows in memory is not its own.
+    fluidray_config c;
+    std::memset(&c, 0xff, sizeof c);
+    REQUIRE(fluidray_config_init_sized(&c, 168) == FLUIDRAY_SUCCESS);
+    CHECK(c.struct_size == 168);
+    CHECK(c.width == 1920);
+    CHECK(c.async == -1); // not written: beyond the caller's size
+    fluidray_context ctx = nullptr;
+    REQUIRE(fluidray_context_create(&c, &ctx) == FLUIDRAY_SUCCESS);
+    // And an API 0.2 info (128 bytes) gets only its 128.
+    fluidray_info info;
+    std::memset(&info, 0xee, sizeof info);
+    REQUIRE(fluidray_get_info_sized(ctx, &info, 128) == FLUIDRAY_SUCCESS);
+    CHECK(info.struct_size == 128);
+    CHECK(info.last_step == -1);
+    CHECK(info.async == static_cast<int32_t>(0xeeeeeeee));
+    REQUIRE(fluidray_get_info(ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.struct_size == sizeof info);
+    CHECK(info.async == 0);
+    CHECK(info.server_clients == 0);
+    CHECK(info.frames_skipped == 0);
+    CHECK(info.frames_published == 0);
+    CHECK(info.blocked_s == 0.0);
+    CHECK(fluidray_context_destroy(ctx) == FLUIDRAY_SUCCESS);
+}
+
+TEST_CASE("fluidray_next_command checks its struct and gives NONE without a server",
+          "[abi][misuse][struct_size][issue8]") {
+    Fixture f;
+    fluidray_command command;
+    std::memset(&command, 0x5a, sizeof command);
+    REQUIRE(fluidray_next_command(f.ctx, &command) == FLUIDRAY_SUCCESS);
+    CHECK(command.struct_size == sizeof command);
+    CHECK(command.kind == FLUIDRAY_COMMAND_NONE);
+    CHECK(command.seq == 0);
+    CHECK(command.value == 0.0);
+    CHECK(std::string(command.name).empty());
+    CHECK(std::all_of(std::begin(command.name), std::end(command.name),
+                      [](char ch) { return ch == '\0'; }));
+
+    CHECK(fluidray_next_command(f.ctx, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error() == "fluidray_next_command: command is NULL");
+    for (uint32_t bad : {0u, 8u, 80u, 92u, 1032u}) {
+        std::memset(&command, 0x5a, sizeof command);
+        CHECK(fluidray_next_command_sized(f.ctx, &command, bad) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+        const std::string message = f.error();
+        INFO("struct_size " << bad << ": " << message);
+        CHECK(message.find("fluidray_next_command: struct_size is " + std::to_string(bad)) == 0);
+        CHECK(command.struct_size == 0x5a5a5a5a); // nothing written
+    }
+    // A newer header's command: the tail is zeroed, struct_size is the caller's.
+    Grown<fluidray_command> g;
+    std::memset(&g, 0xcd, sizeof g);
+    REQUIRE(fluidray_next_command_sized(f.ctx, &g.known, sizeof g) == FLUIDRAY_SUCCESS);
+    CHECK(g.known.struct_size == sizeof g);
+    CHECK(g.known.kind == FLUIDRAY_COMMAND_NONE);
+    CHECK(g.newer[0] == 0);
+    CHECK(g.newer[1] == 0);
+}
+
+TEST_CASE("fluidray_declare_parameter checks name, range, value and description",
+          "[abi][misuse][issue8]") {
+    Fixture f;
+    const std::string rule = "; it must be 1..63 characters of [A-Za-z0-9_.-]";
+    const std::string name63(63, 'n');
+    const std::string name64(64, 'n');
+    const std::string text256(256, 'd');
+    const std::string text257(257, 'd');
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double inf = std::numeric_limits<double>::infinity();
+    struct Case {
+        const char* name;
+        double min, max, value;
+        const char* description;
+        std::string message;
+    };
+    const std::vector<Case> cases = {
+        {nullptr, 0, 1, 0.5, nullptr, "name is NULL" + rule},
+        {"", 0, 1, 0.5, nullptr, "name is 0 characters long" + rule},
+        {name64.c_str(), 0, 1, 0.5, nullptr, "name is 64 characters long" + rule},
+        {"time step", 0, 1, 0.5, nullptr,
+         "name 'time step' has a character other than [A-Za-z0-9_.-] at index 4"},
+        {"dt/2", 0, 1, 0.5, nullptr,
+         "name 'dt/2' has a character other than [A-Za-z0-9_.-] at index 2"},
+        {"d\xc3\xa9", 0, 1, 0.5, nullptr,
+         "name 'd\xc3\xa9' has a character other than [A-Za-z0-9_.-] at index 1"},
+        {"a\tb", 0, 1, 0.5, nullptr, // control bytes are escaped in every message
+         "name 'a\\x09b' has a character other than [A-Za-z0-9_.-] at index 1"},
+        {"dt", nan, 1, 0.5, nullptr, "min is not finite"},
+        {"dt", 0, inf, 0.5, nullptr, "max is not finite"},
+        {"dt", 1, 1, 1, nullptr, "min (1.000000) must be below max (1.000000)"},
+        {"dt", 2, 1, 1.5, nullptr, "min (2.000000) must be below max (1.000000)"},
+        {"dt", 0, 1, nan, nullptr, "value is not finite"},
+        {"dt", 0, 1, 1.5, nullptr, "value 1.500000 is outside [min, max] = [0.000000, 1.000000]"},
+        {"dt", 0, 1, -0.25, nullptr,
+         "value -0.250000 is outside [min, max] = [0.000000, 1.000000]"},
+        {"dt", 0, 1, 0.5, text257.c_str(), "description is 257 characters long, more than 256"},
+    };
+    for (const Case& k : cases) {
+        CHECK(fluidray_declare_parameter(f.ctx, k.name, k.min, k.max, k.value, k.description) ==
+              FLUIDRAY_ERROR_INVALID_ARGUMENT);
+        CHECK(f.error() == "fluidray_declare_parameter: " + k.message);
+    }
+    // Accepted: the whole alphabet, 63 characters, the range's ends, NULL and 256-character
+    // descriptions; declaring again updates. Without a server these are no-ops.
+    CHECK(fluidray_declare_parameter(f.ctx, "Inflow.speed-2_m", -1, 1, -1, nullptr) ==
+          FLUIDRAY_SUCCESS);
+    CHECK(fluidray_declare_parameter(f.ctx, name63.c_str(), -1, 1, 1, text256.c_str()) ==
+          FLUIDRAY_SUCCESS);
+    CHECK(fluidray_declare_parameter(f.ctx, name63.c_str(), -1, 1, 0, "") == FLUIDRAY_SUCCESS);
+    CHECK(f.error().empty());
+}
+
+TEST_CASE("without a server: no endpoint, fluidray_wait succeeds at once",
+          "[abi][misuse][issue8]") {
+    Fixture f;
+    CHECK(fluidray_get_server_endpoint(f.ctx, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error() == "fluidray_get_server_endpoint: endpoint is NULL");
+    const char* endpoint = nullptr;
+    REQUIRE(fluidray_get_server_endpoint(f.ctx, &endpoint) == FLUIDRAY_SUCCESS);
+    REQUIRE(endpoint != nullptr);
+    CHECK(std::string(endpoint).empty());
+
+    CHECK(fluidray_wait(f.ctx) == FLUIDRAY_SUCCESS); // nothing ran yet
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_wait(f.ctx) == FLUIDRAY_SUCCESS);
+    // wait is a frame call: it records its status like execute does.
+    f.frame.owned_count = -1;
+    CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    fluidray_info info;
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_status == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(info.frames_failed == 1);
+    CHECK(info.blocked_s >= 0.0);
+    CHECK(info.async == 0);
+    CHECK(fluidray_wait(f.ctx) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_status == FLUIDRAY_SUCCESS);
+    CHECK(info.frames_failed == 1);
+}
+
+#ifdef FLUIDRAY_TEST_STUB
+TEST_CASE("the stub has no frame server and runs async frames in the call", "[abi][stub][issue8]") {
+    fluidray_config c;
+    REQUIRE(fluidray_config_init(&c) == FLUIDRAY_SUCCESS);
+    c.serve_endpoint = "tcp://127.0.0.1:*";
+    fluidray_status status = FLUIDRAY_SUCCESS;
+    CHECK(create_error(c, &status) == "fluidray_context_create: the stub backend has no frame "
+                                      "server (config->serve_endpoint)");
+    CHECK(status == FLUIDRAY_ERROR_UNSUPPORTED);
+    // The form is checked first, as in libfluidray.
+    c.serve_endpoint = "tcp:/x";
+    CHECK(create_error(c, &status).find("config->serve_endpoint is 'tcp:/x'") != std::string::npos);
+    CHECK(status == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+
+    REQUIRE(fluidray_config_init(&c) == FLUIDRAY_SUCCESS);
+    c.async = 1;
+    fluidray_context ctx = nullptr;
+    REQUIRE(fluidray_context_create(&c, &ctx) == FLUIDRAY_SUCCESS);
+    std::vector<test_particle> p(4 * 4 * 4);
+    fluidray_attribute a;
+    fluidray_frame frame;
+    test_frame(&frame, p.data(), test_block(p.data(), 4, 4, 4, 1.0), &a, 0);
+    CHECK(fluidray_execute(ctx, &frame) == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_wait(ctx) == FLUIDRAY_SUCCESS);
+    fluidray_info info;
+    REQUIRE(fluidray_get_info(ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.async == 0); // nothing runs in the background
+    CHECK(info.frames_processed == 1);
+    CHECK(info.frames_skipped == 0);
+    CHECK(info.blocked_s > 0.0);
+    CHECK(fluidray_context_destroy(ctx) == FLUIDRAY_SUCCESS);
+}
+#endif

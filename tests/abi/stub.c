@@ -1,5 +1,6 @@
 /* libfluidray_stub as a solver's integration test uses it: no MPI (FLUIDRAY_COMM_NONE), every
- * call checked like libfluidray and recorded (counts, last step), `every` honoured, no images. */
+ * call checked like libfluidray and recorded (counts, last step), `every` honoured, no images,
+ * no frame server. */
 #include "fluidray/fluidray.h"
 #include "particles.h"
 #include <math.h>
@@ -23,6 +24,8 @@ int main(void) {
     fluidray_attribute pressure;
     fluidray_info info;
     test_particle particles[6 * 6 * 6];
+    fluidray_command command;
+    const char* endpoint = NULL;
     const uint8_t* rgba = NULL;
     int32_t w = 0, h = 0;
     int64_t n, step;
@@ -73,9 +76,26 @@ int main(void) {
     CHECK(fluidray_get_image(ctx, &rgba, &w, &h) == FLUIDRAY_ERROR_UNSUPPORTED);
     CHECK(rgba == NULL && w == 0 && h == 0);
     CHECK(fluidray_write_image(ctx, "x.png") == FLUIDRAY_ERROR_UNSUPPORTED);
+
+    /* The live service's calls work without a server: nothing queued, nothing to wait for. */
+    CHECK(fluidray_wait(ctx) == FLUIDRAY_SUCCESS);
+    memset(&command, 0x5a, sizeof command);
+    CHECK(fluidray_next_command(ctx, &command) == FLUIDRAY_SUCCESS);
+    CHECK(command.struct_size == sizeof command && command.kind == FLUIDRAY_COMMAND_NONE);
+    CHECK(command.seq == 0 && command.name[0] == '\0');
+    CHECK(fluidray_declare_parameter(ctx, "inflow", 0.0, 2.0, 1.0, "m/s") == FLUIDRAY_SUCCESS);
+    CHECK(fluidray_get_server_endpoint(ctx, &endpoint) == FLUIDRAY_SUCCESS);
+    CHECK(endpoint != NULL && strcmp(endpoint, "") == 0);
     CHECK(fluidray_context_destroy(ctx) == FLUIDRAY_SUCCESS);
     CHECK(fluidray_get_info(ctx, &info) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
     CHECK(strstr(fluidray_get_last_error(NULL), "not a live context") != NULL);
+
+    /* No frame server in the stub (it links no ZeroMQ): a clear refusal, not a silent run. */
+    config.serve_endpoint = "tcp://127.0.0.1:*";
+    CHECK(fluidray_context_create(&config, &ctx) == FLUIDRAY_ERROR_UNSUPPORTED);
+    CHECK(ctx == NULL);
+    CHECK(strstr(fluidray_get_last_error(NULL), "no frame server (config->serve_endpoint)") !=
+          NULL);
     printf("%s\n", failures == 0 ? "stub: OK" : "stub: FAILED");
     return failures == 0 ? 0 : 1;
 }
