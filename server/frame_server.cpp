@@ -42,6 +42,11 @@ void check_endpoint(const std::string& endpoint, bool allow_remote) {
     if (colon == std::string::npos || colon + 1 == rest.size())
         throw ServerError("endpoint '" + endpoint + "': expected tcp://HOST:PORT");
     const std::string host = rest.substr(0, colon);
+    const std::string port = rest.substr(colon + 1);
+    // libzmq takes any digits (a port of 70000 wraps around): 1..65535 or "*".
+    const bool digits = port.size() <= 5 && port.find_first_not_of("0123456789") == port.npos;
+    if (port != "*" && !(digits && std::stoi(port) >= 1 && std::stoi(port) <= 65535))
+        throw ServerError("endpoint '" + endpoint + "': the port must be 1..65535 or *");
     const bool loopback = host == "127.0.0.1" || host == "localhost" || host == "[::1]";
     if (!loopback && !allow_remote)
         throw ServerError("endpoint '" + endpoint +

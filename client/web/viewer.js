@@ -135,18 +135,26 @@ async function draw(response) {
   const header = JSON.parse(response.headers.get("X-Fluidray-Frame"));
   const status = JSON.parse(response.headers.get("X-Fluidray-Status"));
   const bytes = await response.arrayBuffer();
-  if (canvas.width !== header.width || canvas.height !== header.height) {
+  // A reduced frame (sent first after a steering change) is drawn scaled up into the canvas
+  // of the full-size frames; the full one follows.
+  const scaled = header.reduced === true && serial > 0;
+  if (!scaled && (canvas.width !== header.width || canvas.height !== header.height)) {
     canvas.width = header.width;
     canvas.height = header.height;
   }
+  let bitmap;
   if (header.encoding === "raw") {
     const pixels = new Uint8ClampedArray(bytes);
     if (pixels.length !== 4 * header.width * header.height) throw new Error("raw frame size");
-    context.putImageData(new ImageData(pixels, header.width, header.height), 0, 0);
+    const image = new ImageData(pixels, header.width, header.height);
+    if (!scaled) context.putImageData(image, 0, 0);
+    else bitmap = await createImageBitmap(image);
   } else {
     const type = header.encoding === "png" ? "image/png" : "image/jpeg";
-    const bitmap = await createImageBitmap(new Blob([bytes], {type: type}));
-    context.drawImage(bitmap, 0, 0);
+    bitmap = await createImageBitmap(new Blob([bytes], {type: type}));
+  }
+  if (bitmap) {
+    context.drawImage(bitmap, 0, 0, canvas.width, canvas.height);
     bitmap.close();
   }
   serial = Number(response.headers.get("X-Fluidray-Serial"));

@@ -139,6 +139,10 @@ TEST_CASE("security: construction errors are ServerError with a clear message", 
     CHECK_THROWS_WITH(FrameServer(remote, &target), Catch::Contains("not a loopback address"));
     remote.endpoint = "udp://127.0.0.1:5000";
     CHECK_THROWS_WITH(FrameServer(remote, &target), Catch::Contains("only tcp://"));
+    for (const char* port : {"70000", "0", "12x", "-1", "123456"}) {
+        remote.endpoint = std::string("tcp://127.0.0.1:") + port;
+        CHECK_THROWS_WITH(FrameServer(remote, &target), Catch::Contains("1..65535"));
+    }
 
     TempDir dir("fluidray-keys-bad");
     ServerConfig keys = loopback_config();
