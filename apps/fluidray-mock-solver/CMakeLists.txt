@@ -1,6 +1,6 @@
 # fluidray-mock-solver: the MPI SPH dam break that renders itself in situ through the C ABI.
 # Built against libfluidray when that target exists; fluidray-mock-solver-stub links the stub.
-set(_mock_physics sph.cpp neighbours.cpp decomposition.cpp checksum.cpp main.cpp)
+set(_mock_physics sph.cpp neighbours.cpp decomposition.cpp checksum.cpp control.cpp main.cpp)
 
 function(fluidray_mock_solver name coupling_src backend)
   add_executable(${name} ${_mock_physics} ${coupling_src})

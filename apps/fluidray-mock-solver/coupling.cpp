@@ -6,9 +6,12 @@
 #include "fluidray/fluidray.h"
 #include "fluidray/names.hpp"
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdio>
+#include <cstring>
 #include <sstream>
+#include <vector>
 
 namespace fluidray::mock {
 
@@ -17,6 +20,7 @@ struct Coupling::Impl {
     bool neighbours = true;
     int rank = 0;
     int64_t failures = 0;
+    std::vector<double> blocked_s; // per fluidray_execute call, from fluidray_info
 };
 
 namespace {
@@ -37,10 +41,11 @@ template <class E> int32_t code_of(const std::string& name) {
     return static_cast<int32_t>(value);
 }
 
+// step < 0: the call belongs to no step.
 void report(int rank, const char* call, fluidray_status s, fluidray_context ctx, int64_t step) {
-    std::fprintf(stderr, "fluidray-mock-solver: rank %d: %s failed at step %lld: %s: %s\n", rank,
-                 call, static_cast<long long>(step), fluidray_status_string(s),
-                 fluidray_get_last_error(ctx));
+    const std::string at = step >= 0 ? " at step " + std::to_string(step) : "";
+    std::fprintf(stderr, "fluidray-mock-solver: rank %d: %s failed%s: %s: %s\n", rank, call,
+                 at.c_str(), fluidray_status_string(s), fluidray_get_last_error(ctx));
 }
 
 } // namespace
@@ -77,12 +82,18 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
         c.up[2] = 0;
         c.fov_deg = 40.0;
     }
+    if (!o.serve.empty()) c.serve_endpoint = o.serve.c_str();
+    if (!o.secret_key_file.empty()) {
+        c.serve_secret_key_file = o.secret_key_file.c_str();
+        c.serve_allow_list_file = o.allow_list_file.c_str();
+    }
+    c.async = o.async ? 1 : 0;
     const fluidray_status s = fluidray_context_create(&c, &impl_->ctx);
     if (s != FLUIDRAY_SUCCESS) {
-        std::fprintf(stderr,
-                     "fluidray-mock-solver: rank %d: fluidray_context_create failed: %s: %s "
-                     "(running without visualisation)\n",
-                     impl_->rank, fluidray_status_string(s), fluidray_get_last_error(nullptr));
+        std::fprintf(
+            stderr, "fluidray-mock-solver: rank %d: fluidray_context_create failed: %s: %s (%s)\n",
+            impl_->rank, fluidray_status_string(s), fluidray_get_last_error(nullptr),
+            o.serve.empty() ? "running without visualisation" : "nothing to serve: stopping");
         impl_->ctx = nullptr;
         return;
     }
@@ -100,7 +111,7 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
         const float grey[3] = {0.75f, 0.75f, 0.72f};
         const fluidray_status t =
             fluidray_add_triangles(impl_->ctx, &vertices, 7, &indices, 6, grey);
-        if (t != FLUIDRAY_SUCCESS) report(impl_->rank, "fluidray_add_triangles", t, impl_->ctx, 0);
+        if (t != FLUIDRAY_SUCCESS) report(impl_->rank, "fluidray_add_triangles", t, impl_->ctx, -1);
     }
 }
 
@@ -141,12 +152,87 @@ bool Coupling::visualise(int64_t step, double time, double solver_step_s,
         f.neighbour_indices = view(lists.indices.data(), FLUIDRAY_TYPE_INT32, 1, 0);
     }
     const fluidray_status s = fluidray_execute(impl_->ctx, &f);
+    fluidray_info info;
+    if (fluidray_get_info(impl_->ctx, &info) == FLUIDRAY_SUCCESS)
+        impl_->blocked_s.push_back(info.blocked_s);
     if (s != FLUIDRAY_SUCCESS) {
         ++impl_->failures;
         report(impl_->rank, "fluidray_execute", s, impl_->ctx, step);
         return false;
     }
     return true;
+}
+
+SolverCommand Coupling::next_command() {
+    SolverCommand out;
+    if (!impl_->ctx) return out;
+    fluidray_command c;
+    const fluidray_status s = fluidray_next_command(impl_->ctx, &c);
+    if (s != FLUIDRAY_SUCCESS) {
+        report(impl_->rank, "fluidray_next_command", s, impl_->ctx, -1);
+        return out;
+    }
+    switch (c.kind) {
+    case FLUIDRAY_COMMAND_PAUSE:
+        out.kind = SolverCommand::Kind::pause;
+        break;
+    case FLUIDRAY_COMMAND_RESUME:
+        out.kind = SolverCommand::Kind::resume;
+        break;
+    case FLUIDRAY_COMMAND_STOP:
+        out.kind = SolverCommand::Kind::stop;
+        break;
+    case FLUIDRAY_COMMAND_SET:
+        out.kind = SolverCommand::Kind::set;
+        break;
+    default:
+        return out; // NONE, or a kind of a later API this solver does not know
+    }
+    out.seq = c.seq;
+    out.value = c.value;
+    out.name.assign(c.name, strnlen(c.name, sizeof c.name));
+    return out;
+}
+
+void Coupling::declare_parameter(const char* name, double min, double max, double value,
+                                 const char* description) {
+    if (!impl_->ctx) return;
+    const fluidray_status s =
+        fluidray_declare_parameter(impl_->ctx, name, min, max, value, description);
+    if (s != FLUIDRAY_SUCCESS) report(impl_->rank, "fluidray_declare_parameter", s, impl_->ctx, -1);
+}
+
+std::string Coupling::server_endpoint() const {
+    const char* e = nullptr;
+    if (!impl_->ctx || fluidray_get_server_endpoint(impl_->ctx, &e) != FLUIDRAY_SUCCESS || !e)
+        return "";
+    return e;
+}
+
+bool Coupling::wait() {
+    if (!impl_->ctx) return true;
+    const fluidray_status s = fluidray_wait(impl_->ctx);
+    if (s == FLUIDRAY_SUCCESS) return true;
+    ++impl_->failures;
+    report(impl_->rank, "fluidray_wait", s, impl_->ctx, -1);
+    return false;
+}
+
+double Coupling::blocked_median_s() const {
+    std::vector<double> b = impl_->blocked_s;
+    if (b.empty()) return 0.0;
+    const std::size_t mid = b.size() / 2;
+    std::nth_element(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(mid), b.end());
+    if (b.size() % 2) return b[mid];
+    const double upper = b[mid];
+    return 0.5 *
+           (upper + *std::max_element(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(mid)));
+}
+
+int64_t Coupling::frames_skipped() const {
+    fluidray_info info;
+    if (!impl_->ctx || fluidray_get_info(impl_->ctx, &info) != FLUIDRAY_SUCCESS) return 0;
+    return info.frames_skipped;
 }
 
 std::string Coupling::summary() const {

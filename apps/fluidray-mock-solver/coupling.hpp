@@ -18,10 +18,23 @@ struct CouplingOptions {
     std::string out_dir;              // frames and stats.jsonl; "" = fluidray writes nothing
     std::string color_by;             // "speed", "pressure", "density" or "" (uniform colour)
     std::string colormap = "viridis"; // viridis | coolwarm | greyscale
-    bool neighbours = true;    // pass the solver's neighbour lists (false: fluidray searches)
-    bool camera_tank = true;   // fixed camera on the tank (false: fluidray frames the fluid)
-    bool tank_geometry = true; // floor, back and left wall as static triangles (shadows, AO)
-    double box[3] = {1, 1, 1}; // tank extent, m (for the fixed camera)
+    bool neighbours = true;      // pass the solver's neighbour lists (false: fluidray searches)
+    bool camera_tank = true;     // fixed camera on the tank (false: fluidray frames the fluid)
+    bool tank_geometry = true;   // floor, back and left wall as static triangles (shadows, AO)
+    double box[3] = {1, 1, 1};   // tank extent, m (for the fixed camera)
+    std::string serve;           // frame server endpoint on rank 0; "" = no server
+    std::string secret_key_file; // CURVE: the server's secret key; "" = no CURVE
+    std::string allow_list_file; // CURVE: client public keys and their roles
+    bool async = false;          // fluidray_execute copies and returns, frames in the background
+};
+
+// A command a steering client queued for the solver (fluidray_command, as C++).
+struct SolverCommand {
+    enum class Kind { none, pause, resume, stop, set };
+    Kind kind = Kind::none;
+    int64_t seq = 0;  // the server's order of solver commands
+    std::string name; // set: the parameter
+    double value = 0; // set: its new value
 };
 
 class Coupling {
@@ -38,6 +51,20 @@ class Coupling {
     bool visualise(int64_t step, double time, double solver_step_s,
                    const std::vector<Particle>& parts, std::size_t owned, std::size_t ghosts,
                    const NeighbourLists& lists);
+    // The next queued command, or kind none (also without a context or a server). Collective.
+    SolverCommand next_command();
+    // Offers a solver parameter to steering clients, or updates its value after a change.
+    void declare_parameter(const char* name, double min, double max, double value,
+                           const char* description);
+    // The frame server's bound endpoint on rank 0; "" elsewhere or without a server.
+    std::string server_endpoint() const;
+    // Waits for the frame running in the background (async), so the counts below are final;
+    // false (after printing why) when that frame failed.
+    bool wait();
+    // Median wall time this rank spent inside fluidray_execute per call, s; 0 before any.
+    double blocked_median_s() const;
+    // Async: frames not started because the previous one still ran.
+    int64_t frames_skipped() const;
     // One line about the backend and what it did, for the end-of-run log.
     std::string summary() const;
 

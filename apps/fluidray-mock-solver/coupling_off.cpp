@@ -14,6 +14,22 @@ bool Coupling::visualise(int64_t, double, double, const std::vector<Particle>&, 
                          std::size_t, const NeighbourLists&) {
     return true;
 }
+SolverCommand Coupling::next_command() {
+    return {};
+}
+void Coupling::declare_parameter(const char*, double, double, double, const char*) {}
+std::string Coupling::server_endpoint() const {
+    return "";
+}
+bool Coupling::wait() {
+    return true;
+}
+double Coupling::blocked_median_s() const {
+    return 0.0;
+}
+int64_t Coupling::frames_skipped() const {
+    return 0;
+}
 std::string Coupling::summary() const {
     return "fluidray: not built (solver only)";
 }

@@ -2,9 +2,10 @@
 // itself in situ through fluidray's C ABI every --every steps (command line: SPEC.md "Mock
 // solver").
 #include "checksum.hpp"
+#include "control.hpp"
 #include "coupling.hpp"
-#include "fluidray/names.hpp"
 #include "decomposition.hpp"
+#include "fluidray/names.hpp"
 #include "neighbours.hpp"
 #include "sph.hpp"
 
@@ -15,12 +16,14 @@
 #endif
 
 #include <algorithm>
+#include <chrono>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <unistd.h>
 
 using namespace fluidray::mock;
@@ -36,7 +39,8 @@ struct Options {
     bool checksum = false;
     bool rss_check = false;
     double rss_margin_mb = 16.0;
-    int rss_warmup = 60; // steps before the RSS baseline is taken
+    int rss_warmup = 60;       // steps before the RSS baseline is taken
+    double step_delay_s = 0.0; // sleep per step (outside the timings): keeps a small run alive
     bool quiet = false;
 };
 
@@ -86,7 +90,17 @@ GlobalStats global_stats(const std::vector<Particle>& parts, std::size_t owned, 
     return g;
 }
 
-int run(int argc, char** argv, MPI_Comm comm) {
+// One line, and status 2 on every rank, as fluidray-render does for a bad command line.
+int usage_error(int rank, std::string message) {
+    if (rank == 0) {
+        std::replace(message.begin(), message.end(), '\n', ' ');
+        std::fprintf(stderr, "fluidray-mock-solver: error: %s (see --help)\n", message.c_str());
+    }
+    return 2;
+}
+
+// `thread_level`: what MPI_Init_thread provided.
+int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
     int rank = 0, size = 1;
     MPI_Comm_rank(comm, &rank);
     MPI_Comm_size(comm, &size);
@@ -145,20 +159,40 @@ int run(int argc, char** argv, MPI_Comm comm) {
         ->check(CLI::Range(0.0, 1e6));
     app.add_option("--rss-warmup", opt.rss_warmup, "steps before the RSS baseline")
         ->check(CLI::Range(0, 100000000));
-    app.add_flag("--quiet", opt.quiet, "only the summary lines");
+    app.add_option("--serve", vis.serve,
+                   "rank 0 serves frames and steering here, e.g. tcp://127.0.0.1:5560 "
+                   "(port * = any free one; the 'serving on' line names it)");
+    std::vector<std::string> serve_keys;
+    app.add_option("--serve-keys", serve_keys,
+                   "CURVE for --serve: the server's secret key file and the allow-list file")
+        ->expected(2)
+        ->check(CLI::ExistingFile);
+    app.add_flag("--async", vis.async,
+                 "fluidray_execute copies the arrays and returns; frames are built meanwhile");
+    app.add_option("--step-delay", opt.step_delay_s,
+                   "sleep this many seconds per step (not counted in the step timings)")
+        ->check(CLI::Range(0.0, 10.0));
+    app.add_flag("--quiet", opt.quiet, "only the summary lines (and solver commands)");
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
         if (rank == 0) app.exit(e);
         return 0;
     } catch (const CLI::ParseError& e) {
-        // One line, and status 2 on every rank, as fluidray-render does for a bad command line.
-        if (rank == 0) {
-            std::string m = e.what();
-            std::replace(m.begin(), m.end(), '\n', ' ');
-            std::fprintf(stderr, "fluidray-mock-solver: error: %s (see --help)\n", m.c_str());
-        }
-        return 2;
+        return usage_error(rank, e.what());
+    }
+    if (!serve_keys.empty()) {
+        if (vis.serve.empty()) return usage_error(rank, "--serve-keys needs --serve");
+        vis.secret_key_file = serve_keys[0];
+        vis.allow_list_file = serve_keys[1];
+    }
+    if (vis.async && thread_level < MPI_THREAD_MULTIPLE) {
+        if (rank == 0)
+            std::fprintf(stderr,
+                         "fluidray-mock-solver: --async needs MPI_THREAD_MULTIPLE; this "
+                         "MPI provides level %d only\n",
+                         thread_level);
+        return 1;
     }
     sph.particles = opt.particles;
     sph.refine = !no_refine;
@@ -205,6 +239,16 @@ int run(int argc, char** argv, MPI_Comm comm) {
         std::filesystem::create_directories(vis.out_dir, ec); // fluidray reports it if this failed
     }
     Coupling coupling(vis, comm);
+    if (!vis.serve.empty()) {
+        // Serving was the point of the run: without the server (port in use, bad key file),
+        // stop on every rank rather than run unwatched. fluidray printed why.
+        int served = coupling.active() ? 1 : 0;
+        MPI_Allreduce(MPI_IN_PLACE, &served, 1, MPI_INT, MPI_MIN, comm);
+        if (!served) return 1;
+        if (rank == 0) std::printf("serving on %s\n", coupling.server_endpoint().c_str());
+        std::fflush(stdout);
+    }
+    SolverControl control(coupling, sph, rank == 0);
     NeighbourLists lists;
     Rates rates;
     GhostPlan plan;
@@ -215,8 +259,15 @@ int run(int argc, char** argv, MPI_Comm comm) {
     double time = 0.0;
     std::vector<double> reference; // owned positions at the last list build
     int next_rebalance = opt.rebalance, rebuilds = 0;
+    int steps_run = opt.steps;
+    bool stopped = false;
 
     for (int n = 0;; ++n) {
+        if (!control.before_step(n)) {
+            steps_run = n;
+            stopped = true;
+            break;
+        }
         const double t0 = MPI_Wtime();
         // -- decomposition: when a particle has moved skin / 2 since the last build: re-balance,
         //    migrate, sort, new ghosts and lists; otherwise only fresh values for the same ghosts
@@ -327,19 +378,27 @@ int run(int argc, char** argv, MPI_Comm comm) {
         step_time_sum += step_s;
         run_step_time += step_s;
         ++steps_since_vis;
+        if (opt.step_delay_s > 0)
+            std::this_thread::sleep_for(std::chrono::duration<double>(opt.step_delay_s));
     }
 
-    double mean = opt.steps > 0 ? run_step_time / opt.steps : 0.0;
+    if (!coupling.wait()) ++vis_failures;
+    double mean = steps_run > 0 ? run_step_time / steps_run : 0.0;
     MPI_Allreduce(MPI_IN_PLACE, &mean, 1, MPI_DOUBLE, MPI_MAX, comm);
+    double blocked = coupling.blocked_median_s(); // the slowest rank's median
+    MPI_Allreduce(MPI_IN_PLACE, &blocked, 1, MPI_DOUBLE, MPI_MAX, comm);
+    const long long skipped = static_cast<long long>(coupling.frames_skipped());
     int failures = vis_failures;
     MPI_Allreduce(MPI_IN_PLACE, &failures, 1, MPI_INT, MPI_MAX, comm);
     int rss_bad = rss_failed ? 1 : 0;
     MPI_Allreduce(MPI_IN_PLACE, &rss_bad, 1, MPI_INT, MPI_MAX, comm);
     const std::string summary = coupling.summary();
     if (rank == 0) {
-        std::printf("fluidray-mock-solver: done, %d steps, mean solver step %.4f s (slowest rank), "
-                    "%d list rebuilds, %d visualisation failure(s)\n%s\n",
-                    opt.steps, mean, rebuilds, failures, summary.c_str());
+        std::printf("fluidray-mock-solver: done, %d steps%s, mean solver step %.4f s (slowest "
+                    "rank), %d list rebuilds, %d visualisation failure(s), blocked_s median "
+                    "%.4f s (slowest rank), %lld frame(s) skipped\n%s\n",
+                    steps_run, stopped ? " (stopped by a client)" : "", mean, rebuilds, failures,
+                    blocked, skipped, summary.c_str());
         std::fflush(stdout);
     }
     if (opt.rss_check) {
@@ -353,10 +412,13 @@ int run(int argc, char** argv, MPI_Comm comm) {
 } // namespace
 
 int main(int argc, char** argv) {
-    MPI_Init(&argc, &argv);
+    // --async runs fluidray's frame on a thread that calls MPI while the solver does. Requested
+    // for every run, so that a synchronous and an asynchronous run differ in config.async only.
+    int provided = MPI_THREAD_SINGLE;
+    MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
     int rc = 1;
     try {
-        rc = run(argc, argv, MPI_COMM_WORLD);
+        rc = run(argc, argv, MPI_COMM_WORLD, provided);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "fluidray-mock-solver: %s\n", e.what());
         MPI_Abort(MPI_COMM_WORLD, 1);

@@ -3,7 +3,8 @@
 # rank-count independent, see apps/fluidray-mock-solver/README.md), fluidray must not touch the
 # solver's memory (--checksum), the solver's neighbour lists must give the image fluidray's own
 # search gives, the stub backend must work without Embree, and a failing render must not stop
-# the solver. Label asan: a 200-step run whose resident set must not grow (sanitizer builds).
+# the solver; the live service (live/test_live.py) serves clients that watch, stall, steer and
+# command the solver. Label asan: a 200-step run whose resident set must not grow (sanitizer builds).
 # Every run goes through expect_run.sh: the exact exit status, the solver's `done` line with its
 # visualisation failure count (the solver exits 0 when rendering fails, by design), and the
 # frames themselves (image_check: each expected PNG, its size, fluid pixels, a stats.jsonl line
@@ -115,6 +116,22 @@ if(TARGET fluidray)
   mock_test(integration.mock.stability TIMEOUT 600)
 endif()
 
+# The live service end to end (live/test_live.py, pytest): the solver serving while clients
+# watch, stall, steer and command it; --async against the synchronous mode; CURVE; a port in
+# use. One ctest test per pytest test, each with its own timeout (measured 3-25 s each).
+if(TARGET fluidray AND TARGET fluidray-client)
+  string(JOIN " " _mpirun_line ${_mpirun})
+  foreach(case three_clients_steer_watch_stall stalled_client_does_not_slow_the_solver
+          solver_commands async_blocks_less curve_keys port_in_use_is_a_clear_error)
+    add_test(NAME integration.live.${case}
+      COMMAND /usr/bin/python3 -m pytest -q -s -p no:cacheprovider
+              ${CMAKE_CURRENT_SOURCE_DIR}/live/test_live.py::test_${case})
+    mock_test(integration.live.${case} TIMEOUT 180)
+    set_tests_properties(integration.live.${case} PROPERTIES ENVIRONMENT
+      "FLUIDRAY_MPIRUN=${_mpirun_line};FLUIDRAY_MOCK_SOLVER=$<TARGET_FILE:fluidray-mock-solver>;FLUIDRAY_CLIENT=$<TARGET_FILE:fluidray-client>;PYTHONPATH=${PROJECT_SOURCE_DIR}/client/python")
+  endforeach()
+endif()
+
 if(TARGET fluidray-mock-solver-stub)
   # The stub backend validates and records without Embree; the solver must run against it.
   # It renders nothing, so it must write no frame either.
@@ -134,8 +151,15 @@ foreach(np 1 2)
             -- ${_mpirun} -np ${np} $<TARGET_FILE:fluidray-mock-solver> --mode bogus)
   mock_test(integration.mock.bad_mode_np${np})
 endforeach()
+# --serve-keys only means something with --serve.
+add_test(NAME integration.mock.serve_keys_need_serve
+  COMMAND ${_expect} 2 --stderr "^fluidray-mock-solver: error: --serve-keys needs --serve"
+          -- ${_mpirun} -np 1 $<TARGET_FILE:fluidray-mock-solver> --serve-keys
+          ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
+mock_test(integration.mock.serve_keys_need_serve)
 add_test(NAME integration.mock.help
   COMMAND ${_expect} 0 --stdout "^ +--particles " --stdout "^ +--every " --stdout "^ +--out "
+          --stdout "^ +--serve " --stdout "^ +--async"
           -- ${_mpirun} -np 1 $<TARGET_FILE:fluidray-mock-solver> --help)
 mock_test(integration.mock.help)
 
