@@ -160,6 +160,16 @@ typedef struct fluidray_frame {
     int64_t attribute_count;              /* entries in attributes, 0..1024; names non-empty */
     fluidray_array neighbour_offsets; /* CSR offsets, owned_count + 1 int32/int64, with indices */
     fluidray_array neighbour_indices; /* CSR column indices into owned + ghosts, with offsets */
+    /* Since API 0.4: the solver's ghosts and how its lists were built (docs/ABI.md, "Ghosts
+     * and neighbour lists"). Ghost arrays have ghost_count elements, the first ghost first. */
+    fluidray_array ghost_owner;       /* 1 x int32: the rank owning each ghost's particle */
+    fluidray_array ghost_owner_index; /* 1 x int32/int64: its index among the owner's owned */
+    fluidray_array ghost_periodic;    /* 1 x int32, optional: 1 = a periodic image */
+    double ghost_width;      /* every particle within this distance of an owned one is a ghost
+                                (length units, >= 0); 0 = unknown */
+    double neighbour_radius; /* rows hold every particle within this many h_i, >= 0; 0 = unknown */
+    int32_t neighbour_half;  /* 1: each pair is listed in one of its two rows only */
+    int32_t neighbour_self;  /* 1: every row lists its own particle too */
 } fluidray_frame;
 
 /* What a context has done so far; for tests, the stub backend and the solver's own logs. */
@@ -317,6 +327,11 @@ static inline fluidray_status fluidray_next_command(fluidray_context ctx,
 FLUIDRAY_API fluidray_status fluidray_declare_parameter(fluidray_context ctx, const char* name,
                                                         double min, double max, double value,
                                                         const char* description);
+/* Since API 0.4: how wide a ghost layer fluidray needs (length units) when the largest h of
+ * the frame is h_max, so that a solver that can widen its halo does so once before its first
+ * frame. Not collective. */
+FLUIDRAY_API fluidray_status fluidray_ghost_width_needed(fluidray_context ctx, double h_max,
+                                                         double* width);
 /* The frame server's bound endpoint on rank 0 ("tcp://127.0.0.1:41234"); "" on other ranks and
  * without a server. Valid while ctx lives. */
 FLUIDRAY_API fluidray_status fluidray_get_server_endpoint(fluidray_context ctx,

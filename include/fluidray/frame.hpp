@@ -106,6 +106,19 @@ struct ParticleFrame {
     // (filtered by distance). validate() checks this (see ValidateOptions).
     ArrayView neighbour_offsets; // Int32 or Int64
     ArrayView neighbour_indices; // Int32 or Int64
+    // How the lists were built (docs/ABI.md, "Ghosts and neighbour lists").
+    bool neighbour_half = false;     // each pair in one of its two rows only: expanded once
+    bool neighbour_self = false;     // every row lists its own particle too: dropped
+    double neighbour_radius_h = 0.0; // rows hold every particle within this many h_i; 0 unknown
+
+    // The solver's ghosts. Arrays of ghost_count elements (element 0 = the first ghost, frame
+    // index count). With owners given, several ranks use these ghosts instead of building a
+    // halo of their own (only a missing shell is exchanged when ghost_width is too thin).
+    ArrayView ghost_owner;       // 1 x Int32: the rank that owns the ghost's particle
+    ArrayView ghost_owner_index; // 1 x Int32/Int64: its index among that rank's owned ones
+    ArrayView ghost_periodic;    // 1 x Int32, optional: 1 = a periodic image (a shifted copy)
+    double ghost_width = 0.0;    // every particle within this distance (length units) of an
+                                 // owned one is among the ghosts; 0 = unknown
 
     std::size_t total() const { return count + ghost_count; }
     double h(std::size_t i) const {
