@@ -120,6 +120,9 @@ struct FrameServer::Impl {
     void offer_frame(const std::string& id, ClientState& client);
     void offer_snapshot(const std::string& id, ClientState& client);
     void forget(const std::string& id);
+    // Queues a solver command (lock held by the caller); false when the queue is full.
+    bool queue_command(SolverCommand cmd, bool always = false);
+    std::string solver_paused_by; // the client whose "pause" holds the solver, if any
     void expire_clients();
     ViewState view_copy() const {
         std::lock_guard<std::mutex> lock(state_mutex);
@@ -649,12 +652,13 @@ void FrameServer::Impl::handle_request(const std::string& id, ClientState& clien
         bool full = false;
         {
             std::lock_guard<std::mutex> lock(state_mutex);
-            full = solver_queue.size() >= config.solver_queue_capacity;
-            if (!full) {
-                cmd.seq = queued_seq = ++solver_seq;
-                solver_queue.push_back(cmd);
-            }
+            full = !queue_command(cmd);
+            queued_seq = solver_seq;
         }
+        if (!full && cmd.kind == SolverCommand::Kind::Pause) solver_paused_by = id;
+        if (!full && cmd.kind != SolverCommand::Kind::Pause &&
+            cmd.kind != SolverCommand::Kind::Set)
+            solver_paused_by.clear();
         if (full)
             reply(id, type, seq, ErrorCode::QueueFull,
                   "the solver has not picked up its queued commands yet");
@@ -665,11 +669,27 @@ void FrameServer::Impl::handle_request(const std::string& id, ClientState& clien
     }
 }
 
+bool FrameServer::Impl::queue_command(SolverCommand cmd, bool always) {
+    if (!always && solver_queue.size() >= config.solver_queue_capacity) return false;
+    cmd.seq = ++solver_seq;
+    solver_queue.push_back(cmd);
+    return true;
+}
+
 void FrameServer::Impl::forget(const std::string& id) {
     if (lease_holder == id) {
         lease_holder.clear();
         std::lock_guard<std::mutex> lock(state_mutex);
         stats.lease_held = false;
+    }
+    if (solver_paused_by == id) {
+        // A client that paused the solver and left (bye, timeout, crash) must not hold it
+        // forever: its pause ends with it.
+        solver_paused_by.clear();
+        SolverCommand resume;
+        resume.kind = SolverCommand::Kind::Resume;
+        std::lock_guard<std::mutex> lock(state_mutex);
+        queue_command(resume, true);
     }
     clients.erase(id);
     client_count = static_cast<int>(clients.size());

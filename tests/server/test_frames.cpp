@@ -316,6 +316,52 @@ TEST_CASE("frames: solver commands are validated and queued in order", "[server]
                           {"value", 0.5}})) == 0); // now it exists
 }
 
+TEST_CASE("frames: a pause ends when the client that paused leaves", "[server]") {
+    ServerConfig config = loopback_config();
+    config.heartbeat_s = 0.05;
+    config.client_timeout_s = 0.3;
+    FakeTarget target(config.view);
+    FrameServer server(config, &target);
+    zmq::context_t ctx;
+    {
+        TestClient c(ctx, server.endpoint());
+        REQUIRE(code(c.hello()) == 0);
+        REQUIRE(code(c.request({{"type", "acquire"}})) == 0);
+        REQUIRE(code(c.request({{"type", "solver"}, {"command", "pause"}})) == 0);
+        REQUIRE(code(c.request({{"type", "bye"}})) == 0);
+    }
+    std::optional<SolverCommand> pause, resume;
+    for (int i = 0; i < 200 && !resume; ++i) { // bounded: 2 s
+        if (auto cmd = server.next_solver_command())
+            (pause ? resume : pause) = cmd;
+        else
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    REQUIRE(pause);
+    REQUIRE(resume);
+    CHECK(pause->kind == SolverCommand::Kind::Pause);
+    CHECK(resume->kind == SolverCommand::Kind::Resume);
+    CHECK(resume->seq > pause->seq);
+
+    // A client that goes silent (a crash) ends its pause when it times out.
+    TestClient silent(ctx, server.endpoint());
+    REQUIRE(code(silent.hello()) == 0);
+    REQUIRE(code(silent.request({{"type", "acquire"}})) == 0);
+    REQUIRE(code(silent.request({{"type", "solver"}, {"command", "pause"}})) == 0);
+    std::optional<SolverCommand> last;
+    int received = 0;
+    for (int i = 0; i < 300 && received < 2; ++i) { // bounded: 3 s against a 0.3 s timeout
+        if (auto cmd = server.next_solver_command()) {
+            last = cmd;
+            ++received;
+        } else {
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+    }
+    REQUIRE(received == 2);
+    CHECK(last->kind == SolverCommand::Kind::Resume);
+}
+
 namespace {
 
 // Resident memory of this process in bytes (/proc/self/statm), 0 if unreadable.
