@@ -19,7 +19,7 @@ endif()
 
 # The frame server's benchmarks (bench_server_*) link fluidray_server.
 if(TARGET fluidray_server)
-  foreach(b bench_server_encode bench_server_latency)
+  foreach(b bench_server_encode bench_server_latency bench_live_reduced)
     if(TARGET ${b})
       target_link_libraries(${b} PRIVATE fluidray_server)
     endif()

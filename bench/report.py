@@ -71,7 +71,7 @@ def load_pair(m):
 
 ORDER = ["render_error.json", "render_scale.json", "render_complexity.json",
          "render_complexity_5m.json", "preprocess.json", "eigen.json", "io_read.json",
-         "server_encode.json"]
+         "server_encode.json", "server_latency.json", "live_reduced.json", "live.json"]
 
 
 def result_files():
@@ -435,6 +435,144 @@ def server_section(j):
     return {"server_encode": "\n\n".join(out)}
 
 
+def latency_section(j):
+    if j is None:
+        return {"server_latency": missing("server_latency.json")}
+    m = j.get("machine", {})
+    out = [f"{n(j['particles'])} particles, {j['transport']}; {j['frames']} frames streamed per "
+           f"encoding (frames/s), then {j['steers']} steering changes (JPEG quality "
+           f"{j['jpeg_quality']}), each timed from the `set` sent to the first frame that "
+           f"reflects it. The server replays one rendered image as fast as it takes it, so the "
+           f"figures are its own (encode, copy, transport), not the renderer's; load "
+           f"{load_pair(m)}."]
+    for size in j["sizes"]:
+        rows = [[name, f(v["fps"], 0), f(v["latency_ms_median"], 1), n(v["bytes_mean"]),
+                 f(1e3 * v["encode_s_last"], 1)] for name, v in size["encodings"].items()]
+        out.append(f"{size['width']}×{size['height']} (the replayed image took "
+                   f"{f(size['render_s'])} s to render):\n\n"
+                   + table(["encoding", "frames/s", "latency ms (median)", "bytes/frame",
+                            "last encode ms"], rows))
+    return {"server_latency": "\n\n".join(out)}
+
+
+def live_reduced_section(j):
+    if j is None:
+        return {"live_reduced": missing("live_reduced.json")}
+    m = j.get("machine", {})
+    out = [f"{n(j['particles_generated'])} particles ({j['mode']}), preprocessed once per "
+           f"reduced_scale; orbit deltas {j['orbit_deltas']} (seed {j['seed']}); {j['transport']}; "
+           f"load {load_pair(m)}, {f(m.get('benchmark_wall_s'), 0)} s wall, "
+           f"{f(m.get('benchmark_cpu_s'), 0)} s CPU."]
+    for size in j["sizes"]:
+        w, h = size["width"], size["height"]
+        rows = []
+        for q in size["scales"]:
+            s = q["reduced_scale"]
+            near, bil = q.get("error_nearest"), q.get("error_bilinear")
+
+            def med(d, key, digits, scale=1.0):
+                return f(scale * d[key]["median"], digits) if d else NA
+
+            rows.append([
+                s if s > 1 else "1 (none)",
+                f"{q['reduced_width']}×{q['reduced_height']}" if s > 1 else NA,
+                f(q["latency_first_ms"]["median"], 0), f(q["latency_full_ms"]["median"], 0),
+                g(q["first_over_full_scale1"]), g(q["full_over_full_scale1"]),
+                f(1e3 * q["reduced_render_s"]["median"], 0) if s > 1 else NA,
+                f(q["round_cpu_s"]["median"], 2),
+                med(near, "mae_rgb", 2, 100), med(near, "psnr_db", 1), med(bil, "psnr_db", 1),
+                med(near, "class_diff_fraction", 2, 100), med(bil, "class_diff_fraction", 2, 100)])
+        jq = size["jpeg_q80_full"]
+        checks = all(q["raw_payload_matches_image"] == size["commands"]
+                     and q["full_identical_to_first_scale"] == size["commands"]
+                     for q in size["scales"])
+        lost = sum(size["commands"] - q["reduced_received"] for q in size["scales"]
+                   if q["reduced_scale"] > 1)
+        out.append(
+            f"{w}×{h}, {size['commands']} orbit deltas per scale, medians:\n\n"
+            + table(["reduced_scale", "reduced size", "→ first frame ms", "→ full frame ms",
+                     "first / full (scale 1)", "full / full (scale 1)", "reduced render ms",
+                     "round CPU s", "MAE % (nearest)", "PSNR dB (nearest)",
+                     "PSNR dB (bilinear)", "class differs % (nearest)",
+                     "class differs % (bilinear)"], rows)
+            + f"\n\nFor scale: JPEG q80 of the full frame has MAE {f(100 * jq['mae_rgb']['median'], 2)} "
+            f"%, PSNR {f(jq['psnr_db']['median'], 1)} dB, {n(jq['bytes']['median'])} bytes "
+            f"(raw {n(4 * w * h)}). "
+            + ("Every full frame arrived byte for byte as the engine published it and was the "
+               "same image at every reduced_scale. " if checks else
+               "**Some full frames differed between scales or from the published image.** ")
+            + (f"{lost} reduced frame(s) were replaced by their full frame before the server "
+               f"sent them." if lost else "Every reduced frame reached the client."))
+        base = size["scales"][0]
+
+        def later(r):
+            if r >= 1.05:
+                return f"{pct(r - 1)} later (its render waits for the reduced one)"
+            return (f"no later beyond the noise (×{g(r)}, although the reduced render comes "
+                    f"first)")
+        for q in size["scales"][1:]:
+            out.append(
+                f"Reading at {w}×{h}, reduced_scale {q['reduced_scale']}: the first frame "
+                f"comes {g(1 / q['first_over_full_scale1'])}× sooner than the full frame "
+                f"without reduction ({f(q['latency_first_ms']['median'], 0)} against "
+                f"{f(base['latency_full_ms']['median'], 0)} ms) and the full frame "
+                f"{later(q['full_over_full_scale1'])}; the reduced frame's PSNR {f(q['error_bilinear']['psnr_db']['median'], 1)} "
+                f"dB (bilinear) is {f(jq['psnr_db']['median'] - q['error_bilinear']['psnr_db']['median'], 1)} "
+                f"dB below JPEG q80's.")
+    return {"live_reduced": "\n\n".join(out)}
+
+
+LIVE_NAMES = {"none": "no server", "serve0": "server, 0 clients", "serve1": "server, 1 client",
+              "serve10": "server, 10 clients (1 stopped)", "none_async": "no server, --async"}
+
+
+def live_section(j):
+    if j is None:
+        return {"live": missing("live.json")}
+    m = j.get("machine", {})
+    out = [f"`PARTICLES={j['particles']} STEPS={j['steps']} EVERY={j['every']} "
+           f"WIDTH={j['width']} HEIGHT={j['height']} REPEAT={j['repeat']}`: {j['mode']}; "
+           f"client `{j['client']}`; the variants ran interleaved, {j['repeat']} rounds, each "
+           f"figure the median over the rounds; load {load_pair(m)}, "
+           f"{f(m.get('benchmark_wall_s'), 0)} s wall, {f(m.get('benchmark_cpu_s'), 0)} s CPU."]
+    for r in j["results"]:
+        rows = []
+        for name in j["variants"]:
+            v = r["variants"][name]
+            q = r["ratios_against_no_server"].get(name, {})
+            one = name == "none"
+            rows.append([LIVE_NAMES.get(name, name), f(v["solver_step_s_median"], 4),
+                         "1" if one else g(q.get("solver_step_s_median")),
+                         f(v["solver_step_s_mean"], 4),
+                         "1" if one else g(q.get("solver_step_s_mean")),
+                         f(v["step_with_waits_s"], 4),
+                         "1" if one else g(q.get("step_with_waits_s")),
+                         f(v["frames"], 0), f(v["frames_skipped"], 0),
+                         f(v["blocked_s_median"], 3), f(v["preprocess_plus_render_s_median"], 3),
+                         f(v["wall_s"], 1), f(v["cpu_s"], 1), f(v["clients_cpu_s"], 1)])
+        b = r["blocked"]
+        met = b["async_over_frame"] is not None and b["async_over_frame"] <= b[
+            "target_async_over_frame"]
+        stalled = [x["stalled_client_frames_before_stop"]
+                   for x in r["variants"]["serve10"]["repeats"]]
+        watcher = [x["client_frames"][0] for x in r["variants"]["serve10"]["repeats"]]
+        out.append(
+            f"{r['ranks']} rank(s) × {r['threads_per_rank']} thread(s):\n\n"
+            + table(["variant", "solver step s (stats median)", "× no server",
+                     "mean step s (done line)", "× no server", "step + waits s",
+                     "× no server", "frames", "skipped", "blocked_s median",
+                     "preprocess + render s", "run wall s", "run CPU s", "clients CPU s"], rows)
+            + f"\n\nblocked_s against preprocess + render (medians): synchronous "
+            f"{f(b['sync_blocked_s_median'], 3)} / {f(b['sync_preprocess_plus_render_s_median'], 3)}"
+            f" s = {g(b['sync_over_frame'])}; asynchronous {f(b['async_blocked_s_median'], 4)} / "
+            f"{f(b['async_preprocess_plus_render_s_median'], 3)} s = {g(b['async_over_frame'])} "
+            f"(target ≤ {g(b['target_async_over_frame'])}: {'met' if met else 'not met'}); "
+            f"async / sync blocked_s {g(b['async_over_sync'])}. With 10 clients the first "
+            f"watcher received {', '.join(map(str, watcher))} frame(s) per round while the "
+            f"stopped one had {', '.join(map(str, stalled))} before its SIGSTOP.")
+    return {"live": "\n\n".join(out)}
+
+
 # --- in situ ---------------------------------------------------------------------------------
 
 def insitu_sections(data):
@@ -545,6 +683,9 @@ def render():
     values.update(eigen_section(data["eigen.json"]))
     values.update(io_section(data["io_read.json"]))
     values.update(server_section(data.get("server_encode.json")))
+    values.update(latency_section(data.get("server_latency.json")))
+    values.update(live_reduced_section(data.get("live_reduced.json")))
+    values.update(live_section(data.get("live.json")))
     values.update(insitu_sections(data))
     with open(TEMPLATE) as fh:
         text = fh.read()
