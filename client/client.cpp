@@ -13,6 +13,7 @@
 #include <map>
 #include <optional>
 #include <stdexcept>
+#include <utility>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
@@ -35,7 +36,8 @@ struct SetRequest {
     std::string key, value;
     Clock::time_point sent;
     std::optional<uint64_t> view_seq;  // from the reply
-    std::optional<double> latency_s;   // sent -> first frame reflecting it
+    std::optional<double> latency_s;   // sent -> first frame reflecting it (reduced or full)
+    std::optional<double> full_latency_s; // sent -> first full-size frame reflecting it
 };
 
 class Session {
@@ -146,11 +148,14 @@ class Session {
     }
 
     // Frames count once every --set is acknowledged and reflected (view_seq at least its own).
+    // A reduced frame (the fast preview after a change) gives the latency but is neither
+    // counted nor written: the full-size frame of the same view follows.
     void on_frame(const json& h, std::vector<zmq::message_t>& parts) {
         send({{"type", "ready"}});
         const auto now = Clock::now();
         last_progress_ = now;
         const uint64_t view_seq = h.value("view_seq", uint64_t(0));
+        const bool reduced = h.value("reduced", false);
         bool all_reflected = true;
         for (SetRequest& s : sets_) {
             if (!s.view_seq) {
@@ -158,13 +163,18 @@ class Session {
                 continue;
             }
             if (view_seq >= *s.view_seq) {
-                if (!s.latency_s)
-                    s.latency_s = std::chrono::duration<double>(now - s.sent).count();
+                const double since = std::chrono::duration<double>(now - s.sent).count();
+                if (!s.latency_s) s.latency_s = since;
+                if (!reduced && !s.full_latency_s) s.full_latency_s = since;
             } else {
                 all_reflected = false;
             }
         }
         if (!all_reflected || parts.size() < 2) return;
+        if (reduced) {
+            ++reduced_;
+            return;
+        }
         if (counted_ == 0) first_frame_ = now;
         last_frame_ = now;
         ++counted_;
@@ -177,6 +187,7 @@ class Session {
                         static_cast<unsigned long long>(h.value("step", uint64_t(0))),
                         h.value("width", 0), h.value("height", 0),
                         h.value("encoding", std::string("?")).c_str(), parts[1].size());
+        std::fflush(stdout); // a line per frame, also into a pipe
     }
 
     void write_frame(const json& h, const zmq::message_t& image) {
@@ -210,17 +221,25 @@ class Session {
                " frames from " + o_.endpoint + " (none within " + s + " s)";
     }
 
+    // Median of the latencies in ms (null when none), and the sorted list.
+    static std::pair<json, std::vector<double>>
+    latencies_ms(const std::vector<SetRequest>& sets, std::optional<double> SetRequest::*which) {
+        std::vector<double> ms;
+        for (const SetRequest& s : sets)
+            if (s.*which) ms.push_back(*(s.*which) * 1000.0);
+        json median = nullptr;
+        if (!ms.empty()) {
+            std::sort(ms.begin(), ms.end());
+            const std::size_t n = ms.size();
+            median = n % 2 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2]);
+        }
+        return {median, ms};
+    }
+
     void write_stats() const {
         if (o_.stats_file.empty()) return;
-        std::vector<double> latencies;
-        for (const SetRequest& s : sets_)
-            if (s.latency_s) latencies.push_back(*s.latency_s * 1000.0);
-        json median = nullptr;
-        if (!latencies.empty()) {
-            std::sort(latencies.begin(), latencies.end());
-            const std::size_t n = latencies.size();
-            median = n % 2 ? latencies[n / 2] : 0.5 * (latencies[n / 2 - 1] + latencies[n / 2]);
-        }
+        const auto [median, latencies] = latencies_ms(sets_, &SetRequest::latency_s);
+        const json full_median = latencies_ms(sets_, &SetRequest::full_latency_s).first;
         const double span = std::chrono::duration<double>(last_frame_ - first_frame_).count();
         const json stats = {
             {"endpoint", o_.endpoint},
@@ -228,6 +247,8 @@ class Session {
             {"fps", counted_ > 1 && span > 0 ? (counted_ - 1) / span : 0.0},
             {"latency_ms_median", median},
             {"latencies_ms", latencies},
+            {"full_latency_ms_median", full_median},
+            {"reduced_frames", reduced_},
             {"bytes_mean", counted_ ? static_cast<double>(bytes_) / counted_ : 0.0},
             {"first_frame_s", std::chrono::duration<double>(first_frame_ - start_).count()},
             {"dropped", dropped_}};
@@ -246,7 +267,7 @@ class Session {
     bool welcomed_ = false;
     double heartbeat_s_ = 1.0;
     int counted_ = 0;
-    uint64_t bytes_ = 0, dropped_ = 0;
+    uint64_t bytes_ = 0, dropped_ = 0, reduced_ = 0;
     Clock::time_point start_, first_frame_, last_frame_, last_sent_, last_progress_;
 };
 

@@ -149,7 +149,8 @@ class InSituEngine {
     // sink, no live view watched), the model (distribution from settings), the image, and
     // publishing on rank 0. A frame with no particles on any rank gives an image of the
     // background (and the static triangles). Async: a frame that finds the previous one still
-    // running on any rank is skipped on all (counters().frames_skipped); an error of the
+    // running on any rank is skipped on all after its shape checks
+    // (counters().frames_skipped); an error of the
     // previous background frame is thrown here, prefixed "step N (background): ", after this
     // frame has been started.
     void execute(const FrameSource& source, const EngineSettings& settings);

@@ -533,18 +533,37 @@ void InSituEngine::execute(const FrameSource& source, const EngineSettings& s) {
     Impl& e = *impl_;
     const double started = Stopwatch::now_s();
     const Communicator& sc = e.solver_comm();
-    // 1. The frame's shape (made by the source) and data, checked once; all ranks agree.
+    // 1. The frame's shape (made by the source) and data, checked once; all ranks agree. Async:
+    // a frame that finds any rank's worker still busy is skipped after the shape checks (as
+    // a step skipped by `every`), so that a skipped call costs the solver next to nothing.
     FrameInput in;
-    bool skipped = false;
-    all_or_none(sc, [&] {
-        in = source();
-        skipped = in.step % s.every != 0;
-        if (skipped) return; // shape checks only on skipped steps
+    bool skipped = false, busy = false;
+    const auto check_data = [&] {
         ValidateOptions checks;
         checks.color_by = s.view.color_by;
         checks.array_prefix = in.array_prefix;
         validate(in.particles, checks);
+    };
+    all_or_none(sc, [&] {
+        in = source();
+        skipped = in.step % s.every != 0;
+        if (!skipped && !e.async) check_data(); // shape checks only on skipped steps
     });
+    if (!skipped && e.async) {
+        int any_busy;
+        {
+            std::lock_guard<std::mutex> lock(e.mutex);
+            any_busy = e.busy;
+        }
+        if (sc.parallel())
+            all_or_none(sc, [&] {
+                detail::check_mpi(
+                    MPI_Allreduce(MPI_IN_PLACE, &any_busy, 1, MPI_INT, MPI_MAX, sc.comm),
+                    "MPI_Allreduce of the workers' state");
+            });
+        busy = any_busy != 0; // only this thread starts frames: it stays so until below
+        if (!busy) all_or_none(sc, check_data);
+    }
     auto record_call = [&] {
         std::lock_guard<std::mutex> lock(e.mutex);
         EngineCounters& c = e.counters;
@@ -554,9 +573,10 @@ void InSituEngine::execute(const FrameSource& source, const EngineSettings& s) {
         c.last_owned = static_cast<int64_t>(in.particles.count);
         c.last_ghosts = static_cast<int64_t>(in.particles.ghost_count);
         c.frames_processed += !skipped;
+        c.frames_skipped += busy;
         c.blocked_s = Stopwatch::now_s() - started;
     };
-    if (skipped) {
+    if (skipped || busy) {
         record_call();
         return;
     }
@@ -606,27 +626,9 @@ void InSituEngine::execute(const FrameSource& source, const EngineSettings& s) {
         return;
     }
 
-    // 4. Asynchronous: skipped on every rank when any rank's worker is still busy; else the
-    // previous frame's error is collected, the frame copied and handed to the worker.
-    int busy;
-    {
-        std::lock_guard<std::mutex> lock(e.mutex);
-        busy = e.busy;
-    }
-    if (sc.parallel())
-        all_or_none(sc, [&] {
-            detail::check_mpi(MPI_Allreduce(MPI_IN_PLACE, &busy, 1, MPI_INT, MPI_MAX, sc.comm),
-                              "MPI_Allreduce of the workers' state");
-        });
-    if (busy) {
-        {
-            std::lock_guard<std::mutex> lock(e.mutex);
-            ++e.counters.frames_skipped;
-        }
-        record_call();
-        return;
-    }
-    std::optional<Error> previous = e.drain(); // idle everywhere: this rank's is too
+    // 4. Asynchronous (every worker idle, agreed above): the previous frame's error is
+    // collected, the frame copied and handed to the worker.
+    std::optional<Error> previous = e.drain(); // idle: returns at once
     all_or_none(sc, [&] {
         job.copy = std::make_unique<FrameCopy>(in.particles, job.settings.view.color_by);
     });

@@ -61,6 +61,27 @@ def test_frames_files_and_stats(client, server, tmp_path):
 
 
 @pytest.mark.parametrize("client", CLIENTS)
+def test_reduced_frames_are_not_counted_or_written(client, tmp_path):
+    p, endpoint = start_server("--reduced", "1", "--fps", "20")
+    try:
+        out, stats = tmp_path / "frames", tmp_path / "stats.json"
+        r = run(client, endpoint, "--frames", "3", "--out", str(out), "--set", "width=64",
+                "--set", "encoding=raw", "--stats", str(stats), "--quiet")
+        assert r.returncode == 0, r.stderr
+        files = sorted(os.listdir(out))
+        assert len(files) == 3
+        for f in files:  # PNG width: bytes 16..19 of the IHDR
+            assert int.from_bytes((out / f).read_bytes()[16:20], "big") == 64
+        s = json.loads(stats.read_text())
+        assert s["frames"] == 3
+        assert s["reduced_frames"] >= 1
+        assert s["full_latency_ms_median"] >= s["latency_ms_median"] > 0
+    finally:
+        p.kill()
+        p.wait(10)
+
+
+@pytest.mark.parametrize("client", CLIENTS)
 def test_png_and_raw_are_written_as_png(client, server, tmp_path):
     for encoding in ("png", "raw"):
         out = tmp_path / encoding

@@ -48,7 +48,7 @@ class Session:
             if not eq or not k:
                 raise Failure(f"--set '{s}': expected KEY=VALUE")
             self.sets.append({"key": k, "value": v, "sent": None, "view_seq": None,
-                              "latency": None})
+                              "latency": None, "full_latency": None})
         self.context = zmq.Context()
         self.socket = self.context.socket(zmq.DEALER)
         self.socket.linger = 200
@@ -65,7 +65,7 @@ class Session:
             raise Failure(f"cannot connect to '{endpoint}': {e}") from None
         self.seq, self.kinds, self.set_of_seq = 0, {}, {}
         self.welcomed, self.heartbeat = False, 1.0
-        self.counted, self.bytes, self.dropped = 0, 0, 0
+        self.counted, self.bytes, self.dropped, self.reduced = 0, 0, 0, 0
         self.start = self.first_frame = self.last_frame = self.last_sent = None
 
     def close(self):
@@ -145,17 +145,26 @@ class Session:
         return True
 
     def on_frame(self, h, parts):
-        """Frames count once every set is acknowledged and reflected in them."""
+        """Frames count once every set is acknowledged and reflected in them. A reduced frame
+        (the fast preview after a change) gives the latency but is neither counted nor
+        written: the full-size frame of the same view follows."""
         self.send({"type": "ready"})
         now = time.monotonic()
         view_seq = h.get("view_seq", 0)
+        reduced = h.get("reduced", False) is True
         reflected = True
         for s in self.sets:
             if s["view_seq"] is None or view_seq < s["view_seq"]:
                 reflected = False
-            elif s["latency"] is None:
+                continue
+            if s["latency"] is None:
                 s["latency"] = now - s["sent"]
+            if not reduced and s["full_latency"] is None:
+                s["full_latency"] = now - s["sent"]
         if not reflected or len(parts) < 2:
+            return
+        if reduced:
+            self.reduced += 1
             return
         if self.counted == 0:
             self.first_frame = now
@@ -190,16 +199,22 @@ class Session:
         return (f"received {self.counted} of {self.frames} frames from {self.endpoint} "
                 f"(none within {self.timeout:g} s)")
 
+    def latencies_ms(self, which):
+        """The sorted latencies in ms of `which` ("latency", "full_latency") and their median."""
+        lat = sorted(s[which] * 1000.0 for s in self.sets if s[which] is not None)
+        if not lat:
+            return lat, None
+        n = len(lat)
+        return lat, (lat[n // 2] if n % 2 else 0.5 * (lat[n // 2 - 1] + lat[n // 2]))
+
     def stats(self):
-        lat = sorted(s["latency"] * 1000.0 for s in self.sets if s["latency"] is not None)
-        median = None
-        if lat:
-            n = len(lat)
-            median = lat[n // 2] if n % 2 else 0.5 * (lat[n // 2 - 1] + lat[n // 2])
+        lat, median = self.latencies_ms("latency")
         span = (self.last_frame - self.first_frame) if self.counted else 0.0
         return {"endpoint": self.endpoint, "frames": self.counted,
                 "fps": (self.counted - 1) / span if self.counted > 1 and span > 0 else 0.0,
                 "latency_ms_median": median, "latencies_ms": lat,
+                "full_latency_ms_median": self.latencies_ms("full_latency")[1],
+                "reduced_frames": self.reduced,
                 "bytes_mean": self.bytes / self.counted if self.counted else 0.0,
                 "first_frame_s": (self.first_frame - self.start) if self.counted else None,
                 "dropped": self.dropped}
