@@ -1,0 +1,443 @@
+// render_floor.cpp — our opaque render against the floor: Embree's native spheres
+// (RTC_GEOMETRY_TYPE_SPHERE_POINT, radius 0.5 h, one per particle, first hit only), same camera
+// and size, on the shared SPlisHSPlasH frame and a generated dam break; scene build times of
+// both; error of the default render against the reference. With --baseline (an older build of
+// this program) each figure is also taken from that build, interleaved, for the speed-up.
+//
+// The measurements run in worker processes (this program with --worker, and the baseline's),
+// each holding the models, so that two builds of the renderer are timed in the same run, A B A B.
+#include "render/camera.hpp"
+#include "render_common.hpp"
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <embree3/rtcore.h>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <sys/wait.h>
+
+namespace {
+
+constexpr const char* kSharedFrame = "dambreak_splishsplash_t2.00.vtk";
+
+std::string shared_frame_path() {
+    return (std::filesystem::path(__FILE__).parent_path() / ".." / ".." / "shared" / "data" /
+            kSharedFrame)
+        .lexically_normal()
+        .string();
+}
+
+// ---- worker: holds the models and the scenes, answers one JSON line per command -----------
+
+// One scene's particles (for the floor) and model (for ours).
+struct Loaded {
+    fluidray::ParticleData data;
+    double constant_h = 0.0;
+    fluidray::SurfaceModel model;
+    std::unique_ptr<fluidray::Scene> ours;
+    RTCScene floor = nullptr;
+};
+
+RTCDevice floor_device() {
+    static RTCDevice d = rtcNewDevice(nullptr);
+    return d;
+}
+
+// The floor's scene: one Embree sphere of radius 0.5 h per particle, in model coordinates
+// (as ours), default build quality.
+RTCScene build_floor(const Loaded& L) {
+    const fluidray::ParticleFrame fr = L.data.frame(L.constant_h);
+    const std::size_t n = fr.count;
+    RTCDevice dev = floor_device();
+    RTCScene s = rtcNewScene(dev);
+    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+    float* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                           RTC_FORMAT_FLOAT4, 16, n));
+    for (std::size_t i = 0; i < n; ++i) {
+        for (int a = 0; a < 3; ++a)
+            v[4 * i + a] = float(L.data.position[3 * i + a] - L.model.origin[a]);
+        v[4 * i + 3] = float(0.5 * fr.h(i));
+    }
+    rtcCommitGeometry(g);
+    rtcAttachGeometry(s, g);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(s);
+    return s;
+}
+
+// zoom 1: the auto camera. zoom < 1: its direction, aimed at the fluid's centre of mass (the
+// bounds' centre can be mid-air over the spray) with the eye at `zoom` of its distance.
+fluidray::Camera view_camera(const fluidray::SurfaceModel& m, double zoom, int w, int h) {
+    fluidray::Camera cam = bench::auto_camera(m, double(w) / h);
+    if (zoom == 1.0) return cam;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const auto& c : m.centre)
+        sum += c.cast<double>();
+    for (const auto& c : m.inner_centre)
+        sum += c.cast<double>();
+    const double n = double(m.thick_count() + m.inner_count());
+    const Eigen::Vector3d target = m.origin + sum / std::max(n, 1.0);
+    cam.eye = target + zoom * (cam.eye - cam.target);
+    cam.target = target;
+    return cam;
+}
+
+// First hit of the floor's spheres through every pixel: the tiles, schedule and ray generation
+// of render(), depth only.
+fluidray::Image render_floor(const Loaded& L, const fluidray::Camera& cam, int W, int H) {
+    const fluidray::detail::PinholeRays rays(cam, W, H);
+    const Eigen::Vector3d org = cam.eye - L.model.origin;
+    fluidray::Image img;
+    img.width = W;
+    img.height = H;
+    img.depth.assign(std::size_t(W) * H, std::numeric_limits<float>::infinity());
+    const int ts = 32, tx = (W + ts - 1) / ts, ty = (H + ts - 1) / ts;
+#pragma omp parallel
+    {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+#pragma omp for schedule(dynamic, 1)
+        for (int tile = 0; tile < tx * ty; ++tile) {
+            const int x0 = (tile % tx) * ts, y0 = (tile / tx) * ts;
+            for (int y = y0; y < std::min(y0 + ts, H); ++y)
+                for (int x = x0; x < std::min(x0 + ts, W); ++x) {
+                    const Eigen::Vector3d d = rays.direction(x, y);
+                    RTCRayHit rh;
+                    rh.ray.org_x = float(org.x());
+                    rh.ray.org_y = float(org.y());
+                    rh.ray.org_z = float(org.z());
+                    rh.ray.dir_x = float(d.x());
+                    rh.ray.dir_y = float(d.y());
+                    rh.ray.dir_z = float(d.z());
+                    rh.ray.tnear = 0.0f;
+                    rh.ray.tfar = std::numeric_limits<float>::infinity();
+                    rh.ray.time = 0.0f;
+                    rh.ray.mask = ~0u;
+                    rh.ray.id = 0;
+                    rh.ray.flags = 0;
+                    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+                    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+                    rtcIntersect1(L.floor, &ctx, &rh);
+                    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
+                        img.depth[std::size_t(y) * W + x] = rh.ray.tfar;
+                }
+        }
+    }
+    return img;
+}
+
+void write_depth_raw(const std::string& path, const fluidray::Image& img) {
+    std::ofstream f(path, std::ios::binary);
+    f.write(reinterpret_cast<const char*>(img.depth.data()),
+            std::streamsize(img.depth.size() * sizeof(float)));
+}
+
+nlohmann::json load_scene(std::map<std::string, Loaded>& scenes, const std::string& name,
+                          std::size_t particles) {
+    Loaded& L = scenes[name];
+    const double w0 = bench::wall_s();
+    fluidray::PreprocessConfig pc;
+    if (name == "splishsplash") {
+        L.data = fluidray::read_particles(shared_frame_path());
+        L.constant_h = 5 * 0.008; // --particle-radius 0.008 (README of the shared data)
+    } else {
+        L.data = fluidray::generate_dam_break(particles, 1);
+        pc.attribute = "speed";
+    }
+    L.model = fluidray::preprocess(L.data.frame(L.constant_h), pc);
+    return {{"particles", L.data.count()},
+            {"thick", L.model.thick_count()},
+            {"inner", L.model.inner_count()},
+            {"h_avg", L.model.h_avg},
+            {"load_s", bench::wall_s() - w0},
+            {"preprocess_s", L.model.stats.total_s}};
+}
+
+// Commands (one per line; the reply is one JSON line):
+//   load <scene> <particles>
+//   build <scene> ours|floor
+//   render <scene> <zoom> <W> <H> ours|floor|reference [raw depth path]
+int worker() {
+    std::map<std::string, Loaded> scenes;
+    for (std::string line; std::getline(std::cin, line);) {
+        std::istringstream in(line);
+        std::string cmd, name, what;
+        in >> cmd >> name;
+        nlohmann::json r;
+        try {
+            if (cmd == "load") {
+                std::size_t particles = 0;
+                in >> particles;
+                r = load_scene(scenes, name, particles);
+            } else if (cmd == "build") {
+                in >> what;
+                Loaded& L = scenes.at(name);
+                const bench::Sample s = bench::timed([&] {
+                    if (what == "ours") {
+                        L.ours.reset(); // the old BVH out of memory before the new one
+                        L.ours = std::make_unique<fluidray::Scene>(L.model);
+                    } else {
+                        if (L.floor) rtcReleaseScene(L.floor);
+                        L.floor = build_floor(L);
+                    }
+                });
+                r = {{"wall_s", s.wall}, {"cpu_s", s.cpu}};
+            } else if (cmd == "render") {
+                double zoom = 1;
+                int W = 0, H = 0;
+                std::string depth_path;
+                in >> zoom >> W >> H >> what >> depth_path;
+                const Loaded& L = scenes.at(name);
+                const fluidray::Camera cam = view_camera(L.model, zoom, W, H);
+                fluidray::Image img;
+                fluidray::RenderStats st;
+                const bench::Sample s = bench::timed([&] {
+                    if (what == "floor") {
+                        img = render_floor(L, cam, W, H);
+                    } else {
+                        fluidray::RenderConfig cfg;
+                        cfg.width = W;
+                        cfg.height = H;
+                        cfg.reference = what == "reference";
+                        img = fluidray::render(*L.ours, cam, cfg, &st);
+                    }
+                });
+                if (!depth_path.empty()) write_depth_raw(depth_path, img);
+                r = {{"wall_s", s.wall}, {"cpu_s", s.cpu}, {"coverage", bench::coverage(img)}};
+                if (what != "floor") {
+                    r["kernels_per_ray"] = st.kernels_per_ray_mean;
+                    r["samples_per_ray"] = st.samples_per_ray_mean;
+                    r["full_pass_rays"] = st.full_pass_rays;
+                }
+            } else {
+                r = {{"error", "unknown command '" + cmd + "'"}};
+            }
+        } catch (const std::exception& e) {
+            r = {{"error", e.what()}};
+        }
+        std::cout << r.dump() << std::endl;
+    }
+    return 0;
+}
+
+// ---- driver: starts the workers, interleaves their measurements, writes the JSON ----------
+
+// A worker process reached through two pipes.
+class Worker {
+  public:
+    explicit Worker(const std::string& exe) {
+        int to[2], from[2];
+        if (pipe(to) != 0 || pipe(from) != 0) throw std::runtime_error("pipe failed");
+        pid_ = fork();
+        if (pid_ < 0) throw std::runtime_error("fork failed");
+        if (pid_ == 0) {
+            dup2(to[0], 0);
+            dup2(from[1], 1);
+            close(to[1]);
+            close(from[0]);
+            execl(exe.c_str(), exe.c_str(), "--worker", static_cast<char*>(nullptr));
+            std::perror(exe.c_str());
+            _exit(127);
+        }
+        close(to[0]);
+        close(from[1]);
+        in_ = fdopen(to[1], "w");
+        out_ = fdopen(from[0], "r");
+    }
+    ~Worker() {
+        std::fclose(in_); // end of input: the worker's loop ends
+        std::fclose(out_);
+        int status = 0;
+        waitpid(pid_, &status, 0);
+    }
+    Worker(const Worker&) = delete;
+    Worker& operator=(const Worker&) = delete;
+
+    nlohmann::json ask(const std::string& command) {
+        std::fprintf(in_, "%s\n", command.c_str());
+        std::fflush(in_);
+        std::string line;
+        for (int c; (c = std::fgetc(out_)) != EOF && c != '\n';)
+            line += char(c);
+        if (line.empty()) throw std::runtime_error("worker died on '" + command + "'");
+        nlohmann::json j = nlohmann::json::parse(line);
+        if (j.contains("error"))
+            throw std::runtime_error("'" + command + "': " + j["error"].get<std::string>());
+        return j;
+    }
+
+  private:
+    pid_t pid_ = -1;
+    FILE* in_ = nullptr;
+    FILE* out_ = nullptr;
+};
+
+fluidray::Image read_depth_raw(const std::string& path, int W, int H) {
+    fluidray::Image img;
+    img.width = W;
+    img.height = H;
+    img.depth.resize(std::size_t(W) * H);
+    std::ifstream f(path, std::ios::binary);
+    f.read(reinterpret_cast<char*>(img.depth.data()),
+           std::streamsize(img.depth.size() * sizeof(float)));
+    if (!f) throw std::runtime_error("cannot read " + path);
+    return img;
+}
+
+nlohmann::json error_json(const fluidray::DepthError& e) {
+    return {{"median", e.median},
+            {"p99", e.p99},
+            {"max", e.max},
+            {"mismatch_fraction", e.mismatch_fraction},
+            {"both_hit", e.both_hit}};
+}
+
+// Fastest wall and CPU of the replies, and all of them.
+nlohmann::json best_of(const std::vector<nlohmann::json>& rs) {
+    double w = 1e300, c = 1e300;
+    nlohmann::json walls = nlohmann::json::array(), cpus = nlohmann::json::array();
+    for (const auto& r : rs) {
+        w = std::min(w, r["wall_s"].get<double>());
+        c = std::min(c, r["cpu_s"].get<double>());
+        walls.push_back(r["wall_s"]);
+        cpus.push_back(r["cpu_s"]);
+    }
+    nlohmann::json j = rs.back();
+    j["wall_s"] = w;
+    j["cpu_s"] = c;
+    j["runs_wall_s"] = walls;
+    j["runs_cpu_s"] = cpus;
+    return j;
+}
+
+std::pair<int, int> parse_size(const std::string& s) {
+    int w = 0, h = 0;
+    if (std::sscanf(s.c_str(), "%dx%d", &w, &h) != 2 || w <= 0 || h <= 0)
+        throw std::runtime_error("size '" + s + "' is not WxH");
+    return {w, h};
+}
+
+int run(int argc, char** argv) {
+    CLI::App app{"bench_render_floor: opaque render against Embree's native spheres"};
+    bool as_worker = false;
+    std::vector<std::string> scenes{"splishsplash", "dam_break"}, sizes{"960x540", "3840x2160"};
+    std::size_t particles = 586000;
+    // Close view: eye at this fraction of the auto camera's distance, chosen per scene so that
+    // 40-50 % of the pixels show fluid (coverage is measured and stored).
+    std::map<std::string, double> close_zoom{{"splishsplash", 0.4}, {"dam_break", 0.2}};
+    int repeat = 3;
+    std::string baseline, error_size = "960x540";
+    std::string out = bench::results_path("render_floor.json");
+    app.add_flag("--worker", as_worker, "internal: serve measurements on stdin/stdout");
+    app.add_option("--scenes", scenes)->check(CLI::IsMember({"splishsplash", "dam_break"}));
+    app.add_option("--sizes", sizes, "image sizes WxH");
+    app.add_option("--particles", particles, "dam break size");
+    for (auto& [sc, zoom] : close_zoom)
+        app.add_option("--close-zoom-" + sc, zoom, "close view: eye at this fraction of auto's");
+    app.add_option("--repeat", repeat, "interleaved rounds (fastest kept)")
+        ->check(CLI::Range(1, 100));
+    app.add_option("--baseline", baseline, "an older build of bench_render_floor to compare");
+    app.add_option("--error-size", error_size, "size of the error measurement ('' = none)");
+    app.add_option("--out", out, "JSON output file ('' = none)");
+    CLI11_PARSE(app, argc, argv);
+    if (as_worker) return worker();
+
+    bench::Session session;
+    const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+    Worker cur(self);
+    std::unique_ptr<Worker> base;
+    if (!baseline.empty()) base = std::make_unique<Worker>(baseline);
+    const std::string tmp =
+        (std::filesystem::temp_directory_path() / ("render_floor." + std::to_string(getpid())))
+            .string();
+    std::filesystem::create_directories(tmp);
+
+    nlohmann::json j;
+    j["benchmark"] = "render_floor";
+    j["repeat"] = repeat;
+    j["baseline"] = baseline.empty() ? nlohmann::json(nullptr)
+                                     : nlohmann::json(std::filesystem::path(baseline).filename());
+    j["scenes"] = nlohmann::json::array();
+    for (const std::string& sc : scenes) {
+        nlohmann::json S;
+        S["scene"] = sc;
+        S["model"] = cur.ask("load " + sc + " " + std::to_string(particles));
+        if (base) base->ask("load " + sc + " " + std::to_string(particles));
+        const double h_avg = S["model"]["h_avg"];
+        std::vector<nlohmann::json> b_ours, b_floor, b_base;
+        for (int r = 0; r < repeat; ++r) {
+            b_ours.push_back(cur.ask("build " + sc + " ours"));
+            if (base) b_base.push_back(base->ask("build " + sc + " ours"));
+            b_floor.push_back(cur.ask("build " + sc + " floor"));
+        }
+        S["build"] = {{"ours", best_of(b_ours)}, {"floor", best_of(b_floor)}};
+        S["build"]["ours_over_floor_cpu"] =
+            bench::ratio(S["build"]["ours"]["cpu_s"], S["build"]["floor"]["cpu_s"]);
+        S["build"]["ours_over_floor_wall"] =
+            bench::ratio(S["build"]["ours"]["wall_s"], S["build"]["floor"]["wall_s"]);
+        if (base) {
+            S["build"]["baseline"] = best_of(b_base);
+            S["build"]["speedup_cpu"] =
+                bench::ratio(S["build"]["baseline"]["cpu_s"], S["build"]["ours"]["cpu_s"]);
+        }
+        S["renders"] = nlohmann::json::array();
+        const std::map<std::string, double> views{{"auto", 1.0}, {"close", close_zoom.at(sc)}};
+        for (const auto& [view, zoom] : views) {
+            for (const std::string& size : sizes) {
+                const auto [W, H] = parse_size(size);
+                const std::string cam = sc + " " + std::to_string(zoom) + " " +
+                                        std::to_string(W) + " " + std::to_string(H);
+                std::vector<nlohmann::json> ro, rf, rb;
+                for (int r = 0; r < repeat; ++r) {
+                    ro.push_back(cur.ask("render " + cam + " ours"));
+                    if (base) rb.push_back(base->ask("render " + cam + " ours"));
+                    rf.push_back(cur.ask("render " + cam + " floor"));
+                }
+                nlohmann::json R = {{"view", view}, {"size", size}, {"zoom", zoom}};
+                R["ours"] = best_of(ro);
+                R["floor"] = best_of(rf);
+                R["ours_over_floor_cpu"] = bench::ratio(R["ours"]["cpu_s"], R["floor"]["cpu_s"]);
+                R["ours_over_floor_wall"] =
+                    bench::ratio(R["ours"]["wall_s"], R["floor"]["wall_s"]);
+                if (base) {
+                    R["baseline"] = best_of(rb);
+                    R["speedup_cpu"] = bench::ratio(R["baseline"]["cpu_s"], R["ours"]["cpu_s"]);
+                    R["speedup_wall"] =
+                        bench::ratio(R["baseline"]["wall_s"], R["ours"]["wall_s"]);
+                }
+                if (size == error_size) {
+                    // Default against the reference (and the baseline's default against it).
+                    const std::string ref = tmp + "/ref.f32", def = tmp + "/def.f32";
+                    R["reference"] = cur.ask("render " + cam + " reference " + ref);
+                    cur.ask("render " + cam + " ours " + def);
+                    const fluidray::Image a = read_depth_raw(def, W, H),
+                                          b = read_depth_raw(ref, W, H);
+                    R["error"] = error_json(fluidray::compare_depth(a, b, h_avg));
+                    if (base) {
+                        base->ask("render " + cam + " ours " + def);
+                        R["baseline_error"] = error_json(
+                            fluidray::compare_depth(read_depth_raw(def, W, H), b, h_avg));
+                    }
+                }
+                std::cerr << sc << " " << view << " " << size << ": ours "
+                          << R["ours"]["cpu_s"] << " CPU-s, floor " << R["floor"]["cpu_s"]
+                          << ", ratio " << R["ours_over_floor_cpu"] << "\n";
+                S["renders"].push_back(R);
+            }
+        }
+        j["scenes"].push_back(S);
+    }
+    std::filesystem::remove_all(tmp);
+    j["note"] = "CPU s = process CPU time of the worker during the call (est. idle 2-core wall = "
+                "CPU / 2); fastest of `repeat` interleaved rounds; the floor is first hit only";
+    j["machine"] = session.machine();
+    return bench::emit(j, out) ? 0 : 1;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    return bench::guarded("bench_render_floor", [&] { return run(argc, argv); });
+}
