@@ -3,6 +3,7 @@
 #include "fluidray/fluidray.h"
 #include "backend.hpp"
 #include "fluidray/error.hpp"
+#include "parallel/preprocess_mpi.hpp"
 #include "settings.hpp"
 #include "structs.hpp"
 #include "views.hpp"
@@ -26,6 +27,13 @@ struct fluidray_context_impl {
     std::string read_error; // what fluidray_get_last_error returned last; owns the pointer
     fluidray_status last_status = FLUIDRAY_SUCCESS; // of the last execute, render_again or wait
     int64_t frames_failed = 0;                      // those calls that failed
+    int64_t last_failed_step = -1;                  // the frame the last failure was about
+    int32_t last_failed_rank = -1;                  // the rank that failed first in it
+    // The step of the last frame execute handed over (run, or started in the background): the
+    // frame an error of wait or render_again, or a background error, is about.
+    int64_t handed_step = -1;
+    // The step a failing frame call is about, set by its body before the backend runs.
+    int64_t failing_step = -1;
 };
 
 namespace {
@@ -34,13 +42,15 @@ namespace {
 // (call inside a catch block only). Errors of the arguments (stages input and adaptor) name the
 // C argument and need no stage; the others say which stage failed; an error agreed over several
 // ranks says which rank failed first. Nothing is stripped: the parts are the Error's data.
-fluidray_status current_error(std::string& message) noexcept {
+fluidray_status current_error(std::string& message, int& rank) noexcept {
     using fluidray::Error;
     using fluidray::Stage;
+    rank = -1;
     try {
         try {
             throw;
         } catch (const Error& e) {
+            rank = e.rank();
             message.clear();
             if (e.rank() >= 0) message = "rank " + std::to_string(e.rank()) + ": ";
             if (e.stage() != Stage::Input && e.stage() != Stage::Adaptor)
@@ -100,6 +110,21 @@ fluidray_status record(fluidray_context ctx, fluidray_status status, const std::
     return status;
 }
 
+int32_t this_rank(fluidray_context_impl& ctx) noexcept {
+    try {
+        return ctx.backend->info().rank;
+    } catch (...) {
+        return -1;
+    }
+}
+
+// Frames execute has handed over so far: run, or started in the background (not skipped by
+// `every`, nor because the background was busy).
+int64_t frames_handed(const fluidray::detail::Backend& backend) {
+    const fluidray_info i = backend.info();
+    return i.frames_processed - i.frames_skipped;
+}
+
 // Runs body on a live context under its lock; every exception becomes a status and a message
 // "<function>: <what went wrong>". ctx is checked first so a bad handle never gets dereferenced.
 // Frame calls (execute, render_again, wait) also record their status for fluidray_get_info.
@@ -123,14 +148,21 @@ fluidray_status guarded(const char* function, fluidray_context ctx, Body&& body,
         std::lock_guard<std::recursive_mutex> lock(ctx->mutex);
         fluidray_status status = FLUIDRAY_SUCCESS;
         std::string message;
+        int failed_rank = -1;
+        if (track == Track::FrameCall) ctx->failing_step = ctx->handed_step;
         try {
             body(*ctx);
         } catch (...) {
-            status = current_error(message);
+            status = current_error(message, failed_rank);
         }
         if (track == Track::FrameCall) {
             ctx->last_status = status;
-            if (status != FLUIDRAY_SUCCESS) ++ctx->frames_failed;
+            if (status != FLUIDRAY_SUCCESS) {
+                ++ctx->frames_failed;
+                ctx->last_failed_step = ctx->failing_step;
+                // An error that went through no agreement is this rank's own.
+                ctx->last_failed_rank = failed_rank >= 0 ? failed_rank : this_rank(*ctx);
+            }
         }
         if (status == FLUIDRAY_SUCCESS) return status;
         return record(ctx, status, std::string(function) + ": " + message);
@@ -146,7 +178,8 @@ template <class Body> fluidray_status guarded_free(const char* function, Body&& 
         return FLUIDRAY_SUCCESS;
     } catch (...) {
         std::string message;
-        const fluidray_status status = current_error(message);
+        int rank;
+        const fluidray_status status = current_error(message, rank);
         try {
             return record(nullptr, status, std::string(function) + ": " + message);
         } catch (...) {
@@ -329,11 +362,25 @@ FLUIDRAY_API fluidray_status fluidray_execute(fluidray_context ctx, const fluidr
     return guarded(
         "fluidray_execute", ctx,
         [&](fluidray_context_impl& c) {
+            c.failing_step = -1; // no readable frame, no step
             if (frame == nullptr) invalid("frame is NULL");
             const fluidray_frame known = fluidray::detail::read_struct(
                 frame, fluidray::detail::default_frame(), fluidray::detail::frame_size_v2,
                 "frame->struct_size", "fluidray_frame_init");
-            c.backend->execute(known);
+            c.failing_step = known.step;
+            const int64_t before = frames_handed(*c.backend);
+            try {
+                c.backend->execute(known);
+            } catch (...) {
+                // Asynchronous: an error thrown after this frame was handed over is the
+                // previous frame's, from the background.
+                if (frames_handed(*c.backend) > before) {
+                    c.failing_step = c.handed_step;
+                    c.handed_step = known.step;
+                }
+                throw;
+            }
+            if (frames_handed(*c.backend) > before) c.handed_step = known.step;
         },
         Track::FrameCall);
 }
@@ -371,6 +418,8 @@ FLUIDRAY_API fluidray_status fluidray_get_info_sized(fluidray_context ctx, fluid
         fluidray_info current = c.backend->info();
         current.last_status = c.last_status;
         current.frames_failed = c.frames_failed;
+        current.last_failed_step = c.last_failed_step;
+        current.last_failed_rank = c.last_failed_rank;
         fluidray::detail::write_struct(info, struct_size, current, fluidray::detail::info_size_v2,
                                        "struct_size", "fluidray_get_info");
     });
@@ -494,6 +543,19 @@ FLUIDRAY_API fluidray_status fluidray_declare_parameter(fluidray_context ctx, co
         check_parameter(name, min, max, value, description);
         c.backend->declare_parameter(name, min, max, value,
                                      description != nullptr ? description : "");
+    });
+}
+
+FLUIDRAY_API fluidray_status fluidray_ghost_width_needed(fluidray_context ctx, double h_max,
+                                                         double* width) {
+    return guarded("fluidray_ghost_width_needed", ctx, [&](fluidray_context_impl&) {
+        if (width == nullptr) invalid("width is NULL");
+        *width = 0.0;
+        if (!(h_max >= fluidray::kMinSmoothingLength && h_max <= fluidray::kMaxSmoothingLength))
+            invalid("h_max is " + fluidray::detail::num_text(h_max) +
+                    ", outside 1e-12..1e12 length units (the smoothing lengths a frame may hold)");
+        // The halo fluidray's own distribution builds covers every stage's neighbours.
+        *width = fluidray::kHaloWidth * h_max;
     });
 }
 

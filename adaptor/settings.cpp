@@ -24,12 +24,6 @@ std::string vec_text(const double v[3]) {
     return s.str();
 }
 
-std::string num_text(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-}
-
 // Longest serve_endpoint accepted: far beyond any real address, short enough for a message.
 constexpr std::size_t max_endpoint_length = 1024;
 // Most clients one server takes: each holds a frame in flight, so memory grows with them.
@@ -201,6 +195,19 @@ void check_range(double range_min, double range_max, const char* what_min, const
     if (!(range_min < range_max))
         fail(std::string(what_min) + " (" + std::to_string(range_min) + ") must be below " +
              what_max + " (" + std::to_string(range_max) + ")");
+}
+
+std::string num_text(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+}
+
+double checked_length(double value, const char* what, const char* unit) {
+    if (!(value >= 0.0) || !std::isfinite(value))
+        fail(std::string(what) + " is " + num_text(value) + ", must be finite and >= 0 (" + unit +
+             "; 0 = unknown)");
+    return value;
 }
 
 bool checked_flag(int32_t value, const char* what) {

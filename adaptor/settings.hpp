@@ -44,5 +44,9 @@ Camera checked_camera(const double eye[3], const double target[3], const double 
 double checked_fov(double fov_deg, const char* what);
 void check_range(double range_min, double range_max, const char* what_min, const char* what_max);
 bool checked_flag(int32_t value, const char* what);
+// A length or radius that may be unknown: finite and >= 0 (0 = unknown); `unit` for the message.
+double checked_length(double value, const char* what, const char* unit);
+// A double as a message shows it ("1e-13", not std::to_string's "0.000000").
+std::string num_text(double v);
 
 } // namespace fluidray::detail

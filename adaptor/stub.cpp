@@ -55,6 +55,8 @@ class StubBackend final : public Backend {
             ValidateOptions checks;
             checks.color_by = settings_.engine.view.color_by;
             checks.array_prefix = in.array_prefix;
+            checks.rank = info_.rank;
+            checks.ranks = info_.size;
             validate(in.particles, checks);
             ++info_.frames_processed;
             info_.last_owned = static_cast<int64_t>(in.particles.count);

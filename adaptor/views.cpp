@@ -2,6 +2,7 @@
 #include "views.hpp"
 #include "fluidray/error.hpp"
 #include "fluidray/names.hpp"
+#include "settings.hpp"
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -22,7 +23,7 @@ const char* type_name(int32_t t) {
     return name_of(static_cast<ScalarType>(t)); // checked to be in range before any use
 }
 
-enum class Allowed { Floats, Ints, Any };
+enum class Allowed { Floats, Ints, Int32, Any };
 
 // Checks one array slot; `components` is the required count, or 0 for "1 to 4" (attributes).
 ArrayView array_view(const fluidray_array& a, const std::string& name, int64_t count,
@@ -41,6 +42,8 @@ ArrayView array_view(const fluidray_array& a, const std::string& name, int64_t c
         fail(name + ".type is " + type_name(a.type) + ", must be float32 or float64");
     if (allowed == Allowed::Ints && is_float)
         fail(name + ".type is " + type_name(a.type) + ", must be int32 or int64");
+    if (allowed == Allowed::Int32 && a.type != FLUIDRAY_TYPE_INT32)
+        fail(name + ".type is " + type_name(a.type) + ", must be int32");
     int comps = a.components;
     if (components > 0) {
         if (comps == 0) comps = components;
@@ -73,6 +76,28 @@ ArrayView array_view(const fluidray_array& a, const std::string& name, int64_t c
     v.stride = a.stride;
     v.components = comps;
     return v;
+}
+
+// Since API 0.4: the solver's ghosts and how its lists were built (docs/ABI.md, "Ghosts and
+// neighbour lists"). The ghost arrays describe ghosts only and are ignored without any.
+void ghost_views(const fluidray_frame& f, ParticleFrame& p) {
+    p.ghost_width = checked_length(f.ghost_width, "frame->ghost_width", "length units");
+    p.neighbour_radius_h =
+        checked_length(f.neighbour_radius, "frame->neighbour_radius", "units of h_i");
+    p.neighbour_half = checked_flag(f.neighbour_half, "frame->neighbour_half");
+    p.neighbour_self = checked_flag(f.neighbour_self, "frame->neighbour_self");
+    const int64_t g = f.ghost_count;
+    if (g == 0) return;
+    const bool has_owner = f.ghost_owner.data != nullptr;
+    if (has_owner != (f.ghost_owner_index.data != nullptr))
+        fail(std::string("frame->ghost_owner") + (has_owner ? "_index" : "") +
+             ".data is NULL but frame->ghost_owner" + (has_owner ? "" : "_index") +
+             " is given; pass both or neither");
+    p.ghost_owner = array_view(f.ghost_owner, "frame->ghost_owner", g, 1, Allowed::Int32, false);
+    p.ghost_owner_index =
+        array_view(f.ghost_owner_index, "frame->ghost_owner_index", g, 1, Allowed::Ints, false);
+    p.ghost_periodic =
+        array_view(f.ghost_periodic, "frame->ghost_periodic", g, 1, Allowed::Int32, false);
 }
 
 } // namespace
@@ -146,6 +171,7 @@ FrameInput frame_input(const fluidray_frame& frame) {
         p.neighbour_indices =
             array_view(f->neighbour_indices, "frame->neighbour_indices", 1, 1, Allowed::Ints, true);
     }
+    ghost_views(*f, p);
     return in;
 }
 

@@ -93,6 +93,10 @@ module fluidray
     type(c_ptr) :: attributes
     integer(c_int64_t) :: attribute_count
     type(fluidray_array) :: neighbour_offsets, neighbour_indices
+    ! API 0.4: the solver's ghosts (ghost_count elements each) and how its lists were built.
+    type(fluidray_array) :: ghost_owner, ghost_owner_index, ghost_periodic
+    real(c_double) :: ghost_width, neighbour_radius
+    integer(c_int32_t) :: neighbour_half, neighbour_self
   end type
 
   ! fluidray_info: counters and timings of a context.
@@ -107,6 +111,9 @@ module fluidray
     real(c_double) :: blocked_s
     integer(c_int64_t) :: frames_skipped, frames_published
     integer(c_int32_t) :: server_clients, async
+    ! API 0.4: the last failed frame call (-1 = none).
+    integer(c_int64_t) :: last_failed_step
+    integer(c_int32_t) :: last_failed_rank, reserved2
   end type
 
   ! fluidray_command: what fluidray_next_command hands the solver (name: see fluidray_command_name).
@@ -255,6 +262,15 @@ module fluidray
       import :: c_int, c_ptr
       type(c_ptr), value :: ctx
       integer(c_int) :: fluidray_wait
+    end function
+    ! How wide a ghost layer fluidray needs (length units) for the largest h of a frame.
+    function fluidray_ghost_width_needed(ctx, h_max, width) &
+        bind(c, name="fluidray_ghost_width_needed")
+      import :: c_int, c_ptr, c_double
+      type(c_ptr), value :: ctx
+      real(c_double), value :: h_max
+      real(c_double), intent(out) :: width
+      integer(c_int) :: fluidray_ghost_width_needed
     end function
 
     ! The raw C calls behind the string wrappers below.

@@ -199,6 +199,11 @@ typedef struct fluidray_info {
     int64_t frames_published;  /* rank 0: frames handed to the frame server (re-renders too) */
     int32_t server_clients;    /* rank 0: clients connected now; 0 without a server */
     int32_t async;             /* 1 when the context runs frames in the background */
+    /* Since API 0.4: the last failure of a frame call (the last_* fields above stay those of
+     * the last successful frame). */
+    int64_t last_failed_step;  /* step of the frame the last failed call was about; -1 none */
+    int32_t last_failed_rank;  /* the rank that failed first in it; -1 none */
+    int32_t reserved2;         /* 0 */
 } fluidray_info;
 
 /* What fluidray_next_command hands the solver: a command a steering client queued. */

@@ -14,6 +14,10 @@ enum class ScalarType : int32_t { Float32 = 0, Float64 = 1, Int32 = 2, Int64 = 3
 // Particle kinds, the paper's four classes; values match files and the C ABI.
 enum class Kind : int32_t { Inner = 0, Isolated = 1, Wall = 2, FreeSurface = 3 };
 
+// The smoothing lengths a frame may hold, length units: the float surface model stores kernels
+// (det G ~ h^-3), which stay normal floats within this range.
+constexpr double kMinSmoothingLength = 1e-12, kMaxSmoothingLength = 1e12;
+
 // Size in bytes of one scalar of the given type.
 inline std::size_t scalar_size(ScalarType t) {
     return (t == ScalarType::Float64 || t == ScalarType::Int64) ? 8 : 4;
@@ -135,8 +139,14 @@ struct ValidateOptions {
     // neighbourhood (a silently different surface). Off for the halo frames lib/parallel
     // builds, where particles of different ranks may legitimately coincide.
     bool distinct_ghosts = true;
-    // Radius every neighbour row must cover, in units of the row particle's own h (r_s).
+    // Radius every neighbour row must cover, in units of the row particle's own h (r_s); a
+    // frame whose neighbour_radius_h says its lists were built for less is refused at once.
     double neighbour_radius = 1.25;
+    // This process's rank and the communicator's size: a ghost's owner must be in
+    // 0..ranks-1, and a ghost owned by this rank must be a periodic image. The in-situ engine
+    // sets them; the defaults are one process.
+    int rank = 0;
+    int ranks = 1;
     // Rows checked for completeness (every particle within neighbour_radius listed) and, for a
     // few of their neighbours, symmetry: a seeded sample of this many rows, or all rows of a
     // smaller frame. Repeated indices and the index range are checked in every row.
@@ -153,8 +163,9 @@ struct ValidateOptions {
 // Throws fluidray::Error(Stage::Input) naming the array and index of the first problem:
 // null data with a non-zero count, wrong component counts, NaN/Inf positions or
 // velocities, h <= 0 or not finite, kind codes outside 0..3, neighbour lists out of range,
-// with a repeated index in a row, or (sampled) missing a particle within the radius, and
-// ghosts that duplicate a particle (see ValidateOptions).
+// with a repeated index in a row, built for too small a radius, or (sampled) missing a
+// particle within the radius, ghosts that duplicate a particle, ghost owners outside the
+// communicator, and ghosts of this rank that are not periodic images (see ValidateOptions).
 void validate(const ParticleFrame& frame, const ValidateOptions& options = {});
 
 } // namespace fluidray

@@ -46,8 +46,7 @@ void check_view(const ArrayView& v, const char* name, int components, std::size_
     }
     if (v.components != components) {
         std::ostringstream s;
-        s << array_label(name) << " has " << v.components << " components, expected "
-          << components;
+        s << array_label(name) << " has " << v.components << " components, expected " << components;
         fail(s.str());
     }
     const auto t = static_cast<int>(v.type);
@@ -59,19 +58,18 @@ void check_view(const ArrayView& v, const char* name, int components, std::size_
     const std::ptrdiff_t min_stride = static_cast<std::ptrdiff_t>(scalar_size(v.type)) * components;
     if (v.stride != 0 && v.stride < min_stride) {
         std::ostringstream s;
-        s << array_label(name) << " has stride " << v.stride
-          << " bytes, smaller than one element (" << min_stride << " bytes)";
+        s << array_label(name) << " has stride " << v.stride << " bytes, smaller than one element ("
+          << min_stride << " bytes)";
         fail(s.str());
     }
 }
 
-// The surface model stores kernels in float: det G ~ h^-3 must stay a normal float, so h is
-// refused outside [1e-12, 1e12] length units up front instead of failing late in a stage.
-constexpr double kMinH = 1e-12, kMaxH = 1e12;
+// h outside [kMinSmoothingLength, kMaxSmoothingLength] is refused up front instead of failing
+// late in a stage.
 constexpr const char* h_range_text =
     ", outside 1e-12..1e12 length units (the float surface model's range); rescale the length unit";
 bool h_representable(double h) {
-    return h >= kMinH && h <= kMaxH;
+    return h >= kMinSmoothingLength && h <= kMaxSmoothingLength;
 }
 
 void check_finite(const ArrayView& v, const char* name, std::size_t n) {
@@ -80,8 +78,8 @@ void check_finite(const ArrayView& v, const char* name, std::size_t n) {
         for (int c = 0; c < v.components; ++c)
             if (!std::isfinite(v.get(i, c))) {
                 std::ostringstream s;
-                s << array_label(name) << " has a non-finite value at index " << i
-                  << " (component " << c << ")";
+                s << array_label(name) << " has a non-finite value at index " << i << " (component "
+                  << c << ")";
                 fail(s.str());
             }
 }
@@ -93,55 +91,59 @@ uint64_t splitmix64(uint64_t z) {
     return z ^ (z >> 31);
 }
 
-// Every row: indices in range and none repeated (one pass over all entries, a stamp per
-// particle). A repeated index would count that neighbour twice in every sum over the row.
-// Typed reads: this pass touches every entry (about 100 per particle).
-template <class Index> void check_rows_indices_as(const ParticleFrame& f) {
-    const std::size_t n = f.total();
+// Calls fn(i, k, j) for every entry k (index j) of every owned row i, with typed reads: the
+// passes over all entries touch about 100 per particle.
+template <class Index, class Fn> void for_each_entry_as(const ParticleFrame& f, Fn& fn) {
     const char* data = static_cast<const char*>(f.neighbour_indices.data);
     const std::ptrdiff_t stride = f.neighbour_indices.element_stride();
-    std::vector<uint32_t> stamp(n, std::numeric_limits<uint32_t>::max());
     for (std::size_t i = 0; i < f.count; ++i) {
         const int64_t b = f.neighbour_offsets.get_int(i), e = f.neighbour_offsets.get_int(i + 1);
-        for (int64_t k = b; k < e; ++k) {
-            const int64_t j = *reinterpret_cast<const Index*>(data + k * stride);
-            if (j < 0 || static_cast<std::size_t>(j) >= n) {
-                std::ostringstream s;
-                s << array_label("neighbour_indices") << " has index " << j << " at entry " << k
-                  << ", outside 0.." << (n == 0 ? 0 : n - 1);
-                fail(s.str());
-            }
-            uint32_t& seen = stamp[static_cast<std::size_t>(j)];
-            if (seen == static_cast<uint32_t>(i)) {
-                std::ostringstream s;
-                s << array_label("neighbour_indices") << " repeats index " << j
-                  << " in the row of particle "
-                  << i << " (entries " << b << ".." << e - 1
-                  << "); a row lists each particle at most once";
-                fail(s.str());
-            }
-            seen = static_cast<uint32_t>(i);
-        }
+        for (int64_t k = b; k < e; ++k)
+            fn(i, k, static_cast<int64_t>(*reinterpret_cast<const Index*>(data + k * stride)));
     }
 }
 
-void check_rows_indices(const ParticleFrame& f) {
+template <class Fn> void for_each_entry(const ParticleFrame& f, Fn&& fn) {
     switch (f.neighbour_indices.type) {
     case ScalarType::Int32:
-        return check_rows_indices_as<int32_t>(f);
+        return for_each_entry_as<int32_t>(f, fn);
     case ScalarType::Int64:
-        return check_rows_indices_as<int64_t>(f);
+        return for_each_entry_as<int64_t>(f, fn);
     default:
         fail(array_label("neighbour_indices") + " must hold int32 or int64 indices");
     }
+}
+
+// Every row: indices in range and none repeated (one pass over all entries, a stamp per
+// particle). A repeated index would count that neighbour twice in every sum over the row.
+void check_rows_indices(const ParticleFrame& f) {
+    const std::size_t n = f.total();
+    std::vector<uint32_t> stamp(n, std::numeric_limits<uint32_t>::max());
+    for_each_entry(f, [&](std::size_t i, int64_t k, int64_t j) {
+        if (j < 0 || static_cast<std::size_t>(j) >= n) {
+            std::ostringstream s;
+            s << array_label("neighbour_indices") << " has index " << j << " at entry " << k
+              << ", outside 0.." << (n == 0 ? 0 : n - 1);
+            fail(s.str());
+        }
+        uint32_t& seen = stamp[static_cast<std::size_t>(j)];
+        if (seen == static_cast<uint32_t>(i)) {
+            std::ostringstream s;
+            s << array_label("neighbour_indices") << " repeats index " << j
+              << " in the row of particle " << i << " (entries " << f.neighbour_offsets.get_int(i)
+              << ".." << f.neighbour_offsets.get_int(i + 1) - 1
+              << "); a row lists each particle at most once";
+            fail(s.str());
+        }
+        seen = static_cast<uint32_t>(i);
+    });
 }
 
 // Whether row i of the frame's lists holds j (a linear scan: rows are short).
 bool row_lists(const ParticleFrame& f, std::size_t i, std::size_t j) {
     const int64_t b = f.neighbour_offsets.get_int(i), e = f.neighbour_offsets.get_int(i + 1);
     for (int64_t k = b; k < e; ++k)
-        if (static_cast<std::size_t>(f.neighbour_indices.get_int(static_cast<std::size_t>(k))) ==
-            j)
+        if (static_cast<std::size_t>(f.neighbour_indices.get_int(static_cast<std::size_t>(k))) == j)
             return true;
     return false;
 }
@@ -151,7 +153,7 @@ struct SampledRow {
     std::size_t i;
     Eigen::Vector3d x;
     double r;                     // required radius, length units
-    std::vector<uint32_t> listed; // the row's indices, sorted
+    std::vector<uint32_t> listed; // the row's indices (half lists: both directions), sorted
 };
 
 // Rounding allowance of "within r" between two positions: a solver that computed its lists in
@@ -165,21 +167,52 @@ double edge_slack(const ParticleFrame& f, double r, const Eigen::Vector3d& a,
 [[noreturn]] void fail_missing(const ParticleFrame& f, const ValidateOptions& o, std::size_t i,
                                std::size_t j, double d, std::size_t sampled) {
     std::ostringstream s;
-    s << array_label("neighbour_indices") << ": the row of particle " << i
-      << " misses particle " << j
-      << " at distance " << d / f.h(i) << " h_i (a row must list every particle within "
-      << o.neighbour_radius << " h_i; checked on " << sampled << " sampled rows)";
-    if (j < f.count && row_lists(f, j, i))
+    s << array_label("neighbour_indices") << ": the row of particle " << i;
+    if (f.neighbour_half)
+        s << " misses particle " << j << " at distance " << d / f.h(i)
+          << " h_i, and no other row lists the pair (with neighbour_half each pair within "
+          << o.neighbour_radius << " h_i must be in one of its two rows, a pair with a ghost in "
+          << "the owned particle's row; checked on " << sampled << " sampled rows)";
+    else
+        s << " misses particle " << j << " at distance " << d / f.h(i)
+          << " h_i (a row must list every particle within " << o.neighbour_radius
+          << " h_i; checked on " << sampled << " sampled rows)";
+    if (!f.neighbour_half && j < f.count && row_lists(f, j, i))
         s << "; row " << j << " does list " << i
-          << " (a half list, each pair once? rows need both directions)";
+          << " (a half list, each pair once? rows need both directions, or set neighbour_half)";
     fail(s.str());
 }
 
+// Half lists: the sampled rows get the entries of the other direction, from one pass over all
+// rows. A pair listed in both of its rows would then be counted twice: refused.
+void add_other_direction(const ParticleFrame& f, std::vector<SampledRow>& rows) {
+    constexpr uint32_t none = std::numeric_limits<uint32_t>::max();
+    std::vector<uint32_t> slot(f.count, none);
+    for (std::size_t s = 0; s < rows.size(); ++s)
+        slot[rows[s].i] = static_cast<uint32_t>(s);
+    for_each_entry(f, [&](std::size_t r, int64_t, int64_t j) {
+        if (static_cast<std::size_t>(j) < f.count && static_cast<std::size_t>(j) != r &&
+            slot[static_cast<std::size_t>(j)] != none)
+            rows[slot[static_cast<std::size_t>(j)]].listed.push_back(static_cast<uint32_t>(r));
+    });
+    for (SampledRow& row : rows) {
+        std::sort(row.listed.begin(), row.listed.end());
+        const auto twice = std::adjacent_find(row.listed.begin(), row.listed.end());
+        if (twice != row.listed.end()) {
+            std::ostringstream s;
+            s << array_label("neighbour_indices") << ": particles " << row.i << " and " << *twice
+              << " list each other, but neighbour_half says each pair is in one of its two "
+                 "rows only (a full list? then leave neighbour_half 0)";
+            fail(s.str());
+        }
+    }
+}
+
 // Completeness on a seeded sample of rows: every particle within neighbour_radius h_i of a
-// sampled particle i must be listed in its row (brute force over all particles, windowed by
-// the x coordinate of the sorted sample), and for up to 8 listed owned neighbours j of each
-// sampled row, row j must list i when i is within j's own radius (a cheap look at rows
-// outside the sample).
+// sampled particle i must be listed in its row (half lists: in its row or in the other's;
+// brute force over all particles, windowed by the x coordinate of the sorted sample), and for
+// a full list, for up to 8 listed owned neighbours j of each sampled row, row j must list i
+// when i is within j's own radius (a cheap look at rows outside the sample).
 void check_rows_complete(const ParticleFrame& f, const ValidateOptions& o) {
     if (f.count == 0 || o.neighbour_sample_rows == 0) return;
     std::vector<std::size_t> picks;
@@ -206,26 +239,26 @@ void check_rows_complete(const ParticleFrame& f, const ValidateOptions& o) {
         r_max = std::max(r_max, row.r);
         rows.push_back(std::move(row));
     }
+    if (f.neighbour_half) add_other_direction(f, rows);
     std::sort(rows.begin(), rows.end(),
               [](const SampledRow& a, const SampledRow& b) { return a.x.x() < b.x.x(); });
 
     const std::size_t n = f.total();
     for (std::size_t j = 0; j < n; ++j) {
         const Eigen::Vector3d xj = f.position.vec3(j);
-        auto it = std::lower_bound(
-            rows.begin(), rows.end(), xj.x() - r_max,
-            [](const SampledRow& row, double v) { return row.x.x() < v; });
+        auto it = std::lower_bound(rows.begin(), rows.end(), xj.x() - r_max,
+                                   [](const SampledRow& row, double v) { return row.x.x() < v; });
         for (; it != rows.end() && it->x.x() <= xj.x() + r_max; ++it) {
             if (it->i == j) continue;
             const double d2 = (xj - it->x).squaredNorm();
             const double r = it->r - edge_slack(f, it->r, it->x, xj);
             if (!(r > 0.0) || d2 > r * r) continue;
-            if (!std::binary_search(it->listed.begin(), it->listed.end(),
-                                    static_cast<uint32_t>(j)))
+            if (!std::binary_search(it->listed.begin(), it->listed.end(), static_cast<uint32_t>(j)))
                 fail_missing(f, o, it->i, j, std::sqrt(d2), rows.size());
         }
     }
 
+    if (f.neighbour_half) return; // both directions are one row once expanded
     for (const SampledRow& row : rows) {
         int looked = 0;
         for (uint32_t j : row.listed) {
@@ -242,9 +275,8 @@ void check_rows_complete(const ParticleFrame& f, const ValidateOptions& o) {
                 s << array_label("neighbour_indices") << ": the row of particle " << j
                   << " misses particle " << row.i << " at distance " << std::sqrt(d2) / f.h(j)
                   << " h_" << j << ", whose row lists " << j
-                  << " (a row must list every particle within "
-                  << o.neighbour_radius
-                  << " h_i; half lists, each pair once, are not enough: give both directions)";
+                  << " (a row must list every particle within " << o.neighbour_radius
+                  << " h_i; a half list, each pair once, needs neighbour_half)";
                 fail(s.str());
             }
         }
@@ -281,8 +313,8 @@ void check_distinct_ghosts(const ParticleFrame& f) {
         for (; table[s].second != empty; s = (s + 1) & mask)
             if (table[s].first == key && f.position.vec3(table[s].second) == p) {
                 std::ostringstream m;
-                m << array_label("position") << ": ghosts at index " << table[s].second
-                  << " and " << j
+                m << array_label("position") << ": ghosts at index " << table[s].second << " and "
+                  << j
                   << " have the same position (each ghost must be a distinct particle of "
                      "another rank)";
                 fail(m.str());
@@ -301,6 +333,90 @@ void check_distinct_ghosts(const ParticleFrame& f) {
                      "would be counted twice)";
                 fail(m.str());
             }
+    }
+}
+
+// How messages name a scalar field of the frame: its ParticleFrame name, or the caller's name
+// after the prefix ("frame->neighbour_radius" for neighbour_radius_h).
+std::string field_label(const std::string& name, const std::string& prefixed_name = "") {
+    if (array_prefix == nullptr) return name;
+    return *array_prefix + (prefixed_name.empty() ? name : prefixed_name);
+}
+
+void check_integer_type(const ArrayView& v, const char* name, bool int64_allowed) {
+    if (v.empty() || v.type == ScalarType::Int32 || (int64_allowed && v.type == ScalarType::Int64))
+        return;
+    fail(array_label(name) +
+         (int64_allowed ? " must hold int32 or int64 values, not "
+                        : " must hold int32 values, not ") +
+         (v.type == ScalarType::Float32   ? "float32"
+          : v.type == ScalarType::Float64 ? "float64"
+                                          : "int64"));
+}
+
+void check_length(double v, const std::string& name, const char* what) {
+    if (v >= 0.0 && std::isfinite(v)) return;
+    std::ostringstream s;
+    s << name << " is " << v << ", must be finite and >= 0 (" << what << "; 0 = unknown)";
+    fail(s.str());
+}
+
+// Where the solver's ghosts come from: owners inside the communicator, never this rank except
+// for periodic images (a ghost of this rank that is no image is a second copy of an owned
+// particle), flags 0 or 1. Ghost arrays describe ghosts only: ignored without ghosts.
+void check_ghosts(const ParticleFrame& f, const ValidateOptions& o) {
+    check_length(f.ghost_width, field_label("ghost_width"), "length units");
+    if (f.ghost_count == 0) return;
+    const bool owners = !f.ghost_owner.empty();
+    if (owners != !f.ghost_owner_index.empty())
+        fail(array_label(owners ? "ghost_owner_index" : "ghost_owner") + " is null but " +
+             array_label(owners ? "ghost_owner" : "ghost_owner_index") +
+             " is given; give both or neither");
+    check_view(f.ghost_owner, "ghost_owner", 1, f.ghost_count, false);
+    check_view(f.ghost_owner_index, "ghost_owner_index", 1, f.ghost_count, false);
+    check_view(f.ghost_periodic, "ghost_periodic", 1, f.ghost_count, false);
+    check_integer_type(f.ghost_owner, "ghost_owner", false);
+    check_integer_type(f.ghost_owner_index, "ghost_owner_index", true);
+    check_integer_type(f.ghost_periodic, "ghost_periodic", false);
+    auto which = [&](std::size_t g) {
+        std::ostringstream s;
+        s << "ghost " << g << " (frame index " << f.count + g << ")";
+        return s.str();
+    };
+    for (std::size_t g = 0; g < f.ghost_count; ++g) {
+        const int64_t periodic = f.ghost_periodic.empty() ? 0 : f.ghost_periodic.get_int(g);
+        if (periodic != 0 && periodic != 1) {
+            std::ostringstream s;
+            s << array_label("ghost_periodic") << " is " << periodic << " at " << which(g)
+              << ", must be 0 or 1";
+            fail(s.str());
+        }
+        if (!owners) continue;
+        const int64_t owner = f.ghost_owner.get_int(g);
+        if (owner < 0 || owner >= o.ranks) {
+            std::ostringstream s;
+            s << array_label("ghost_owner") << " is rank " << owner << " at " << which(g)
+              << ", outside 0.." << o.ranks - 1 << " (the communicator has " << o.ranks
+              << (o.ranks == 1 ? " rank)" : " ranks)");
+            fail(s.str());
+        }
+        // Only the owner knows how many particles it owns: an index beyond them is found by
+        // the distributed preprocessing when it asks the owner (lib/parallel), not here.
+        const int64_t index = f.ghost_owner_index.get_int(g);
+        if (index < 0) {
+            std::ostringstream s;
+            s << array_label("ghost_owner_index") << " is " << index << " at " << which(g)
+              << ", must be >= 0 (an index among the owner's owned particles)";
+            fail(s.str());
+        }
+        if (owner == o.rank && periodic == 0) {
+            std::ostringstream s;
+            s << array_label("ghost_owner") << ": " << which(g) << " is owned by this rank ("
+              << o.rank << ") but is not marked periodic (" << array_label("ghost_periodic")
+              << "): a ghost is a copy of another rank's particle or a periodic image, else it "
+                 "is counted twice";
+            fail(s.str());
+        }
     }
 }
 
@@ -402,6 +518,14 @@ void validate(const ParticleFrame& f, const ValidateOptions& options) {
             fail(name + " must have 1 to 4 components");
         check_view(a.view, name.c_str(), a.view.components, n, true);
     }
+    if (options.ranks < 1 || options.rank < 0 || options.rank >= options.ranks) {
+        std::ostringstream s;
+        s << "ValidateOptions: rank " << options.rank << " of " << options.ranks
+          << " ranks is not a rank of a communicator";
+        fail(s.str());
+    }
+    check_length(f.neighbour_radius_h, field_label("neighbour_radius_h", "neighbour_radius"),
+                 "units of h_i");
     const bool has_off = !f.neighbour_offsets.empty(), has_idx = !f.neighbour_indices.empty();
     if (has_off != has_idx)
         fail("neighbour lists need both 'neighbour_offsets' and 'neighbour_indices'");
@@ -419,9 +543,18 @@ void validate(const ParticleFrame& f, const ValidateOptions& options) {
             }
             prev = o;
         }
+        if (f.neighbour_radius_h > 0.0 && f.neighbour_radius_h < options.neighbour_radius) {
+            std::ostringstream s;
+            s << "the neighbour lists were built for " << f.neighbour_radius_h
+              << " h, fluidray needs " << options.neighbour_radius << " h ("
+              << field_label("neighbour_radius_h", "neighbour_radius")
+              << "; rows must hold every particle within " << options.neighbour_radius << " h_i)";
+            fail(s.str());
+        }
         check_rows_indices(f);
         check_rows_complete(f, options);
     }
+    check_ghosts(f, options);
     if (options.distinct_ghosts) check_distinct_ghosts(f);
     if (!options.color_by.empty()) check_colour_attribute(f, options.color_by);
 }

@@ -1,5 +1,6 @@
 // preprocess(): the stages of paper §4.2 in order, each timed, from a ParticleFrame to the
 // SurfaceModel; attach_attribute() swaps the colour-mapped attribute without re-running them.
+#include "core/periodic.hpp"
 #include "core/timing.hpp"
 #include "fluidray/error.hpp"
 #include "fluidray/preprocess.hpp"
@@ -7,6 +8,7 @@
 #include "preprocess/components.hpp"
 #include "preprocess/grid.hpp"
 #include "preprocess/hooks.hpp"
+#include "preprocess/rows.hpp"
 #include "preprocess/smoothing.hpp"
 #include "preprocess/workspace.hpp"
 #include <algorithm>
@@ -241,7 +243,7 @@ SurfaceModel preprocess(const ParticleFrame& frame, const PreprocessConfig& conf
     return detail::preprocess_with(frame, config, nullptr);
 }
 
-SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const PreprocessConfig& config,
+SurfaceModel detail::preprocess_with(const ParticleFrame& input, const PreprocessConfig& config,
                                      PreprocessHooks* hooks) {
     Stopwatch total;
     check_config(config);
@@ -253,8 +255,8 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     // An empty frame is a valid (empty) model: a rank may own no particles for a while. With
     // hooks (distributed) the stages still run, on the halo alone, so that this rank takes part
     // in every exchange the others make.
-    if (frame.count == 0 && hooks == nullptr) {
-        model.h_avg = static_cast<float>(config.h_avg > 0.0 ? config.h_avg : frame.constant_h);
+    if (input.count == 0 && hooks == nullptr) {
+        model.h_avg = static_cast<float>(config.h_avg > 0.0 ? config.h_avg : input.constant_h);
         for (const char* name : kStageNames)
             st.stage_s.push_back({name, 0.0});
         if (!config.attribute.empty()) model.attribute_name = config.attribute;
@@ -269,7 +271,15 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     // owned ones; the solver's own ghosts must not (ValidateOptions::distinct_ghosts).
     ValidateOptions checks;
     checks.distinct_ghosts = hooks == nullptr;
-    if (!config.validated) validate(frame, checks);
+    if (!config.validated) validate(input, checks);
+    // Periodic images are left out: a periodic face is closed, at every rank count. With
+    // hooks the caller has left them out already, as its exchanges index the frame it holds.
+    const FrameWithoutImages closed(input, config.attribute);
+    if (hooks != nullptr && closed.dropped() > 0)
+        throw Error(Stage::Parallel, ErrorCode::Unknown,
+                    "distributed preprocessing was given periodic images; leave them out first "
+                    "(FrameWithoutImages)");
+    const ParticleFrame& frame = closed.frame();
     if (frame.total() >= std::numeric_limits<uint32_t>::max())
         throw Error(Stage::Input, "frames hold at most 2^32-2 particles per rank");
     const NamedArray* attr =
@@ -281,6 +291,8 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     st.kinds_from_solver = !frame.kind.empty();
     const bool rows = config.use_solver_neighbours && !frame.neighbour_offsets.empty();
     st.neighbours_from_solver = rows;
+    std::unique_ptr<detail::SolverRows> solver_rows;
+    if (rows) solver_rows = std::make_unique<detail::SolverRows>(frame);
     // With solver rows for every particle (no ghosts) the all-particle grid is not needed.
     const bool need_grid = !rows || frame.ghost_count > 0;
     auto grid = std::make_unique<HashGrid>();
@@ -292,7 +304,7 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     {
         NeighbourSearch search(ws.x, grid.get());
         if (rows)
-            search.use_rows(frame.neighbour_offsets, frame.neighbour_indices, frame.count, nullptr,
+            search.use_rows(solver_rows->offsets(), solver_rows->indices(), frame.count, nullptr,
                             nullptr);
         detail::classify_boundary(ws, search, st.kinds_from_solver, config, thick);
     }
@@ -308,7 +320,7 @@ SurfaceModel detail::preprocess_with(const ParticleFrame& frame, const Preproces
     if (need_grid) *grid = HashGrid(*grid, ws.x, to_ws, n);
     NeighbourSearch search(ws.x, grid.get());
     if (rows)
-        search.use_rows(frame.neighbour_offsets, frame.neighbour_indices, frame.count,
+        search.use_rows(solver_rows->offsets(), solver_rows->indices(), frame.count,
                         ws.source.data(), to_ws.data());
     timer.stage("regroup");
 

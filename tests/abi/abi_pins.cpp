@@ -99,6 +99,7 @@ PIN(fluidray_next_command_sized, st (*)(ctx_t, fluidray_command*, uint32_t));
 PIN(fluidray_next_command, st (*)(ctx_t, fluidray_command*)); // static inline in the header
 PIN(fluidray_declare_parameter, st (*)(ctx_t, const char*, double, double, double, const char*));
 PIN(fluidray_get_server_endpoint, st (*)(ctx_t, const char**));
+PIN(fluidray_ghost_width_needed, st (*)(ctx_t, double, double*));
 static_assert(
     std::is_same<fluidray_error_function, void (*)(void*, fluidray_status, const char*)>::value,
     "");
@@ -117,7 +118,7 @@ AT(fluidray_attribute, array, 8);
 
 // ABI 2: struct_size first in every struct the library reads or fills; the first sizes with it
 // are the minimum struct_size the library accepts (adaptor/structs.hpp): config 168, frame 216,
-// info 128 (API 0.2), command 88 (API 0.3). The sizes below are the current header's.
+// info 128 (API 0.2), command 88 (API 0.3). The sizes below are the current header's (API 0.4).
 static_assert(sizeof(fluidray_config) == 224, "");
 AT(fluidray_config, struct_size, 0);
 static_assert(sizeof(fluidray_config::struct_size) == 4, "");
@@ -153,7 +154,7 @@ AT(fluidray_config, serve_timeout_s, 208);
 AT(fluidray_config, async, 216);
 AT(fluidray_config, reduced_scale, 220);
 
-static_assert(sizeof(fluidray_frame) == 216, "");
+static_assert(sizeof(fluidray_frame) == 312, "");
 AT(fluidray_frame, struct_size, 0);
 static_assert(sizeof(fluidray_frame::struct_size) == 4, "");
 AT(fluidray_frame, reserved, 4);
@@ -171,8 +172,16 @@ AT(fluidray_frame, attributes, 152);
 AT(fluidray_frame, attribute_count, 160);
 AT(fluidray_frame, neighbour_offsets, 168);
 AT(fluidray_frame, neighbour_indices, 192);
+// API 0.4
+AT(fluidray_frame, ghost_owner, 216);
+AT(fluidray_frame, ghost_owner_index, 240);
+AT(fluidray_frame, ghost_periodic, 264);
+AT(fluidray_frame, ghost_width, 288);
+AT(fluidray_frame, neighbour_radius, 296);
+AT(fluidray_frame, neighbour_half, 304);
+AT(fluidray_frame, neighbour_self, 308);
 
-static_assert(sizeof(fluidray_info) == 160, "");
+static_assert(sizeof(fluidray_info) == 176, "");
 AT(fluidray_info, struct_size, 0);
 static_assert(sizeof(fluidray_info::struct_size) == 4, "");
 AT(fluidray_info, last_status, 4);
@@ -199,6 +208,10 @@ AT(fluidray_info, frames_skipped, 136);
 AT(fluidray_info, frames_published, 144);
 AT(fluidray_info, server_clients, 152);
 AT(fluidray_info, async, 156);
+// API 0.4
+AT(fluidray_info, last_failed_step, 160);
+AT(fluidray_info, last_failed_rank, 168);
+AT(fluidray_info, reserved2, 172);
 
 static_assert(sizeof(fluidray_command) == 88, "");
 AT(fluidray_command, struct_size, 0);
@@ -258,7 +271,7 @@ int main() {
     std::memset(&config, 0xab, sizeof config);
     std::memset(&frame, 0xab, sizeof frame);
     if (fluidray_config_init(&config) != FLUIDRAY_SUCCESS || config.struct_size != 224 ||
-        fluidray_frame_init(&frame) != FLUIDRAY_SUCCESS || frame.struct_size != 216 ||
+        fluidray_frame_init(&frame) != FLUIDRAY_SUCCESS || frame.struct_size != 312 ||
         frame.reserved != 0) {
         std::printf("init: struct_size %u / %u\n", config.struct_size, frame.struct_size);
         ++failures;
@@ -269,6 +282,13 @@ int main() {
         config.serve_allow_list_file != nullptr || config.serve_heartbeat_s != 0.0 ||
         config.serve_timeout_s != 0.0 || config.async != 0 || config.reduced_scale != 0) {
         std::printf("init: an API 0.3 field of the config is not 0\n");
+        ++failures;
+    }
+    // And every field of the frame appended in API 0.4.
+    if (frame.ghost_owner.data != nullptr || frame.ghost_owner_index.data != nullptr ||
+        frame.ghost_periodic.data != nullptr || frame.ghost_width != 0.0 ||
+        frame.neighbour_radius != 0.0 || frame.neighbour_half != 0 || frame.neighbour_self != 0) {
+        std::printf("init: an API 0.4 field of the frame is not 0\n");
         ++failures;
     }
     std::printf("%s: %s\n", fluidray_version_string(), failures == 0 ? "ABI pins hold" : "FAILED");

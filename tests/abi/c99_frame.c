@@ -132,6 +132,13 @@ int main(int argc, char** argv) {
     CHECK(info.last_owned == n);
     CHECK(info.async == 0 && info.frames_skipped == 0 && info.server_clients == 0);
     CHECK(info.blocked_s > 0.0);
+    CHECK(info.last_failed_step == -1 && info.last_failed_rank == -1);
+    /* The ghost layer a solver would widen its halo to before its first frame (h_max = 1). */
+    {
+        double width = 0.0;
+        CALL(fluidray_ghost_width_needed(ctx, 1.0, &width));
+        CHECK(width == 3.0);
+    }
 
     /* The steering calls without a server: a parameter declared, no command, no endpoint; a
      * synchronous context has no frame in the background. */
@@ -184,6 +191,8 @@ int main(int argc, char** argv) {
         CHECK(errors == before + 1);
         CHECK(strstr(fluidray_get_last_error(ctx), "frame is NULL") != NULL);
         CHECK(strcmp(fluidray_get_last_error(ctx), "") == 0);
+        CALL(fluidray_get_info(ctx, &info));
+        CHECK(info.last_failed_step == -1 && info.last_failed_rank == 0); /* no frame, no step */
         frame.step = 43;
         CALL(fluidray_execute(ctx, &frame));
     }

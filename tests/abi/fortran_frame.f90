@@ -1,6 +1,7 @@
 ! A Fortran solver's use of fluidray through the shipped iso_c_binding module: MPI_COMM_WORLD's
 ! handle, one frame from (3, n) arrays, the image fetched, a bad argument reported by name, the
-! steering calls, and a context with a frame server (refused by the stub).
+! solver's ghosts (periodic images) and the ghost width query, the steering calls, and a context
+! with a frame server (refused by the stub).
 program fortran_frame
   use, intrinsic :: iso_c_binding
   use mpi
@@ -15,6 +16,8 @@ program fortran_frame
   character(len=:), allocatable :: endpoint
   type(c_ptr) :: ctx, rgba
   real(c_double), allocatable, target :: x(:, :), v(:, :)
+  integer(c_int32_t), allocatable, target :: owner(:), owner_index(:), periodic(:)
+  real(c_double) :: width
   integer(c_int32_t) :: w, h
   integer :: ierr, i, j, k, n, status, failures
   character(len=:), allocatable :: message
@@ -55,7 +58,8 @@ program fortran_frame
   end do
 
   status = fluidray_frame_init(frame)
-  if (frame%struct_size /= 216) then
+  if (frame%struct_size /= 312 .or. c_associated(frame%ghost_owner%data) .or. &
+      frame%neighbour_half /= 0) then
     print '(a, i0)', 'frame struct_size ', frame%struct_size
     failures = failures + 1
   end if
@@ -94,7 +98,7 @@ program fortran_frame
   ! fluidray_get_info says that the last frame failed.
   status = fluidray_get_info(ctx, info)
   if (info%last_status /= FLUIDRAY_ERROR_INVALID_ARGUMENT .or. info%frames_failed /= 1 .or. &
-      info%struct_size /= 160) then
+      info%struct_size /= 176 .or. info%last_failed_step /= 7 .or. info%last_failed_rank /= 0) then
     print '(a, i0, a, i0)', 'info after a failure: last_status ', info%last_status, &
       ', frames_failed ', info%frames_failed
     failures = failures + 1
@@ -105,6 +109,44 @@ program fortran_frame
   status = fluidray_execute(ctx, frame)
   if (status /= FLUIDRAY_SUCCESS) failures = failures + 1
 
+  ! The solver's ghosts: the top layer as periodic images of this rank's own particles (left
+  ! out by fluidray), then one of them not marked periodic, refused by name.
+  allocate(owner(60), owner_index(60), periodic(60))
+  owner = 0
+  periodic = 1
+  do i = 1, 60
+    owner_index(i) = i - 1
+  end do
+  frame%owned_count = n - 60
+  frame%ghost_count = 60
+  frame%ghost_owner = fluidray_view_i32(owner(1), 1)
+  frame%ghost_owner_index = fluidray_view_i32(owner_index(1), 1)
+  frame%ghost_periodic = fluidray_view_i32(periodic(1), 1)
+  frame%ghost_width = 3d0
+  frame%step = 8
+  status = fluidray_execute(ctx, frame)
+  if (status /= FLUIDRAY_SUCCESS) then
+    print '(a)', 'periodic images: ' // fluidray_get_last_error(ctx)
+    failures = failures + 1
+  end if
+  periodic(4) = 0
+  frame%step = 9
+  status = fluidray_execute(ctx, frame)
+  message = fluidray_get_last_error(ctx)
+  if (status /= FLUIDRAY_ERROR_INVALID_ARGUMENT .or. &
+      index(message, 'is owned by this rank (0) but is not marked periodic') == 0) then
+    print '(a, i0, a, a)', 'own ghost not periodic: ', status, ': ', message
+    failures = failures + 1
+  end if
+  status = fluidray_get_info(ctx, info)
+  if (info%last_failed_step /= 9 .or. info%last_step /= 8) failures = failures + 1
+  frame%owned_count = n
+  frame%ghost_count = 0
+  status = fluidray_ghost_width_needed(ctx, 0.5d0, width)
+  if (status /= FLUIDRAY_SUCCESS .or. width /= 1.5d0) then
+    print '(a, f8.3)', 'ghost width needed for h_max = 0.5: ', width
+    failures = failures + 1
+  end if
 
   ! The steering calls without a server: nothing to wait for, no command, no endpoint.
   status = fluidray_wait(ctx)

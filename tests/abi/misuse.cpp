@@ -75,6 +75,7 @@ TEST_CASE("null context is rejected by every call, with a message", "[abi][misus
     const double v[3] = {0, 0, 0};
     fluidray_command command;
     const char* endpoint = nullptr;
+    double width = 0.0;
     const fluidray_status statuses[] = {
         fluidray_context_destroy(nullptr),
         fluidray_execute(nullptr, &frame),
@@ -94,6 +95,7 @@ TEST_CASE("null context is rejected by every call, with a message", "[abi][misus
         fluidray_next_command(nullptr, &command),
         fluidray_declare_parameter(nullptr, "dt", 0, 1, 0.5, nullptr),
         fluidray_get_server_endpoint(nullptr, &endpoint),
+        fluidray_ghost_width_needed(nullptr, 1.0, &width),
         fluidray_set_error_callback(nullptr, nullptr, nullptr),
     };
     for (fluidray_status s : statuses)
@@ -528,6 +530,221 @@ TEST_CASE("fluidray_get_info says when the last frame failed", "[abi][misuse]") 
     CHECK(info.frames_failed == 1);
 }
 
+TEST_CASE("fluidray_get_info names the step and rank of the last failure",
+          "[abi][misuse][issue9]") {
+    Fixture f;
+    fluidray_info info;
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_failed_step == -1);
+    CHECK(info.last_failed_rank == -1);
+    f.frame.step = 4;
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    f.frame.step = 5;
+    f.particles[2].h = -1.0;
+    CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    f.particles[2].h = 1.0;
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_step == 4); // the last successful frame's
+    CHECK(info.last_failed_step == 5);
+    CHECK(info.last_failed_rank == 0);
+    CHECK(info.reserved2 == 0);
+    // A later success leaves the last failure as it was; a call without a frame has no step.
+    f.frame.step = 6;
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_step == 6);
+    CHECK(info.last_failed_step == 5);
+    CHECK(fluidray_execute(f.ctx, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    REQUIRE(fluidray_get_info(f.ctx, &info) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_failed_step == -1);
+    CHECK(info.frames_failed == 2);
+    // An API 0.3 info (160 bytes) gets none of it.
+    std::memset(&info, 0xee, sizeof info);
+    REQUIRE(fluidray_get_info_sized(f.ctx, &info, 160) == FLUIDRAY_SUCCESS);
+    CHECK(info.last_failed_step == static_cast<int64_t>(0xeeeeeeeeeeeeeeeeULL));
+}
+
+TEST_CASE("fluidray_ghost_width_needed: a constant times h_max, h_max checked",
+          "[abi][misuse][issue9]") {
+    Fixture f;
+    double width = -1.0;
+    REQUIRE(fluidray_ghost_width_needed(f.ctx, 0.5, &width) == FLUIDRAY_SUCCESS);
+    CHECK(width == 1.5); // 3 h_max, the halo fluidray builds itself
+    REQUIRE(fluidray_ghost_width_needed(f.ctx, 1e-12, &width) == FLUIDRAY_SUCCESS);
+    CHECK(width == 3e-12);
+    CHECK(fluidray_ghost_width_needed(f.ctx, 1.0, nullptr) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error() == "fluidray_ghost_width_needed: width is NULL");
+    for (double bad : {0.0, -1.0, 1e-13, 2e12, std::numeric_limits<double>::quiet_NaN(),
+                       std::numeric_limits<double>::infinity()}) {
+        width = -1.0;
+        CHECK(fluidray_ghost_width_needed(f.ctx, bad, &width) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+        CHECK(width == 0.0);
+        const std::string message = f.error();
+        INFO(message);
+        CHECK(message.rfind("fluidray_ghost_width_needed: h_max is ", 0) == 0);
+        CHECK(message.find("outside 1e-12..1e12 length units") != std::string::npos);
+    }
+    CHECK(f.error().empty());
+    CHECK(fluidray_ghost_width_needed(f.ctx, 1e-13, &width) == FLUIDRAY_ERROR_INVALID_ARGUMENT);
+    CHECK(f.error().rfind("fluidray_ghost_width_needed: h_max is 1e-13,", 0) == 0);
+}
+
+namespace {
+
+// The fixture's last 16 particles as ghosts, with owners, indices and periodic flags.
+struct Ghosts {
+    std::vector<int32_t> owner = std::vector<int32_t>(16, 0);
+    std::vector<int32_t> periodic = std::vector<int32_t>(16, 1);
+    std::vector<int64_t> index = std::vector<int64_t>(16, 3);
+    void apply(Fixture& f) {
+        f.frame.owned_count = f.n - 16;
+        f.frame.ghost_count = 16;
+        f.frame.ghost_owner = {owner.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+        f.frame.ghost_owner_index = {index.data(), FLUIDRAY_TYPE_INT64, 1, 0};
+        f.frame.ghost_periodic = {periodic.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+    }
+};
+
+// Full rows of the fixture's owned particles: every other particle within 1.25 h (h = 1).
+void full_rows(const Fixture& f, std::vector<int32_t>& offsets, std::vector<int32_t>& indices) {
+    offsets.assign(1, 0);
+    indices.clear();
+    for (int64_t i = 0; i < f.n; ++i) {
+        for (int64_t j = 0; j < f.n; ++j) {
+            float d2 = 0.0f;
+            for (int c = 0; c < 3; ++c) {
+                const float d = f.particles[i].x[c] - f.particles[j].x[c];
+                d2 += d * d;
+            }
+            if (j != i && d2 <= 1.25f * 1.25f) indices.push_back(static_cast<int32_t>(j));
+        }
+        offsets.push_back(static_cast<int32_t>(indices.size()));
+    }
+}
+
+} // namespace
+
+TEST_CASE("the solver's ghosts and how its lists were built are checked, each message naming "
+          "its field",
+          "[abi][misuse][issue9]") {
+    Fixture f;
+    Ghosts g;
+    // Periodic images of this rank's own particles (owner 0, flagged): accepted.
+    g.apply(f);
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    INFO(f.error());
+
+    SECTION("shapes (adaptor)") {
+        g.apply(f);
+        f.frame.ghost_owner.type = FLUIDRAY_TYPE_FLOAT32;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->ghost_owner.type is float32, must be int32");
+        g.apply(f);
+        f.frame.ghost_owner_index.type = FLUIDRAY_TYPE_FLOAT64;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->ghost_owner_index.type is float64, must be int32 or int64");
+        g.apply(f);
+        f.frame.ghost_periodic.type = FLUIDRAY_TYPE_INT64;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->ghost_periodic.type is int64, must be int32");
+        g.apply(f);
+        f.frame.ghost_periodic.stride = 2;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->ghost_periodic.stride is 2");
+        g.apply(f);
+        f.frame.ghost_owner.components = 3;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->ghost_owner.components is 3");
+        g.apply(f);
+        f.frame.ghost_owner_index.data = nullptr;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->ghost_owner_index.data is NULL but frame->ghost_owner is given; "
+                         "pass both or neither");
+        g.apply(f);
+        f.frame.ghost_owner.data = nullptr;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->ghost_owner.data is NULL but frame->ghost_owner_index is given");
+        f.frame.ghost_width = -2.0;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->ghost_width is -2, must be finite and >= 0 (length units; 0 = "
+                         "unknown)");
+        f.frame.ghost_width = std::numeric_limits<double>::quiet_NaN();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->ghost_width is nan");
+        f.frame.neighbour_radius = std::numeric_limits<double>::infinity();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->neighbour_radius is inf, must be finite and >= 0 (units of h_i");
+        f.frame.neighbour_half = 2;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->neighbour_half is 2, must be 0 or 1");
+        f.frame.neighbour_self = -1;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->neighbour_self is -1, must be 0 or 1");
+    }
+    SECTION("data (validate)") {
+        const std::string first = "ghost 0 (frame index " + std::to_string(f.n - 16) + ")";
+        g.owner[0] = 1;
+        g.apply(f);
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->ghost_owner is rank 1 at " + first +
+                             ", outside 0..0 (the communicator has 1 rank)",
+                         [&] { g.owner[0] = 0; });
+        g.periodic[3] = 0;
+        g.apply(f);
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "is owned by this rank (0) but is not marked periodic",
+                         [&] { g.periodic[3] = 1; });
+        g.periodic[5] = 7;
+        g.apply(f);
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->ghost_periodic is 7 at ghost 5",
+                         [&] { g.periodic[5] = 1; });
+        g.index[0] = -1;
+        g.apply(f);
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->ghost_owner_index is -1 at " + first, [&] { g.index[0] = 3; });
+        // Flags alone (no owners) are fine; ghost arrays without ghosts are ignored.
+        g.apply(f);
+        f.frame.ghost_owner.data = f.frame.ghost_owner_index.data = nullptr;
+        CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+        f.reset();
+        f.frame.ghost_owner = {g.owner.data(), FLUIDRAY_TYPE_FLOAT32, 1, 0};
+        CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    }
+    SECTION("lists built for too small a radius, half lists said or not") {
+        std::vector<int32_t> offsets, indices;
+        full_rows(f, offsets, indices);
+        auto lists = [&] {
+            f.frame.neighbour_offsets = {offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+            f.frame.neighbour_indices = {indices.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+        };
+        lists();
+        f.frame.neighbour_radius = 1.25;
+        REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+        lists();
+        f.frame.neighbour_radius = 1.0;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "the neighbour lists were built for 1 h, fluidray needs 1.25 h "
+                         "(frame->neighbour_radius;");
+        lists();
+        f.frame.neighbour_half = 1;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "list each other, but neighbour_half says each pair is in one of its "
+                         "two rows only");
+        // The half list itself: refused as a full list, accepted as what it is.
+        std::vector<int32_t> half_offsets{0}, half;
+        for (std::size_t i = 0; i + 1 < offsets.size(); ++i) {
+            for (int32_t k = offsets[i]; k < offsets[i + 1]; ++k)
+                if (static_cast<std::size_t>(indices[static_cast<std::size_t>(k)]) > i)
+                    half.push_back(indices[static_cast<std::size_t>(k)]);
+            half_offsets.push_back(static_cast<int32_t>(half.size()));
+        }
+        offsets = half_offsets;
+        indices = half;
+        lists();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "(a half list, each pair once?");
+        lists();
+        f.frame.neighbour_half = 1;
+        CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    }
+}
+
 #ifndef FLUIDRAY_TEST_STUB
 namespace {
 
@@ -547,6 +764,45 @@ int lit_pixels(const std::vector<uint8_t>& rgba) {
 }
 
 } // namespace
+
+TEST_CASE("a half list and periodic images give the plain frame's image, byte for byte",
+          "[abi][issue9]") {
+    Fixture f;
+    REQUIRE(fluidray_set_keep_image(f.ctx, 1) == FLUIDRAY_SUCCESS);
+    std::vector<int32_t> offsets, indices, half_offsets{0}, half;
+    full_rows(f, offsets, indices);
+    for (std::size_t i = 0; i + 1 < offsets.size(); ++i) {
+        for (int32_t k = offsets[i]; k < offsets[i + 1]; ++k)
+            if (static_cast<std::size_t>(indices[static_cast<std::size_t>(k)]) > i)
+                half.push_back(indices[static_cast<std::size_t>(k)]);
+        half_offsets.push_back(static_cast<int32_t>(half.size()));
+    }
+    f.frame.neighbour_offsets = {offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+    f.frame.neighbour_indices = {indices.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    const std::vector<uint8_t> full_image = current_image(f.ctx);
+    REQUIRE(lit_pixels(full_image) > 0);
+    f.frame.neighbour_offsets = {half_offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+    f.frame.neighbour_indices = {half.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+    f.frame.neighbour_half = 1;
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    CHECK(current_image(f.ctx) == full_image);
+
+    // The last 16 particles as periodic images of this rank's own: the image without them.
+    f.reset();
+    f.frame.owned_count = f.n - 16;
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    const std::vector<uint8_t> without = current_image(f.ctx);
+    Ghosts g;
+    g.apply(f);
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    CHECK(current_image(f.ctx) == without);
+    // Not marked as images (and without owners) they are neighbours: another image.
+    f.frame.ghost_periodic.data = f.frame.ghost_owner.data = f.frame.ghost_owner_index.data =
+        nullptr;
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    CHECK(current_image(f.ctx) != without);
+}
 
 TEST_CASE("set_camera_auto goes back to the configured automatic camera, byte for byte",
           "[abi][issue13]") {

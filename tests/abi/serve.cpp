@@ -241,6 +241,9 @@ TEST_CASE("async: a background frame's error is returned by the next call",
                             0) == 0);
         CHECK(s.info().last_status == FLUIDRAY_ERROR_IO);
         CHECK(s.info().frames_failed == 1);
+        CHECK(s.info().last_failed_step == 7);
+        CHECK(s.info().last_failed_rank == 0);
+        CHECK(s.info().last_step == 7);                  // handed over successfully, failed later
         CHECK(fluidray_wait(s.ctx) == FLUIDRAY_SUCCESS); // returned once
     }
     SECTION("from the next fluidray_execute") {
@@ -259,6 +262,8 @@ TEST_CASE("async: a background frame's error is returned by the next call",
         std::printf("the background error came back at try %d\n", tries);
         CHECK(status == FLUIDRAY_ERROR_IO);
         CHECK(s.error().rfind("fluidray_execute: io: step 7 (background): ", 0) == 0);
+        // The failure is step 7's, though step 8's call returned it (and started step 8).
+        CHECK(s.info().last_failed_step == 7);
         CHECK(fluidray_wait(s.ctx) == FLUIDRAY_SUCCESS);
         CHECK(fluidray_execute(s.ctx, &s.frame) == FLUIDRAY_SUCCESS);
         CHECK(fluidray_wait(s.ctx) == FLUIDRAY_SUCCESS);
