@@ -50,8 +50,9 @@ struct PreprocessConfig {
     bool validated = false;
 };
 
-// Runs every stage of §4.2 on the owned particles of `frame` (ghosts are used as
-// neighbours). Throws fluidray::Error naming the stage on bad input.
+// Runs every stage of §4.2 on the owned particles of `frame` (ghosts are used as neighbours,
+// but not ghosts marked periodic: the periodic face is closed, docs/ABI.md). Throws
+// fluidray::Error naming the stage on bad input.
 SurfaceModel preprocess(const ParticleFrame& frame, const PreprocessConfig& config = {});
 
 // Replaces the colour-mapped attribute of `model` with `name` from `frame` (the frame the

@@ -542,6 +542,8 @@ void InSituEngine::execute(const FrameSource& source, const EngineSettings& s) {
         ValidateOptions checks;
         checks.color_by = s.view.color_by;
         checks.array_prefix = in.array_prefix;
+        checks.rank = e.comm.rank;
+        checks.ranks = e.comm.size;
         validate(in.particles, checks);
     };
     all_or_none(sc, [&] {

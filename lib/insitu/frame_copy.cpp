@@ -52,8 +52,16 @@ FrameCopy::FrameCopy(const ParticleFrame& s, const std::string& color_by) {
         frame.neighbour_indices = {indices_.empty() ? static_cast<const void*>(offsets_.data())
                                                     : indices_.data(),
                                    ScalarType::Int64, 0, 1};
+        frame.neighbour_half = s.neighbour_half;
+        frame.neighbour_self = s.neighbour_self;
+        frame.neighbour_radius_h = s.neighbour_radius_h;
     }
+    frame.ghost_owner = pack(s.ghost_owner, s.ghost_count, ghost_owner_);
+    frame.ghost_owner_index = pack(s.ghost_owner_index, s.ghost_count, ghost_owner_index_);
+    frame.ghost_periodic = pack(s.ghost_periodic, s.ghost_count, ghost_periodic_);
+    frame.ghost_width = s.ghost_width;
     bytes = position_.size() + velocity_.size() + h_.size() + kind_.size() + attribute_.size() +
+            ghost_owner_.size() + ghost_owner_index_.size() + ghost_periodic_.size() +
             sizeof(int64_t) * (offsets_.size() + indices_.size());
 }
 

@@ -9,9 +9,10 @@
 namespace fluidray {
 
 // A copy of a ParticleFrame: positions, velocities, smoothing lengths and kinds of the owned
-// and ghost particles, the attribute `color_by` only (the model carries one), and the owned
-// rows of the neighbour lists as int64 with offsets from 0. `frame` views the vectors; the
-// object must not be copied (it is neither copyable nor movable).
+// and ghost particles, the attribute `color_by` only (the model carries one), the owned rows of
+// the neighbour lists as int64 with offsets from 0 (and how they were built), and the ghosts'
+// owners, periodic flags and layer width. `frame` views the vectors; the object must not be
+// copied (it is neither copyable nor movable).
 struct FrameCopy {
     FrameCopy(const ParticleFrame& source, const std::string& color_by);
     FrameCopy(const FrameCopy&) = delete;
@@ -22,6 +23,7 @@ struct FrameCopy {
 
   private:
     std::vector<unsigned char> position_, velocity_, h_, kind_, attribute_;
+    std::vector<unsigned char> ghost_owner_, ghost_owner_index_, ghost_periodic_;
     std::vector<int64_t> offsets_, indices_;
 };
 

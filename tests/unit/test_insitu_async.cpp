@@ -41,6 +41,8 @@ FrameSource source_of(const ParticleData& data, int64_t step) {
 TEST_CASE("a frame copy holds the same particles, lists rebased", "[insitu]") {
     const ParticleData data = generate_dam_break(800, 4);
     ParticleFrame f = data.frame();
+    f.count -= 100; // the last 100 particles play ghosts
+    f.ghost_count += 100;
     // Strided float positions and int32 lists that start at offset 5 of their arrays.
     std::vector<float> strided(f.total() * 4);
     for (std::size_t i = 0; i < f.total(); ++i)
@@ -52,6 +54,20 @@ TEST_CASE("a frame copy holds the same particles, lists rebased", "[insitu]") {
         indices[k] = static_cast<int32_t>((k * 7) % f.total());
     f.neighbour_offsets = {offsets.data(), ScalarType::Int32, 0, 1};
     f.neighbour_indices = {indices.data(), ScalarType::Int32, 0, 1};
+    f.neighbour_half = true;
+    f.neighbour_radius_h = 2.0;
+    // Ghost owners (every other ghost a periodic image), strided owner indices.
+    const std::size_t ghosts = f.ghost_count;
+    std::vector<int32_t> owner(ghosts, 1), periodic(ghosts);
+    std::vector<int64_t> owner_index(2 * ghosts);
+    for (std::size_t k = 0; k < ghosts; ++k) {
+        periodic[k] = static_cast<int32_t>(k % 2);
+        owner_index[2 * k] = static_cast<int64_t>(3 * k);
+    }
+    f.ghost_owner = {owner.data(), ScalarType::Int32, 0, 1};
+    f.ghost_owner_index = {owner_index.data(), ScalarType::Int64, 2 * sizeof(int64_t), 1};
+    f.ghost_periodic = {periodic.data(), ScalarType::Int32, 0, 1};
+    f.ghost_width = 0.75;
 
     const FrameCopy copy(f, "speed");
     const ParticleFrame& g = copy.frame;
@@ -67,6 +83,14 @@ TEST_CASE("a frame copy holds the same particles, lists rebased", "[insitu]") {
         for (int64_t k = 0; k < 3; ++k)
             REQUIRE(g.neighbour_indices.get_int(g.neighbour_offsets.get_int(i) + k) ==
                     indices[offsets[i] + k]);
+    CHECK(g.neighbour_half);
+    CHECK(g.neighbour_radius_h == 2.0);
+    CHECK(g.ghost_width == 0.75);
+    for (std::size_t k = 0; k < f.ghost_count; ++k) {
+        REQUIRE(g.ghost_owner.get_int(k) == 1);
+        REQUIRE(g.ghost_owner_index.get_int(k) == static_cast<int64_t>(3 * k));
+        REQUIRE(g.ghost_periodic.get_int(k) == static_cast<int64_t>(k % 2));
+    }
     CHECK(FrameCopy(f, "").frame.attributes.empty());
 }
 
