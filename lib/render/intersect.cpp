@@ -62,6 +62,10 @@ inline Real refine(F&& f, Real a, Real fa, Real b, Real fb, int iters, uint64_t&
     return std::min(std::max(c, std::min(a, b)), std::max(a, b));
 }
 
+// Culled windows a ray may take before the full pass takes over: a bound, not a tuning knob
+// (16 already leave no full-pass ray on bench_render_floor's close SPlisHSPlasH view).
+constexpr int kMaxWindows = 64;
+
 template <typename Real> struct Core {
     const Scene::Impl& s;
     const IntersectParams& p;
@@ -166,8 +170,10 @@ template <typename Real> struct Core {
 
     enum class Pass1 { NoKernels, Hit, NotFound };
 
-    // 1st pass with offset culling: sample from the first entry to entry + offset over the
-    // unsorted gathered kernels.
+    // One culled window (Listing 3's 1st pass): gather from tnear with offset culling and
+    // sample from the first entry to entry + offset over the unsorted kernels. A window holds
+    // every kernel that overlaps it, also those that entered before tnear, so the next window
+    // can start at the last sample, t_resume.
     Pass1 culled_pass(Real tnear, Real tfar, int iters, bool want_normal, bool want_attr,
                       SurfaceHit& hit, Real& t_resume, QueryCounters& qc) {
         rc.offset = p.offset;
@@ -199,6 +205,24 @@ template <typename Real> struct Core {
             f0 = f1;
         }
         t_resume = t0;
+        return Pass1::NotFound;
+    }
+
+    // Culled windows one after the other until a crossing, the last kernel, or kMaxWindows
+    // (then t_resume is where the full pass takes over). A ray whose frontmost kernels do
+    // not reach iso (spray in front of the bulk, grazing sheets) moves on by one window,
+    // gathering the few kernels there instead of every kernel behind it.
+    Pass1 culled_windows(Real tnear, Real tfar, int iters, bool want_normal, bool want_attr,
+                         SurfaceHit& hit, Real& t_resume, QueryCounters& qc) {
+        Real t = tnear;
+        for (int w = 0; w < kMaxWindows; ++w) {
+            Real tr = t;
+            const Pass1 r = culled_pass(t, tfar, iters, want_normal, want_attr, hit, tr, qc);
+            if (r != Pass1::NotFound) return r;
+            if (!(tr > t)) break; // a window shorter than one step: no progress
+            t = tr;
+        }
+        t_resume = t;
         return Pass1::NotFound;
     }
 
@@ -301,8 +325,8 @@ template <typename Real> struct Core {
         SurfaceHit hit;
         Real t_resume = -std::numeric_limits<Real>::infinity();
         if (p.offset > 0) {
-            const Pass1 r =
-                culled_pass(tnear, tfar, p.bisection, want_normal, want_attr, hit, t_resume, qc);
+            const Pass1 r = culled_windows(tnear, tfar, p.bisection, want_normal, want_attr, hit,
+                                           t_resume, qc);
             if (r != Pass1::NotFound) return hit;
         }
         ++qc.full_passes;
@@ -325,7 +349,7 @@ template <typename Real> struct Core {
         Real t_resume = -std::numeric_limits<Real>::infinity();
         if (p.offset > 0) {
             // The crossing alone answers the query: no bisection, normals or attributes.
-            const Pass1 r = culled_pass(tnear, tfar, 0, false, false, hit, t_resume, qc);
+            const Pass1 r = culled_windows(tnear, tfar, 0, false, false, hit, t_resume, qc);
             if (r == Pass1::Hit) return true;
             if (r == Pass1::NoKernels) return false;
         }

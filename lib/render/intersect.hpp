@@ -55,11 +55,11 @@ class Tracer {
     const IntersectParams& params() const { return p_; }
 
     // First outside->inside crossing of the surface in [tnear, tfar] (model coordinates,
-    // unit dir). With offset culling (params.offset > 0) the culled pass runs first.
+    // unit dir). With offset culling (params.offset > 0) culled windows run first.
     SurfaceHit first_hit(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
                          double tfar, bool want_normal, bool want_attribute, QueryCounters& qc);
 
-    // Cheap occlusion by the surface: culled pass then full pass, no bisection, no normals,
+    // Cheap occlusion by the surface: culled windows then full pass, no bisection, no normals,
     // no attributes, no intervals (call spheres_occluded first).
     bool surface_occluded(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
                           double tfar, QueryCounters& qc);

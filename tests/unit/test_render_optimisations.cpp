@@ -125,6 +125,41 @@ TEST_CASE("offset culling gives the image of the plain all-hit path", "[render][
     CHECK(s_on.kernels_per_ray_mean < 0.8 * s_off.kernels_per_ray_mean); // measured 0.67
 }
 
+TEST_CASE("culled windows through sub-iso spray give the image of the plain path",
+          "[render][optim]") {
+    // A lattice block behind a jittered grid of isolated kernels whose peak (coefficient
+    // 0.15) stays below iso 0.2 and whose supports do not touch: a ray crosses up to
+    // several of them before the block, each a culled window without a crossing.
+    const float h = 0.1f;
+    SurfaceModel m = lattice_scene();
+    std::mt19937 rng(61);
+    std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+    for (int k = 0; k < 5; ++k)
+        for (int j = 0; j < 4; ++j)
+            for (int i = 0; i < 5; ++i) {
+                const Vector3f p = Vector3f(0.0f, 0.5f, 0.0f) +
+                                   2.2f * h * Vector3f(i + u(rng), j + u(rng), k + u(rng));
+                add_kernel(m, p, Matrix3f::Identity() / h, 0.15f, p.y());
+            }
+    compute_bounds(m);
+    Scene scene(m);
+    const Camera cam = frame_model(m, 4.0 / 3.0);
+    RenderConfig on = small_config(), off = small_config();
+    off.offset_culling = 0.0;
+    RenderStats s_on, s_off;
+    const Image a = render(scene, cam, on, &s_on), b = render(scene, cam, off, &s_off);
+    const MaskDiff d = diff(a, b, m.h_avg);
+    INFO("only-one " << d.only_one << " max err/h " << d.max_err << " kernels/ray on "
+                     << s_on.kernels_per_ray_mean << " off " << s_off.kernels_per_ray_mean
+                     << " full-pass rays " << s_on.full_pass_rays);
+    CHECK(d.only_one == 0);   // measured 0
+    CHECK(d.max_err <= 5e-5); // measured 2.4e-6 h
+    // Measured 0 (one window and then the full pass: 1482 of the 6912 rays), 2.16 kernels per
+    // ray against the plain path's 2.54 (one window then the full pass: 2.72).
+    CHECK(s_on.full_pass_rays == 0);
+    CHECK(s_on.kernels_per_ray_mean < s_off.kernels_per_ray_mean);
+}
+
 TEST_CASE("interval skipping gives the image and the crossings of the plain path",
           "[render][optim]") {
     for (uint32_t seed : {21u, 22u, 23u}) {
