@@ -1,9 +1,9 @@
 // live_reduced.cpp — what the reduced frame after a steering change buys and costs. A steering
 // client sends seeded orbit deltas to the in-situ engine's frame server (EngineLink, re-renders
 // of the cached model, raw encoding); for each reduced_scale (1 = none, 2, 4), interleaved
-// command by command in rotating order, it measures command -> first frame and command -> full frame, and the
-// error of the reduced frame upsampled to full size against the full one (the error of JPEG
-// q80 on the full frame beside it, for scale). Usage: bench_live_reduced [--particles N]
+// command by command in rotating order, it measures command -> first frame and command -> full
+// frame, and the error of the reduced frame upsampled to full size against the full one (the error
+// of JPEG q80 on the full frame beside it, for scale). Usage: bench_live_reduced [--particles N]
 // [--commands N,...] [--size WxH]... [--scales 1,2,4] [--seed S] [--out FILE]
 #include "bench_common.hpp"
 #include "fluidray/generate.hpp"
@@ -73,23 +73,27 @@ void upsample(const Image& small, int w, int h, bool bilinear, std::vector<uint8
             if (!bilinear) {
                 const std::size_t s = at(std::min(int(x * sx), small.width - 1),
                                          std::min(int(y * sy), small.height - 1));
-                for (int c = 0; c < 3; ++c) rgba[4 * o + c] = small.rgba[4 * s + c];
+                for (int c = 0; c < 3; ++c)
+                    rgba[4 * o + c] = small.rgba[4 * s + c];
                 fluid[o] = std::isfinite(small.depth[s]);
                 continue;
             }
             const double fx = std::clamp((x + 0.5) * sx - 0.5, 0.0, small.width - 1.0);
             const double fy = std::clamp((y + 0.5) * sy - 0.5, 0.0, small.height - 1.0);
             const int x0 = int(fx), y0 = int(fy);
-            const int x1 = std::min(x0 + 1, small.width - 1), y1 = std::min(y0 + 1, small.height - 1);
+            const int x1 = std::min(x0 + 1, small.width - 1),
+                      y1 = std::min(y0 + 1, small.height - 1);
             const double ax = fx - x0, ay = fy - y0;
             const std::size_t s[4] = {at(x0, y0), at(x1, y0), at(x0, y1), at(x1, y1)};
             const double wt[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
             double m = 0;
-            for (int k = 0; k < 4; ++k) m += wt[k] * (std::isfinite(small.depth[s[k]]) ? 1 : 0);
+            for (int k = 0; k < 4; ++k)
+                m += wt[k] * (std::isfinite(small.depth[s[k]]) ? 1 : 0);
             fluid[o] = m >= 0.5;
             for (int c = 0; c < 3; ++c) {
                 double v = 0;
-                for (int k = 0; k < 4; ++k) v += wt[k] * small.rgba[4 * s[k] + c];
+                for (int k = 0; k < 4; ++k)
+                    v += wt[k] * small.rgba[4 * s[k] + c];
                 rgba[4 * o + c] = uint8_t(std::lround(v));
             }
         }
@@ -124,8 +128,10 @@ class Steerer {
         json h;
         std::string p;
         for (int i = 0; i < 1000 && next(h, p); ++i) {
-            if (h["type"] == "frame") send({{"type", "ready"}});
-            else if (h["type"] == "reply" && h["seq"] == want) return h;
+            if (h["type"] == "frame")
+                send({{"type", "ready"}});
+            else if (h["type"] == "reply" && h["seq"] == want)
+                return h;
         }
         throw std::runtime_error("no reply to " + j.dump());
     }
@@ -199,7 +205,8 @@ class Setup {
         }
         Round r;
         const double w0 = bench::wall_s(), c0 = bench::process_cpu_s();
-        const uint64_t seq = client_.send({{"type", "set"}, {"params", {{"orbit", {azimuth, elevation}}}}});
+        const uint64_t seq =
+            client_.send({{"type", "set"}, {"params", {{"orbit", {azimuth, elevation}}}}});
         uint64_t want = UINT64_MAX;
         json h;
         std::string payload;
@@ -284,7 +291,8 @@ json stats_json(const std::vector<double>& v) {
 json measure_size(const fluidray::ParticleData& data, int w, int h, const std::vector<int>& scales,
                   int commands, uint64_t seed) {
     std::vector<std::unique_ptr<Setup>> setups;
-    for (int s : scales) setups.push_back(std::make_unique<Setup>(data, w, h, s));
+    for (int s : scales)
+        setups.push_back(std::make_unique<Setup>(data, w, h, s));
     struct Acc {
         std::vector<double> first_ms, full_ms, cpu_s, reduced_render_s, full_render_s;
         std::vector<double> mae_nearest, psnr_nearest, class_nearest;
@@ -367,9 +375,10 @@ json measure_size(const fluidray::ParticleData& data, int w, int h, const std::v
             {"height", h},
             {"commands", commands},
             {"scales", per_scale},
-            {"jpeg_q80_full", {{"mae_rgb", stats_json(jpeg_mae)},
-                               {"psnr_db", stats_json(jpeg_psnr)},
-                               {"bytes", stats_json(jpeg_bytes)}}}};
+            {"jpeg_q80_full",
+             {{"mae_rgb", stats_json(jpeg_mae)},
+              {"psnr_db", stats_json(jpeg_psnr)},
+              {"bytes", stats_json(jpeg_bytes)}}}};
 }
 
 std::vector<int> int_list(const std::string& s) {
@@ -407,8 +416,8 @@ int main(int argc, char** argv) {
         for (std::size_t i = 0; i < sizes.size(); ++i) {
             const auto x = sizes[i].find('x');
             const int w = std::stoi(sizes[i].substr(0, x)), h = std::stoi(sizes[i].substr(x + 1));
-            results.push_back(measure_size(data, w, h, sc, counts[std::min(i, counts.size() - 1)],
-                                           seed + i));
+            results.push_back(
+                measure_size(data, w, h, sc, counts[std::min(i, counts.size() - 1)], seed + i));
         }
         const json result = {{"benchmark", "live_reduced"},
                              {"particles", particles},

@@ -455,6 +455,13 @@ def latency_section(j):
     return {"server_latency": "\n\n".join(out)}
 
 
+def later(r):
+    """How much later the full frame comes with a reduced frame first (r: full / full at 1)."""
+    if r >= 1.05:
+        return f"{pct(r - 1)} later (its render waits for the reduced one)"
+    return f"no later beyond the noise (×{g(r)}, although the reduced render comes first)"
+
+
 def live_reduced_section(j):
     if j is None:
         return {"live_reduced": missing("live_reduced.json")}
@@ -495,30 +502,25 @@ def live_reduced_section(j):
                      "round CPU s", "MAE % (nearest)", "PSNR dB (nearest)",
                      "PSNR dB (bilinear)", "class differs % (nearest)",
                      "class differs % (bilinear)"], rows)
-            + f"\n\nFor scale: JPEG q80 of the full frame has MAE {f(100 * jq['mae_rgb']['median'], 2)} "
-            f"%, PSNR {f(jq['psnr_db']['median'], 1)} dB, {n(jq['bytes']['median'])} bytes "
-            f"(raw {n(4 * w * h)}). "
+            + f"\n\nFor scale: JPEG q80 of the full frame has MAE "
+            f"{f(100 * jq['mae_rgb']['median'], 2)} %, PSNR {f(jq['psnr_db']['median'], 1)} dB, "
+            f"{n(jq['bytes']['median'])} bytes (raw {n(4 * w * h)}). "
             + ("Every full frame arrived byte for byte as the engine published it and was the "
                "same image at every reduced_scale. " if checks else
                "**Some full frames differed between scales or from the published image.** ")
             + (f"{lost} reduced frame(s) were replaced by their full frame before the server "
                f"sent them." if lost else "Every reduced frame reached the client."))
         base = size["scales"][0]
-
-        def later(r):
-            if r >= 1.05:
-                return f"{pct(r - 1)} later (its render waits for the reduced one)"
-            return (f"no later beyond the noise (×{g(r)}, although the reduced render comes "
-                    f"first)")
         for q in size["scales"][1:]:
+            psnr = q["error_bilinear"]["psnr_db"]["median"]
             out.append(
                 f"Reading at {w}×{h}, reduced_scale {q['reduced_scale']}: the first frame "
                 f"comes {g(1 / q['first_over_full_scale1'])}× sooner than the full frame "
                 f"without reduction ({f(q['latency_first_ms']['median'], 0)} against "
                 f"{f(base['latency_full_ms']['median'], 0)} ms) and the full frame "
-                f"{later(q['full_over_full_scale1'])}; the reduced frame's PSNR {f(q['error_bilinear']['psnr_db']['median'], 1)} "
-                f"dB (bilinear) is {f(jq['psnr_db']['median'] - q['error_bilinear']['psnr_db']['median'], 1)} "
-                f"dB below JPEG q80's.")
+                f"{later(q['full_over_full_scale1'])}; the reduced frame's PSNR "
+                f"{f(psnr, 1)} dB (bilinear) is {f(jq['psnr_db']['median'] - psnr, 1)} dB below "
+                f"JPEG q80's.")
     return {"live_reduced": "\n\n".join(out)}
 
 
@@ -563,13 +565,18 @@ def live_section(j):
                      "× no server", "frames", "skipped", "blocked_s median",
                      "preprocess + render s", "run wall s", "run CPU s", "clients CPU s"], rows)
             + f"\n\nblocked_s against preprocess + render (medians): synchronous "
-            f"{f(b['sync_blocked_s_median'], 3)} / {f(b['sync_preprocess_plus_render_s_median'], 3)}"
-            f" s = {g(b['sync_over_frame'])}; asynchronous {f(b['async_blocked_s_median'], 4)} / "
+            f"{f(b['sync_blocked_s_median'], 3)} / "
+            f"{f(b['sync_preprocess_plus_render_s_median'], 3)} s = {g(b['sync_over_frame'])}; "
+            f"asynchronous {f(b['async_blocked_s_median'], 4)} / "
             f"{f(b['async_preprocess_plus_render_s_median'], 3)} s = {g(b['async_over_frame'])} "
             f"(target ≤ {g(b['target_async_over_frame'])}: {'met' if met else 'not met'}); "
             f"async / sync blocked_s {g(b['async_over_sync'])}. With 10 clients the first "
             f"watcher received {', '.join(map(str, watcher))} frame(s) per round while the "
-            f"stopped one had {', '.join(map(str, stalled))} before its SIGSTOP.")
+            f"stopped one had {', '.join(map(str, stalled))} before its SIGSTOP. Spread of "
+            f"the per-round solver step ratios against no server: "
+            + "; ".join(f"{LIVE_NAMES.get(k, k)} {g(min(v))}–{g(max(v))}"
+                        for k, v in r["solver_step_ratio_per_repeat"].items() if v)
+            + ".")
     return {"live": "\n\n".join(out)}
 
 

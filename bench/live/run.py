@@ -17,14 +17,15 @@ variant as a ratio against `none`; (b) the median blocked_s of `none` (synchrono
 blocked_s <= 0.2 x (preprocess + render)). Writes bench/results/live.json with the machine
 facts (nproc, CPU model, load average at start and end) and each run's wall and CPU seconds.
 
-Usage: bench/live/run.py [BUILD_DIR]; env PARTICLES=20000 STEPS=100 EVERY=10 WIDTH=960
-HEIGHT=540 RANKS="1 2" REPEAT=2 CLIENTS=10 OUT (default bench/results/live.json).
+Usage: bench/live/run.py [BUILD_DIR]; env PARTICLES=20000 STEPS=45 EVERY=15 WIDTH=960
+HEIGHT=540 RANKS="1 2" REPEAT=3 CLIENTS=10 OUT (default bench/results/live.json).
 """
 import json
 import os
 import re
 import resource
 import signal
+import socket
 import statistics
 import subprocess
 import sys
@@ -69,6 +70,12 @@ def frames_seen(path):
         return 0
 
 
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def start_clients(client, endpoint, count, work):
     clients = []
     for i in range(count):
@@ -104,33 +111,36 @@ def run_once(build, variant, ranks, args, work):
            "--particles", str(args["particles"]), "--steps", str(args["steps"]),
            "--every", str(args["every"]), "--width", str(args["width"]),
            "--height", str(args["height"]), "--threads", str(threads), "--quiet", "--out", out]
+    endpoint = f"tcp://127.0.0.1:{free_port()}"
     if variant.startswith("serve"):
-        cmd += ["--serve", "tcp://127.0.0.1:*"]
+        cmd += ["--serve", endpoint]
     if variant.endswith("async"):
         cmd.append("--async")
     n_clients = {"serve1": 1, "serve10": args["clients"]}.get(variant, 0)
     print(f"live: {variant}, {ranks} rank(s)", file=sys.stderr)
-    c0, w0 = children_cpu_s(), time.monotonic()
+    # The clients start first and connect once the server binds: their start-up (a burst of
+    # CPU on the shared cores) is not charged to the solver's steps; their steady state is.
+    c0 = children_cpu_s()
+    clients = start_clients(os.path.join(build, "bin", "fluidray-client"), endpoint, n_clients,
+                            work)
+    time.sleep(1.0 if n_clients else 0.0)
+    c1, w0 = children_cpu_s(), time.monotonic()
     solver = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    lines, clients, stalled = [], [], None
+    lines, stalled = [], None
     try:
         for line in solver.stdout:
             lines.append(line)
-            m = re.match(r"serving on (\S+)", line)
-            if m and n_clients:
-                clients = start_clients(os.path.join(build, "bin", "fluidray-client"),
-                                        m.group(1), n_clients, work)
-                if n_clients > 1:
-                    p, log = clients[-1]
-                    for _ in range(300):  # its first frame, at most 30 s
-                        if frames_seen(log) > 0:
-                            break
-                        time.sleep(0.1)
-                    p.send_signal(signal.SIGSTOP)
-                    stalled = frames_seen(log)
+            if line.startswith("serving on") and n_clients > 1:
+                p, log = clients[-1]
+                for _ in range(300):  # its first frame, at most 30 s
+                    if frames_seen(log) > 0:
+                        break
+                    time.sleep(0.1)
+                p.send_signal(signal.SIGSTOP)
+                stalled = frames_seen(log)
         solver.wait()
         wall = time.monotonic() - w0
-        solver_cpu = children_cpu_s() - c0
+        solver_cpu = children_cpu_s() - c1
     finally:
         if solver.poll() is None:
             solver.kill()
@@ -175,11 +185,11 @@ def main():
         if not os.access(os.path.join(build, "bin", name), os.X_OK):
             sys.exit(f"live: {build}/bin/{name} not built")
     env = os.environ.get
-    args = {"particles": int(env("PARTICLES", 20000)), "steps": int(env("STEPS", 100)),
-            "every": int(env("EVERY", 10)), "width": int(env("WIDTH", 960)),
+    args = {"particles": int(env("PARTICLES", 20000)), "steps": int(env("STEPS", 45)),
+            "every": int(env("EVERY", 15)), "width": int(env("WIDTH", 960)),
             "height": int(env("HEIGHT", 540)), "clients": int(env("CLIENTS", 10))}
     ranks = [int(x) for x in env("RANKS", "1 2").split()]
-    repeat = max(1, int(env("REPEAT", 2)))
+    repeat = max(1, int(env("REPEAT", 3)))
     dest = env("OUT", os.path.join(ROOT, "bench", "results", "live.json"))
     load_start, started = load_average(), time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     w0, c0 = time.monotonic(), children_cpu_s()
