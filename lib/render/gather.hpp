@@ -30,8 +30,9 @@ template <typename Real> struct KernelList {
         t_out.resize(cap);
         id.resize(cap);
     }
+    // Capacities stay multiples of 4: the vectorised field sum reads whole groups of four.
     void ensure(std::size_t need) {
-        if (need > tm.size()) grow(std::max(need, 2 * tm.size()));
+        if (need > tm.size()) grow((std::max(need, 2 * tm.size()) + 3) & ~std::size_t(3));
     }
     void push(Real tm_, Real A_, Real C_, Real coeff_, Real tin, Real tout, uint32_t id_) {
         ensure(n + 1);

@@ -1,35 +1,59 @@
 // render/intersect.cpp — the two-pass surface intersection of paper Listing 3 over the gathered
 // kernels, in float (default) or double (reference mode).
-// errno from sqrt would keep the field loop from vectorising; q^2 is never negative here.
-#pragma GCC optimize("no-math-errno")
 #include "render/intersect.hpp"
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 namespace fluidray {
 namespace detail {
 namespace {
 
-// phi(t) over kernels [0, n) of L. q^2 clamped to 1 gives P = 0 without a branch, so the
-// loop vectorises; outside its [t_in, t_out] a kernel has q^2 >= 1 anyway.
+// phi(t) over kernels [0, n) of L: P(x) = 1 - x^3 (6x^2 - 15x + 10) = 1 - q2 x (6 q2 - 15 x + 10)
+// with x = sqrt(q2), zero for q2 >= 1 (outside its [t_in, t_out] a kernel has q2 >= 1).
 template <typename Real> inline Real field(const KernelList<Real>& L, uint32_t n, Real t) {
-    const Real* __restrict tm = L.tm.data();
-    const Real* __restrict A = L.A.data();
-    const Real* __restrict C = L.C.data();
-    const Real* __restrict w = L.coeff.data();
     Real sum = 0;
-#pragma omp simd reduction(+ : sum)
     for (uint32_t i = 0; i < n; ++i) {
-        const Real s = t - tm[i];
-        Real q2 = C[i] + A[i] * s * s;
-        q2 = q2 < Real(1) ? q2 : Real(1);
+        const Real s = t - L.tm[i];
+        const Real q2 = std::min(L.C[i] + L.A[i] * s * s, Real(1));
         const Real x = std::sqrt(q2);
-        // P(x) = 1 - x^3 (6x^2 - 15x + 10) = 1 - q2 x (6 q2 - 15 x + 10)
-        sum += w[i] * (Real(1) - q2 * x * (Real(6) * q2 - Real(15) * x + Real(10)));
+        sum += L.coeff[i] * (Real(1) - q2 * x * (Real(6) * q2 - Real(15) * x + Real(10)));
     }
     return sum;
 }
+
+#if defined(__SSE2__)
+// The float field four kernels at a time. Written with intrinsics: GCC does not vectorise the
+// loop above (sqrt may set errno, and the clamp becomes a branch) without -fno-math-errno
+// -fno-trapping-math, which a pragma does not give it. KernelList capacities are multiples of
+// 4, so the last group reads inside the arrays; its lanes >= n are masked out.
+template <> inline float field<float>(const KernelList<float>& L, uint32_t n, float t) {
+    const __m128 one = _mm_set1_ps(1.0f), six = _mm_set1_ps(6.0f), fifteen = _mm_set1_ps(15.0f),
+                 ten = _mm_set1_ps(10.0f), tt = _mm_set1_ps(t);
+    const __m128i count = _mm_set1_epi32(int(n));
+    __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
+    __m128 acc = _mm_setzero_ps();
+    for (uint32_t i = 0; i < n; i += 4) {
+        const __m128 s = _mm_sub_ps(tt, _mm_loadu_ps(&L.tm[i]));
+        const __m128 q2 =
+            _mm_add_ps(_mm_loadu_ps(&L.C[i]), _mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(&L.A[i]), s), s));
+        const __m128 live = _mm_and_ps(_mm_cmplt_ps(q2, one),
+                                       _mm_castsi128_ps(_mm_cmplt_epi32(lane, count)));
+        const __m128 qc = _mm_min_ps(q2, one);
+        const __m128 x = _mm_sqrt_ps(qc);
+        const __m128 poly = _mm_add_ps(_mm_sub_ps(_mm_mul_ps(six, qc), _mm_mul_ps(fifteen, x)), ten);
+        const __m128 P = _mm_sub_ps(one, _mm_mul_ps(_mm_mul_ps(qc, x), poly));
+        acc = _mm_add_ps(acc, _mm_and_ps(live, _mm_mul_ps(_mm_loadu_ps(&L.coeff[i]), P)));
+        lane = _mm_add_epi32(lane, _mm_set1_epi32(4));
+    }
+    // (a0 + a2) + (a1 + a3): a fixed order, so the sum depends only on the kernels' order.
+    const __m128 h = _mm_add_ps(acc, _mm_movehl_ps(acc, acc));
+    return _mm_cvtss_f32(_mm_add_ss(h, _mm_shuffle_ps(h, h, 1)));
+}
+#endif
 
 // Value-weighted bisection (regula falsi with the Illinois fix, so that a retained end does
 // not stall convergence). f(a), f(b) have opposite signs; `iters` field evaluations; returns
