@@ -8,32 +8,13 @@
 #include "oracles.hpp"
 #include "preprocess/hooks.hpp"
 #include "preprocess/rows.hpp"
+#include "model_compare.hpp"
 #include <catch2/catch.hpp>
 #include <functional>
 
 using namespace fluidray;
 
 namespace {
-
-// Every field the renderer reads, compared exactly.
-void require_same_model(const SurfaceModel& a, const SurfaceModel& b) {
-    REQUIRE(a.origin == b.origin);
-    REQUIRE(a.h_avg == b.h_avg);
-    REQUIRE(a.source_index == b.source_index);
-    REQUIRE(a.centre == b.centre);
-    REQUIRE(a.G == b.G);
-    REQUIRE(a.coeff == b.coeff);
-    REQUIRE(a.bounds.size() == b.bounds.size());
-    for (std::size_t k = 0; k < a.bounds.size(); ++k) {
-        REQUIRE(a.bounds[k].lo == b.bounds[k].lo);
-        REQUIRE(a.bounds[k].hi == b.bounds[k].hi);
-    }
-    REQUIRE(a.inner_centre == b.inner_centre);
-    REQUIRE(a.inner_radius == b.inner_radius);
-    REQUIRE(a.attribute == b.attribute);
-    REQUIRE(a.stats.components == b.stats.components);
-    REQUIRE(a.stats.scaling_coeffs == b.stats.scaling_coeffs);
-}
 
 // A solver's rank: the particles of a dam break below its mean x owned, the next 3 h beyond
 // as its ghosts (a halo as wide as fluidray asks), then optionally periodic images.
@@ -178,14 +159,14 @@ TEST_CASE("lists: a half list is expanded into the full rows, and gives their mo
 
     const SurfaceModel a = preprocess(f_full, with_speed()), b = preprocess(f_half, with_speed());
     REQUIRE(b.stats.neighbours_from_solver);
-    require_same_model(a, b);
+    test::require_same_model(a, b);
 
     // With self entries in the half list too.
     const Lists half_self = rows_within(r, 1.25, upper_and_self);
     ParticleFrame f_half_self = r.frame();
     half_self.attach(f_half_self);
     f_half_self.neighbour_half = f_half_self.neighbour_self = true;
-    require_same_model(a, preprocess(f_half_self, with_speed()));
+    test::require_same_model(a, preprocess(f_half_self, with_speed()));
 }
 
 TEST_CASE("lists: self entries and lists of exactly the needed radius change nothing",
@@ -204,9 +185,9 @@ TEST_CASE("lists: self entries and lists of exactly the needed radius change not
     self.neighbour_self = true;
     wide.neighbour_radius_h = 1.6;
     const SurfaceModel m = preprocess(plain, with_speed());
-    require_same_model(m, preprocess(self, with_speed()));
+    test::require_same_model(m, preprocess(self, with_speed()));
     // Wider rows are filtered by distance: the same particles in the same order remain.
-    require_same_model(m, preprocess(wide, with_speed()));
+    test::require_same_model(m, preprocess(wide, with_speed()));
 }
 
 TEST_CASE("lists: a half list with a pair in both rows is refused by the expansion",
@@ -245,7 +226,7 @@ TEST_CASE("periodic images among the ghosts are left out: the model without them
     INFO(images << " images among " << with.ghosts << " ghosts");
     REQUIRE(images > 500);
     const SurfaceModel plain = preprocess(without.frame(), with_speed());
-    require_same_model(plain, preprocess(with.frame(), with_speed()));
+    test::require_same_model(plain, preprocess(with.frame(), with_speed()));
 
     // With lists that list the images too (a half list: the remapping keeps it one).
     ParticleFrame f_with = with.frame(), f_without = without.frame();
@@ -255,7 +236,7 @@ TEST_CASE("periodic images among the ghosts are left out: the model without them
     l_with.attach(f_with);
     l_without.attach(f_without);
     f_with.neighbour_half = f_without.neighbour_half = true;
-    require_same_model(preprocess(f_without, with_speed()), preprocess(f_with, with_speed()));
+    test::require_same_model(preprocess(f_without, with_speed()), preprocess(f_with, with_speed()));
 
     // The same ghosts not marked as images are neighbours: the kernels at the z faces change.
     ParticleFrame unmarked = with.frame();

@@ -3,6 +3,7 @@
 #include "fluidray/error.hpp"
 #include "fluidray/generate.hpp"
 #include "fluidray/preprocess.hpp"
+#include "model_compare.hpp"
 #include "oracles.hpp"
 #include <Eigen/LU>
 #include <algorithm>
@@ -14,26 +15,6 @@
 using namespace fluidray;
 
 namespace {
-
-void require_identical(const SurfaceModel& a, const SurfaceModel& b) {
-    REQUIRE(a.origin == b.origin);
-    REQUIRE(a.h_avg == b.h_avg);
-    REQUIRE(a.source_index == b.source_index);
-    REQUIRE(a.centre == b.centre);
-    REQUIRE(a.G == b.G);
-    REQUIRE(a.coeff == b.coeff);
-    REQUIRE(a.bounds.size() == b.bounds.size());
-    for (std::size_t k = 0; k < a.bounds.size(); ++k) {
-        REQUIRE(a.bounds[k].lo == b.bounds[k].lo);
-        REQUIRE(a.bounds[k].hi == b.bounds[k].hi);
-    }
-    REQUIRE(a.inner_centre == b.inner_centre);
-    REQUIRE(a.inner_radius == b.inner_radius);
-    REQUIRE(a.attribute == b.attribute);
-    REQUIRE(a.stats.components == b.stats.components);
-    REQUIRE(a.stats.boundary_particles == b.stats.boundary_particles);
-    REQUIRE(a.stats.scaling_coeffs == b.stats.scaling_coeffs);
-}
 
 void require_error(const ParticleFrame& f, Stage stage, const std::vector<std::string>& needles) {
     try {
@@ -111,7 +92,7 @@ TEST_CASE("pipeline: 1 and 2 threads give bit-identical models", "[preprocess][p
         const SurfaceModel a = preprocess(d.frame(), config);
         config.threads = 2;
         const SurfaceModel b = preprocess(d.frame(), config);
-        require_identical(a, b);
+        test::require_same_model(a, b);
         REQUIRE(a.stats.scaling_fit == ScalingFit::Polynomial);
     }
 }
@@ -173,7 +154,7 @@ TEST_CASE("pipeline: solver neighbour lists give the same model as own search",
     off_cfg.use_solver_neighbours = false;
     const SurfaceModel c = preprocess(with, off_cfg);
     REQUIRE_FALSE(c.stats.neighbours_from_solver);
-    require_identical(a, c);
+    test::require_same_model(a, c);
 }
 
 TEST_CASE("pipeline: ghosts are neighbours but not in the model", "[preprocess][pipeline]") {
