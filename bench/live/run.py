@@ -23,7 +23,6 @@ HEIGHT=540 RANKS="1 2" REPEAT=3 CLIENTS=10 OUT (default bench/results/live.json)
 import json
 import os
 import re
-import resource
 import signal
 import socket
 import statistics
@@ -32,28 +31,13 @@ import sys
 import tempfile
 import time
 
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from machine import children_cpu_s, cpu_model, load_average  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 VARIANTS = ["none", "serve0", "serve1", "serve10", "none_async"]
 DONE = re.compile(r"done, (\d+) steps.*mean solver step ([0-9.]+) s.*blocked_s median "
                   r"([0-9.]+) s.*, (\d+) frame\(s\) skipped")
-
-
-def load_average():
-    with open("/proc/loadavg") as f:
-        return [float(x) for x in f.read().split()[:3]]
-
-
-def cpu_model():
-    with open("/proc/cpuinfo") as f:
-        for line in f:
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return "unknown"
-
-
-def children_cpu_s():
-    r = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return r.ru_utime + r.ru_stime
 
 
 def median(xs):
