@@ -25,11 +25,13 @@ uint64_t mix(uint64_t x) {
 
 } // namespace
 
-uint64_t memory_checksum(const std::vector<Particle>& parts, const NeighbourLists& lists) {
+uint64_t memory_checksum(const std::vector<Particle>& parts,
+                         std::initializer_list<const std::vector<int32_t>*> arrays) {
     uint64_t h = 0xcbf29ce484222325ull;
     h = fnv1a(parts.data(), parts.size() * sizeof(Particle), h);
-    h = fnv1a(lists.offsets.data(), lists.offsets.size() * sizeof(int32_t), h);
-    return fnv1a(lists.indices.data(), lists.indices.size() * sizeof(int32_t), h);
+    for (const std::vector<int32_t>* a : arrays)
+        h = fnv1a(a->data(), a->size() * sizeof(int32_t), h);
+    return h;
 }
 
 uint64_t state_checksum(const std::vector<Particle>& parts, std::size_t owned, MPI_Comm comm) {

@@ -17,7 +17,8 @@ namespace fluidray::mock {
 
 struct Coupling::Impl {
     fluidray_context ctx = nullptr;
-    bool neighbours = true;
+    CouplingOptions options;
+    double ghost_width = 0.0; // m
     int rank = 0;
     int64_t failures = 0;
     std::vector<double> blocked_s; // per fluidray_execute call, from fluidray_info
@@ -52,7 +53,7 @@ void report(int rank, const char* call, fluidray_status s, fluidray_context ctx,
 
 Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_unique<Impl>()) {
     MPI_Comm_rank(comm, &impl_->rank);
-    impl_->neighbours = o.neighbours;
+    impl_->options = o;
     // fluidray_config_init sets every field (and struct_size) to its default, fields of later
     // ABI versions included; the solver sets what it wants, one line per field.
     fluidray_config c;
@@ -98,19 +99,20 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
         return;
     }
     if (o.tank_geometry) {
-        // The tank's floor (y = 0), back wall (z = 0) and left wall (x = 0): they catch the
-        // fluid's shadows and AO and never hide it from the fixed camera in front (+z).
+        // The tank's floor (y = 0), left wall (x = 0) and back wall (z = 0, none when the fluid
+        // wraps around in z): they catch the fluid's shadows and AO and never hide it from the
+        // fixed camera in front (+z).
         const float X = static_cast<float>(o.box[0]), Y = static_cast<float>(o.box[1]),
                     Z = static_cast<float>(o.box[2]);
         const float v[7][3] = {{0, 0, 0}, {X, 0, 0}, {X, 0, Z}, {0, 0, Z},
                                {X, Y, 0}, {0, Y, 0}, {0, Y, Z}};
-        const int32_t tri[6][3] = {{0, 2, 1}, {0, 3, 2}, {0, 1, 4},
-                                   {0, 4, 5}, {0, 5, 6}, {0, 6, 3}};
+        const int32_t tri[6][3] = {{0, 2, 1}, {0, 3, 2}, {0, 5, 6},
+                                   {0, 6, 3}, {0, 1, 4}, {0, 4, 5}};
         const fluidray_array vertices = view(v, FLUIDRAY_TYPE_FLOAT32, 3, 0);
         const fluidray_array indices = view(tri, FLUIDRAY_TYPE_INT32, 3, 0);
         const float grey[3] = {0.75f, 0.75f, 0.72f};
         const fluidray_status t =
-            fluidray_add_triangles(impl_->ctx, &vertices, 7, &indices, 6, grey);
+            fluidray_add_triangles(impl_->ctx, &vertices, 7, &indices, o.periodic_z ? 4 : 6, grey);
         if (t != FLUIDRAY_SUCCESS) report(impl_->rank, "fluidray_add_triangles", t, impl_->ctx, -1);
     }
 }
@@ -124,8 +126,8 @@ bool Coupling::active() const {
 }
 
 bool Coupling::visualise(int64_t step, double time, double solver_step_s,
-                         const std::vector<Particle>& parts, std::size_t owned, std::size_t ghosts,
-                         const NeighbourLists& lists) {
+                         const std::vector<Particle>& parts, std::size_t owned,
+                         const GhostPlan& ghosts, const NeighbourLists& lists) {
     if (!impl_->ctx) return true;
     const Particle* base = parts.data();
     const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(sizeof(Particle));
@@ -135,7 +137,7 @@ bool Coupling::visualise(int64_t step, double time, double solver_step_s,
     f.time = time;
     f.solver_step_s = solver_step_s;
     f.owned_count = static_cast<int64_t>(owned);
-    f.ghost_count = static_cast<int64_t>(ghosts);
+    f.ghost_count = static_cast<int64_t>(ghosts.ghosts);
     f.position = view(base ? base->x : nullptr, FLUIDRAY_TYPE_FLOAT64, 3, stride);
     f.velocity = view(base ? base->v : nullptr, FLUIDRAY_TYPE_FLOAT64, 3, stride);
     f.smoothing_length = view(base ? &base->h_vis : nullptr, FLUIDRAY_TYPE_FLOAT64, 1, stride);
@@ -147,9 +149,19 @@ bool Coupling::visualise(int64_t step, double time, double solver_step_s,
     };
     f.attributes = attributes;
     f.attribute_count = 3;
-    if (impl_->neighbours) {
+    const CouplingOptions& o = impl_->options;
+    if (o.ghost_ids) {
+        f.ghost_owner = view(ghosts.owner.data(), FLUIDRAY_TYPE_INT32, 1, 0);
+        f.ghost_owner_index = view(ghosts.owner_index.data(), FLUIDRAY_TYPE_INT32, 1, 0);
+    }
+    if (ghosts.period > 0.0)
+        f.ghost_periodic = view(ghosts.periodic.data(), FLUIDRAY_TYPE_INT32, 1, 0);
+    f.ghost_width = impl_->ghost_width;
+    if (o.neighbours) {
         f.neighbour_offsets = view(lists.offsets.data(), FLUIDRAY_TYPE_INT32, 1, 0);
         f.neighbour_indices = view(lists.indices.data(), FLUIDRAY_TYPE_INT32, 1, 0);
+        f.neighbour_radius = o.list_radius_h;
+        f.neighbour_half = o.half_lists ? 1 : 0;
     }
     const fluidray_status s = fluidray_execute(impl_->ctx, &f);
     fluidray_info info;
@@ -161,6 +173,21 @@ bool Coupling::visualise(int64_t step, double time, double solver_step_s,
         return false;
     }
     return true;
+}
+
+double Coupling::ghost_width_needed(double h_max) {
+    if (!impl_->ctx) return 0.0;
+    double width = 0.0;
+    const fluidray_status s = fluidray_ghost_width_needed(impl_->ctx, h_max, &width);
+    if (s != FLUIDRAY_SUCCESS) {
+        report(impl_->rank, "fluidray_ghost_width_needed", s, impl_->ctx, -1);
+        return 0.0;
+    }
+    return width;
+}
+
+void Coupling::set_ghost_width(double width) {
+    impl_->ghost_width = width;
 }
 
 SolverCommand Coupling::next_command() {

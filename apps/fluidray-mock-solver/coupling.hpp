@@ -2,6 +2,7 @@
 // C ABI (coupling.cpp) or does nothing when the tree is built without libfluidray
 // (coupling_off.cpp).
 #pragma once
+#include "decomposition.hpp"
 #include "sph.hpp"
 
 #include <memory>
@@ -26,6 +27,11 @@ struct CouplingOptions {
     std::string secret_key_file; // CURVE: the server's secret key; "" = no CURVE
     std::string allow_list_file; // CURVE: client public keys and their roles
     bool async = false;          // fluidray_execute copies and returns, frames in the background
+    bool periodic_z = false;     // the fluid wraps around in z: no back wall among the triangles
+    // The solver's ghosts and lists as handed over (docs/ABI.md, "Ghosts and neighbour lists").
+    bool ghost_ids = true;      // each ghost's owner rank and index (false: fluidray's own halo)
+    bool half_lists = false;    // the lists handed over hold each pair once (neighbour_half)
+    double list_radius_h = 0.0; // the rows hold every particle within this many h_vis_i
 };
 
 // A command a steering client queued for the solver (fluidray_command, as C++).
@@ -48,9 +54,16 @@ class Coupling {
     bool active() const;
     // Hands one timestep over; false (after printing why to stderr) when fluidray reported an
     // error. Never throws: visualisation must not take the solver down.
+    // `lists` are full rows, or each pair once with half_lists.
     bool visualise(int64_t step, double time, double solver_step_s,
-                   const std::vector<Particle>& parts, std::size_t owned, std::size_t ghosts,
+                   const std::vector<Particle>& parts, std::size_t owned, const GhostPlan& ghosts,
                    const NeighbourLists& lists);
+    // fluidray_ghost_width_needed: the ghost layer fluidray needs when the largest h_vis is
+    // `h_max`, m; 0 (after printing why) without a context or when the call failed.
+    double ghost_width_needed(double h_max);
+    // The solver's ghost layer, m: every particle within it of an owned one is a ghost; handed
+    // over with every frame (ghost_width). 0 = unknown (the default).
+    void set_ghost_width(double width);
     // The next queued command, or kind none (also without a context or a server). Collective.
     SolverCommand next_command();
     // Offers a solver parameter to steering clients, or updates its value after a change.

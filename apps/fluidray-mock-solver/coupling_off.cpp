@@ -11,9 +11,13 @@ bool Coupling::active() const {
     return false;
 }
 bool Coupling::visualise(int64_t, double, double, const std::vector<Particle>&, std::size_t,
-                         std::size_t, const NeighbourLists&) {
+                         const GhostPlan&, const NeighbourLists&) {
     return true;
 }
+double Coupling::ghost_width_needed(double) {
+    return 0.0;
+}
+void Coupling::set_ghost_width(double) {}
 SolverCommand Coupling::next_command() {
     return {};
 }

@@ -46,6 +46,16 @@ void alltoallv_particles(const std::vector<Particle>& send, const std::vector<in
                   MPI_BYTE, comm);
 }
 
+// The particles the plan sends, each shifted by its periods along z.
+std::vector<Particle> pack_ghosts(const std::vector<Particle>& parts, const GhostPlan& plan) {
+    std::vector<Particle> send(plan.send_index.size());
+    for (std::size_t s = 0; s < send.size(); ++s) {
+        send[s] = parts[static_cast<std::size_t>(plan.send_index[s])];
+        if (plan.send_shift[s] != 0) send[s].x[2] += plan.send_shift[s] * plan.period;
+    }
+    return send;
+}
+
 } // namespace
 
 int Slabs::owner(double x) const {
@@ -128,45 +138,81 @@ std::size_t migrate(std::vector<Particle>& parts, std::size_t owned, const Slabs
 }
 
 GhostPlan exchange_ghosts(std::vector<Particle>& parts, std::size_t owned, const Slabs& slabs,
-                          double width, MPI_Comm comm) {
+                          double width, double period, MPI_Comm comm) {
     const int size = comm_size(comm), me = comm_rank(comm);
     GhostPlan plan;
+    plan.period = period;
     parts.resize(owned);
     plan.send_counts.assign(size, 0);
     plan.send_displs.assign(size, 0);
-    if (size == 1) {
+    if (size == 1 && period <= 0.0) {
         plan.recv_counts.assign(size, 0);
         plan.recv_displs.assign(size, 0);
         return plan;
     }
     // Rank r needs every particle within `width` of its slab (any rank, not only neighbours:
-    // slabs may be thinner than the ghost layer).
+    // slabs may be thinner than the ghost layer), and along a periodic z the images within
+    // `width` of the box's faces: z + period of those near z = 0, z - period of those near the
+    // far face. A particle is never its own rank's ghost, its image may be.
+    const int shifts = period > 0.0 ? 3 : 1;
     for (int r = 0; r < size; ++r) {
         plan.send_displs[r] = static_cast<int>(plan.send_index.size());
-        if (r == me) continue;
         const double lo = slabs.cuts[r] - width, hi = slabs.cuts[r + 1] + width;
-        for (std::size_t i = 0; i < owned; ++i)
-            if (parts[i].x[0] >= lo && parts[i].x[0] < hi)
+        for (int k = 0; k < shifts; ++k) {
+            const signed char shift = k == 0 ? 0 : k == 1 ? 1 : -1;
+            if (shift == 0 && r == me) continue;
+            for (std::size_t i = 0; i < owned; ++i) {
+                const double* x = parts[i].x;
+                if (x[0] < lo || x[0] >= hi) continue;
+                if ((shift == 1 && x[2] >= width) || (shift == -1 && x[2] < period - width))
+                    continue;
                 plan.send_index.push_back(static_cast<int32_t>(i));
+                plan.send_shift.push_back(shift);
+            }
+        }
         plan.send_counts[r] = static_cast<int>(plan.send_index.size()) - plan.send_displs[r];
     }
-    std::vector<Particle> send(plan.send_index.size()), recv;
-    for (std::size_t s = 0; s < send.size(); ++s)
-        send[s] = parts[static_cast<std::size_t>(plan.send_index[s])];
-    alltoallv_particles(send, plan.send_counts, recv, plan.recv_counts, plan.recv_displs, comm);
+    std::vector<Particle> recv;
+    alltoallv_particles(pack_ghosts(parts, plan), plan.send_counts, recv, plan.recv_counts,
+                        plan.recv_displs, comm);
     plan.ghosts = recv.size();
     parts.insert(parts.end(), recv.begin(), recv.end());
+
+    // What the receiver knows of its ghosts: the owner from the segment, the owner's index and
+    // the image flag as the sender's plan has them (two int32 per ghost, once per build).
+    std::vector<int32_t> send_meta(2 * plan.send_index.size()), recv_meta(2 * plan.ghosts);
+    for (std::size_t s = 0; s < plan.send_index.size(); ++s) {
+        send_meta[2 * s] = plan.send_index[s];
+        send_meta[2 * s + 1] = plan.send_shift[s] != 0;
+    }
+    std::vector<int> sc(size), sd(size), rc(size), rd(size);
+    for (int r = 0; r < size; ++r) {
+        sc[r] = 2 * plan.send_counts[r];
+        sd[r] = 2 * plan.send_displs[r];
+        rc[r] = 2 * plan.recv_counts[r];
+        rd[r] = 2 * plan.recv_displs[r];
+    }
+    MPI_Alltoallv(send_meta.data(), sc.data(), sd.data(), MPI_INT32_T, recv_meta.data(), rc.data(),
+                  rd.data(), MPI_INT32_T, comm);
+    plan.owner.resize(plan.ghosts);
+    plan.owner_index.resize(plan.ghosts);
+    plan.periodic.resize(plan.ghosts);
+    for (int r = 0; r < size; ++r)
+        for (int g = plan.recv_displs[r]; g < plan.recv_displs[r] + plan.recv_counts[r]; ++g) {
+            const std::size_t u = static_cast<std::size_t>(g);
+            plan.owner[u] = r;
+            plan.owner_index[u] = recv_meta[2 * u];
+            plan.periodic[u] = recv_meta[2 * u + 1];
+        }
     return plan;
 }
 
 void refresh_ghosts(std::vector<Particle>& parts, std::size_t owned, const GhostPlan& plan,
                     MPI_Comm comm) {
-    if (comm_size(comm) == 1) return;
-    std::vector<Particle> send(plan.send_index.size()), recv;
-    for (std::size_t s = 0; s < send.size(); ++s)
-        send[s] = parts[static_cast<std::size_t>(plan.send_index[s])];
+    if (comm_size(comm) == 1 && plan.ghosts == 0) return;
+    std::vector<Particle> recv;
     std::vector<int> rc, rd;
-    alltoallv_particles(send, plan.send_counts, recv, rc, rd, comm);
+    alltoallv_particles(pack_ghosts(parts, plan), plan.send_counts, recv, rc, rd, comm);
     std::copy(recv.begin(), recv.end(), parts.begin() + static_cast<std::ptrdiff_t>(owned));
 }
 

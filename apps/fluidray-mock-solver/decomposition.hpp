@@ -31,16 +31,26 @@ std::vector<int64_t> x_histogram(const std::vector<Particle>& parts, std::size_t
 std::size_t migrate(std::vector<Particle>& parts, std::size_t owned, const Slabs& slabs,
                     MPI_Comm comm);
 
-// Which owned particles went to which rank as ghosts, so they can be re-sent in place.
+// Which owned particles went to which rank as ghosts, so they can be re-sent in place, and what
+// the receiver knows of each ghost it holds.
 struct GhostPlan {
     std::vector<int> send_counts, send_displs, recv_counts, recv_displs; // in particles
     std::vector<int32_t> send_index;
+    std::vector<signed char> send_shift; // periods added to z: +1, -1 (an image) or 0
+    double period = 0.0;                 // z period, m; 0 = not periodic
     std::size_t ghosts = 0;
+    // Per ghost, the first ghost first: the owning rank (the receive segment it arrived in),
+    // its index among the owner's owned particles (sent along with it, once per build) and
+    // whether it is a periodic image (1) or the particle itself (0).
+    std::vector<int32_t> owner, owner_index, periodic;
 };
 
-// Appends, as ghosts, every particle of other ranks within `width` of this rank's slab.
+// Appends, as ghosts, every particle of other ranks within `width` of this rank's slab and,
+// with `period` > 0 (z periodic, 0 <= z < period), the periodic images within `width` of the
+// slab and of the box's z faces, this rank's own particles' images included. Images need
+// width < period (one image per side).
 GhostPlan exchange_ghosts(std::vector<Particle>& parts, std::size_t owned, const Slabs& slabs,
-                          double width, MPI_Comm comm);
+                          double width, double period, MPI_Comm comm);
 
 // Re-sends the current values of the same ghosts (after the owners changed e.g. their kinds).
 void refresh_ghosts(std::vector<Particle>& parts, std::size_t owned, const GhostPlan& plan,

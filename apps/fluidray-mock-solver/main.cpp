@@ -99,6 +99,48 @@ int usage_error(int rank, std::string message) {
     return 2;
 }
 
+// The ghost layer the solver exchanges and what it tells fluidray about it.
+struct GhostLayer {
+    double width = 0.0;    // every particle within this of an owned one is a ghost, m
+    double exchange = 0.0; // width + skin: what the exchange at a list build reaches, m
+    const char* why = "";  // where the width comes from, for the log
+};
+
+// `request`: "" (the solver's own interaction reach), "auto" (as wide as fluidray asks, never
+// narrower than the solver's own) or a width in units of h_vis. `reach`: the widest pair radius
+// of the lists; `needed`: fluidray_ghost_width_needed (0 = unknown). Ghosts are exchanged at a
+// list build and kept until a particle has moved skin / 2, so the layer a frame sees is the
+// exchange width minus the skin. Sets `error` for a width the solver cannot work with.
+GhostLayer ghost_layer(const std::string& request, double reach, double skin, double h_vis,
+                       double needed, std::string& error) {
+    GhostLayer g;
+    g.width = reach;
+    g.why = "the solver's interaction reach";
+    if (request == "auto") {
+        if (needed > reach) {
+            g.width = needed;
+            g.why = "as fluidray asks, --ghost-width auto";
+        } else {
+            g.why = needed > 0 ? "--ghost-width auto: the solver's reach is wide enough"
+                               : "--ghost-width auto, fluidray unavailable: the solver's reach";
+        }
+    } else if (!request.empty()) {
+        const double w = std::stod(request) * h_vis;
+        if (w < reach) {
+            char text[160];
+            std::snprintf(text, sizeof text,
+                          "--ghost-width %s is narrower than the solver's interaction reach, "
+                          "%.4g h_vis",
+                          request.c_str(), reach / h_vis);
+            error = text;
+        }
+        g.width = w;
+        g.why = "--ghost-width";
+    }
+    g.exchange = g.width + skin;
+    return g;
+}
+
 // `thread_level`: what MPI_Init_thread provided.
 int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
     int rank = 0, size = 1;
@@ -109,7 +151,8 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
     CouplingOptions vis;
     Options opt;
     std::string camera = "tank";
-    bool no_neighbours = false, no_refine = false, no_tank = false;
+    bool no_neighbours = false, no_refine = false, no_tank = false, no_ghost_ids = false;
+    std::string ghost_width_request, periodic;
     int threads = 0;
     CLI::App app{
         "fluidray-mock-solver: MPI weakly compressible SPH dam break rendered in situ by fluidray"};
@@ -127,6 +170,18 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
     app.add_option("--seed", sph.seed, "seed of the initial particle jitter");
     app.add_flag("--no-neighbours", no_neighbours,
                  "let fluidray search neighbours instead of passing the solver's lists");
+    app.add_option("--ghost-width", ghost_width_request,
+                   "ghost layer the solver exchanges, in units of h_vis (the h handed to "
+                   "fluidray), or auto: as wide as fluidray asks; default: the solver's own "
+                   "interaction reach")
+        ->check(CLI::PositiveNumber | CLI::IsMember({"auto"}));
+    app.add_flag("--no-ghost-ids", no_ghost_ids,
+                 "do not tell fluidray who owns each ghost (it builds its own halo)");
+    app.add_flag("--half-lists", vis.half_lists,
+                 "pass the pair list with each pair once (Newton's third law)");
+    app.add_option("--periodic", periodic,
+                   "periodic boundary: the fluid wraps around in z, no walls there")
+        ->check(CLI::IsMember({"z"}));
     app.add_option("--threads", threads,
                    "OpenMP threads per rank (solver and fluidray); 0 = default")
         ->check(CLI::Range(0, 1024));
@@ -194,8 +249,13 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
                          thread_level);
         return 1;
     }
+    if (vis.half_lists && no_neighbours)
+        return usage_error(rank, "--half-lists needs the lists (not --no-neighbours)");
     sph.particles = opt.particles;
     sph.refine = !no_refine;
+    sph.periodic_z = periodic == "z";
+    vis.periodic_z = sph.periodic_z;
+    vis.ghost_ids = !no_ghost_ids;
     vis.neighbours = !no_neighbours;
     vis.camera_tank = camera == "tank";
     vis.tank_geometry = !no_tank;
@@ -210,8 +270,12 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
     // Lists (and ghosts) reach the widest pair radius plus a skin, so they stay valid until a
     // particle has moved skin / 2; only then are slabs, ghosts and lists rebuilt.
     const double skin = opt.skin * k.h_max;
-    const double ghost_width = std::max(2.0 * k.h_max, 1.25 * k.dx / 0.4) + skin;
-    const double cell = ghost_width;
+    const double h_vis = k.dx / 0.4; // the largest h handed to fluidray
+    const double reach = std::max(2.0 * k.h_max, 1.25 * h_vis);
+    const double cell = reach + skin;
+    // Every row holds each particle within max(2 h_ij, 1.25 h_vis_i) + skin, which is at least
+    // (1.25 + skin / h_vis) h_vis_i since h_vis_i <= h_vis.
+    vis.list_radius_h = 1.25 + skin / h_vis;
 
     // Every rank builds the same lattice, the slabs are cut by count, each keeps its own.
     std::vector<Particle> parts = make_dam_break(sph, k, -1e300, 1e300);
@@ -238,7 +302,32 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
         std::error_code ec;
         std::filesystem::create_directories(vis.out_dir, ec); // fluidray reports it if this failed
     }
+    // Before the first frame, as a solver that can widen its halo would: ask fluidray how wide
+    // a ghost layer it needs, choose the layer, tell fluidray.
     Coupling coupling(vis, comm);
+    std::string layer_error;
+    const double needed = coupling.ghost_width_needed(h_vis);
+    const GhostLayer layer =
+        ghost_layer(ghost_width_request, reach, skin, h_vis, needed, layer_error);
+    if (!layer_error.empty()) return usage_error(rank, layer_error);
+    // One image per side, and never a particle and its own image within one row's reach.
+    const double period = sph.periodic_z ? k.box[2] : 0.0;
+    if (period > 0.0 && (layer.exchange >= period || 2.0 * cell >= period)) {
+        char text[200];
+        std::snprintf(text, sizeof text,
+                      "--periodic z: the tank is %.4g m deep, it must be deeper than the ghost "
+                      "layer (%.4g m) and than twice the lists' reach (%.4g m)",
+                      period, layer.exchange, 2.0 * cell);
+        return usage_error(rank, text);
+    }
+    coupling.set_ghost_width(layer.width);
+    if (rank == 0) {
+        std::printf("fluidray-mock-solver: ghost layer %.5g m = %.4g h_vis (%s), exchanged "
+                    "with skin %.4g m; fluidray_ghost_width_needed %.5g m = %.4g h_vis; %s\n",
+                    layer.width, layer.width / h_vis, layer.why, skin, needed, needed / h_vis,
+                    vis.ghost_ids ? "ghost owners passed" : "no ghost owners (--no-ghost-ids)");
+        std::fflush(stdout);
+    }
     if (!vis.serve.empty()) {
         // Serving was the point of the run: without the server (port in use, bad key file),
         // stop on every rank rather than run unwatched. fluidray printed why.
@@ -249,7 +338,7 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
         std::fflush(stdout);
     }
     SolverControl control(coupling, sph, rank == 0);
-    NeighbourLists lists;
+    NeighbourLists lists, half; // full rows; each pair once (--half-lists)
     Rates rates;
     GhostPlan plan;
     double step_time_sum = 0.0, run_step_time = 0.0;
@@ -282,10 +371,12 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
                 slabs = rebalance(parts, owned, k.box[0], comm);
                 next_rebalance = n + opt.rebalance;
             }
+            wrap_periodic(k, parts, owned);
             owned = migrate(parts, owned, slabs, comm);
             sort_owned(parts, owned, cell);
-            plan = exchange_ghosts(parts, owned, slabs, ghost_width, comm);
+            plan = exchange_ghosts(parts, owned, slabs, layer.exchange, period, comm);
             build_neighbours(parts, owned, skin, lists);
+            if (vis.half_lists) half_lists(parts, owned, lists, half);
             reference.resize(3 * owned);
             for (std::size_t i = 0; i < owned; ++i)
                 for (int a = 0; a < 3; ++a)
@@ -307,17 +398,20 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
             MPI_Allreduce(MPI_IN_PLACE, &mean_step, 1, MPI_DOUBLE, MPI_MAX, comm);
             const GlobalStats g = global_stats(parts, owned, comm);
             uint64_t state = 0, before = 0;
+            const std::initializer_list<const std::vector<int32_t>*> handed = {
+                &lists.offsets, &lists.indices,    &half.offsets, &half.indices,
+                &plan.owner,    &plan.owner_index, &plan.periodic};
             if (opt.checksum) {
                 state = state_checksum(parts, owned, comm);
-                before = memory_checksum(parts, lists);
+                before = memory_checksum(parts, handed);
             }
             const double v0 = MPI_Wtime();
-            const bool ok =
-                coupling.visualise(n, time, mean_step, parts, owned, plan.ghosts, lists);
+            const bool ok = coupling.visualise(n, time, mean_step, parts, owned, plan,
+                                               vis.half_lists ? half : lists);
             const double vis_s = MPI_Wtime() - v0;
             if (!ok) ++vis_failures;
             if (opt.checksum) {
-                const uint64_t after = memory_checksum(parts, lists);
+                const uint64_t after = memory_checksum(parts, handed);
                 if (after != before) {
                     std::fprintf(stderr,
                                  "fluidray-mock-solver: rank %d: fluidray modified the solver's "

@@ -150,4 +150,44 @@ void build_neighbours(const std::vector<Particle>& parts, std::size_t owned, dou
     }
 }
 
+void half_lists(const std::vector<Particle>& parts, std::size_t owned, const NeighbourLists& full,
+                NeighbourLists& out) {
+    // The pairs row j lists but row i (the lower id) does not: the rows are not symmetric (a
+    // coarse particle lists fine ones out to its own 1.25 h_vis).
+    auto lower = [&](std::size_t i, std::size_t j) { return parts[i].id < parts[j].id; };
+    std::vector<int32_t> extra_count(owned + 1, 0);
+    for (std::size_t j = 0; j < owned; ++j)
+        for (int32_t e = full.offsets[j]; e < full.offsets[j + 1]; ++e) {
+            const std::size_t i = static_cast<std::size_t>(full.indices[e]);
+            if (i < owned && lower(i, j)) ++extra_count[i + 1];
+        }
+    for (std::size_t i = 0; i < owned; ++i)
+        extra_count[i + 1] += extra_count[i];
+    std::vector<int32_t> extra(static_cast<std::size_t>(extra_count[owned]));
+    std::vector<int32_t> fill(extra_count.begin(), extra_count.end() - 1);
+    for (std::size_t j = 0; j < owned; ++j)
+        for (int32_t e = full.offsets[j]; e < full.offsets[j + 1]; ++e) {
+            const std::size_t i = static_cast<std::size_t>(full.indices[e]);
+            if (i < owned && lower(i, j))
+                extra[static_cast<std::size_t>(fill[i]++)] = static_cast<int32_t>(j);
+        }
+    out.offsets.assign(owned + 1, 0);
+    out.indices.clear();
+    std::vector<std::pair<int64_t, int32_t>> row;
+    for (std::size_t i = 0; i < owned; ++i) {
+        row.clear();
+        for (int32_t e = full.offsets[i]; e < full.offsets[i + 1]; ++e) {
+            const std::size_t j = static_cast<std::size_t>(full.indices[e]);
+            if (j >= owned || lower(i, j)) row.emplace_back(parts[j].id, full.indices[e]);
+        }
+        for (int32_t e = extra_count[i]; e < extra_count[i + 1]; ++e)
+            row.emplace_back(parts[static_cast<std::size_t>(extra[e])].id, extra[e]);
+        std::sort(row.begin(), row.end());
+        row.erase(std::unique(row.begin(), row.end()), row.end());
+        for (const auto& e : row)
+            out.indices.push_back(e.second);
+        out.offsets[i + 1] = static_cast<int32_t>(out.indices.size());
+    }
+}
+
 } // namespace fluidray::mock

@@ -14,4 +14,11 @@ namespace fluidray::mock {
 void build_neighbours(const std::vector<Particle>& parts, std::size_t owned, double skin,
                       NeighbourLists& out);
 
+// The pair list a solver using Newton's third law keeps, from the rows above: each pair once,
+// in the row of the lower global id when both particles are owned, in the owned particle's row
+// when the other is a ghost (ghosts have no rows). A pair is in it when either row lists it, so
+// the list expanded into both directions holds every row above (rows sorted by id).
+void half_lists(const std::vector<Particle>& parts, std::size_t owned, const NeighbourLists& full,
+                NeighbourLists& out);
+
 } // namespace fluidray::mock

@@ -23,8 +23,10 @@ double jitter_value(uint64_t seed, int64_t id, int c) {
     return static_cast<double>(r >> 11) * (2.0 / 9007199254740992.0) - 1.0;
 }
 
-// The mirror images of a particle across the tank walls near particle i: for each axis at
-// most one wall is within reach, so there are up to 7 images (faces, edges, corner).
+// The mirror images of a particle across the tank walls near particle i: for each walled axis
+// at most one wall is within reach, so there are up to 7 images (faces, edges, corner). A
+// periodic axis has no walls: its neighbours across the boundary are the ghosts' periodic
+// images, in the lists like any particle.
 struct Mirrors {
     int count = 0;
     int axes[7] = {0}; // bit mask of mirrored axes
@@ -35,6 +37,7 @@ Mirrors mirrors_near(const SphConstants& k, const double* x, double reach) {
     int active = 0;
     Mirrors m;
     for (int a = 0; a < 3; ++a) {
+        if (k.periodic[a]) continue;
         if (x[a] < reach) {
             active |= 1 << a;
             m.wall[a] = 0.0;
@@ -88,6 +91,7 @@ SphConstants derive_constants(const SphConfig& c) {
     k.box[0] = std::max(c.tank_length, c.column_width);
     k.box[1] = std::max(c.tank_height, height);
     k.box[2] = k.cells[2] * dx;
+    k.periodic[2] = c.periodic_z; // the lattice is cell-centred: spacing dx across the boundary
     return k;
 }
 
@@ -217,6 +221,7 @@ void integrate(const SphConfig& c, const SphConstants& k, std::vector<Particle>&
         for (int a = 0; a < 3; ++a) {
             p.v[a] += k.dt * rates.accel[3 * i + a];
             p.x[a] += k.dt * p.v[a];
+            if (k.periodic[a]) continue;
             // The mirror walls keep particles inside; this only catches the rare one that a
             // violent impact pushes through, so every image argument above stays valid.
             if (p.x[a] < 0.0) {
@@ -233,6 +238,19 @@ void integrate(const SphConfig& c, const SphConstants& k, std::vector<Particle>&
     }
 }
 
+void wrap_periodic(const SphConstants& k, std::vector<Particle>& parts, std::size_t owned) {
+    for (int a = 0; a < 3; ++a) {
+        if (!k.periodic[a]) continue;
+        for (std::size_t i = 0; i < owned; ++i) {
+            double& x = parts[i].x[a];
+            if (x < 0.0)
+                x += k.box[a];
+            else if (x >= k.box[a])
+                x -= k.box[a];
+        }
+    }
+}
+
 void classify(const SphConfig& c, const SphConstants& k, std::vector<Particle>& parts,
               std::size_t owned, const NeighbourLists& nl) {
 #pragma omp parallel for schedule(dynamic, 256)
@@ -242,6 +260,9 @@ void classify(const SphConfig& c, const SphConstants& k, std::vector<Particle>& 
         // The test radius is fluidray's 1.25 h_vis, which the lists always cover.
         const double reach = 1.25 * pi.h_vis;
         const double spacing = 0.4 * pi.h_vis;
+        // A periodic face counts as a wall here: fluidray leaves the periodic images out, so
+        // the face is closed (docs/ABI.md) and the fluid there is its surface, drawn as at a
+        // wall, the same at every rank count.
         double wall_d = std::numeric_limits<double>::infinity();
         for (int a = 0; a < 3; ++a)
             wall_d = std::min({wall_d, pi.x[a], k.box[a] - pi.x[a]});

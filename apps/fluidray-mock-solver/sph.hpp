@@ -32,6 +32,7 @@ struct SphConfig {
     double tank_length = 2.0;      // tank extent along x, m; default 2.0 (4 column widths)
     double tank_height = 1.5;      // tank ceiling, m; default 1.5
     bool refine = true;            // refine the upper front corner of the column (half spacing)
+    bool periodic_z = false;       // the tank's depth wraps around: no walls at z = 0 and depth
     double refine_x = 0.75;        // refined block starts at this fraction of column_width; 0.75
     double refine_y = 0.5;         // ... and at this fraction of column_height; default 0.5
     double h_over_dx = 1.6; // SPH h in units of the local spacing; default 1.6 (support 3.2 dx)
@@ -61,8 +62,9 @@ struct SphConstants {
     double B = 0;              // Tait pressure constant, Pa
     double dt = 0;             // fixed time step, s
     double box[3] = {0, 0, 0}; // tank extent (the walls are the planes 0 and box[a]), m
-    int cells[3] = {0, 0, 0};  // coarse lattice cells of the column
-    std::size_t total = 0;     // number of particles of the whole run
+    bool periodic[3] = {false, false, false}; // axis a wraps around with period box[a], no walls
+    int cells[3] = {0, 0, 0};                 // coarse lattice cells of the column
+    std::size_t total = 0;                    // number of particles of the whole run
 };
 
 SphConstants derive_constants(const SphConfig& config);
@@ -91,12 +93,19 @@ void compute_rates(const SphConfig& config, const SphConstants& k,
                    const std::vector<Particle>& parts, std::size_t owned, const NeighbourLists& nl,
                    Rates& rates);
 
-// Leapfrog: v += dt a, x += dt v, rho += dt drho, then the EOS; clamps into the tank.
+// Leapfrog: v += dt a, x += dt v, rho += dt drho, then the EOS; clamps into the tank along the
+// walled axes. Along a periodic axis a particle may leave [0, box) until the next list build
+// wraps it (wrap_periodic): its list row and the ghosts' images are valid until then.
 void integrate(const SphConfig& config, const SphConstants& k, std::vector<Particle>& parts,
                std::size_t owned, const Rates& rates);
 
-// Kinds of the owned particles: wall (near a tank wall), isolated (few neighbours within
-// h_vis), free surface (centre-of-mass offset, with the walls' mirror images counted), inner.
+// Moves the owned particles that left [0, box) along a periodic axis back by one period; only
+// at a list build, before migration and the ghost exchange.
+void wrap_periodic(const SphConstants& k, std::vector<Particle>& parts, std::size_t owned);
+
+// Kinds of the owned particles: wall (near a tank wall or a periodic face), isolated (few
+// neighbours within h_vis), free surface (centre-of-mass offset, with the walls' mirror images
+// and the periodic images counted), inner.
 void classify(const SphConfig& config, const SphConstants& k, std::vector<Particle>& parts,
               std::size_t owned, const NeighbourLists& nl);
 

@@ -46,10 +46,12 @@ add_test(NAME integration.mock.clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${_out})
 mock_test(integration.mock.clean PROPERTIES FIXTURES_SETUP mock_clean)
 
 if(TARGET fluidray)
+  # The default ghost layer: the solver's own reach (2 h), each ghost's owner passed.
+  set(_layer_default "ghost layer 0.16 m = 1.28 h_vis \\(the solver's interaction reach\\).*fluidray_ghost_width_needed 0.375 m = 3 h_vis; ghost owners passed")
   foreach(np 1 2 3)
     small_frames(_frames ${_out}/np${np})
     add_test(NAME integration.mock.np${np}
-      COMMAND ${_expect} 0 ${_ran_small} ${_frames} -- ${_mpirun} -np ${np}
+      COMMAND ${_expect} 0 ${_ran_small} --stdout "${_layer_default}" ${_frames} -- ${_mpirun} -np ${np}
               $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --out ${_out}/np${np})
     mock_test(integration.mock.np${np} PROPERTIES FIXTURES_SETUP mock_np${np} REQUIRES mock_clean)
   endforeach()
@@ -86,6 +88,67 @@ if(TARGET fluidray)
   add_test(NAME integration.mock.lists_used
     COMMAND sh -c "grep -q '\"neighbours_from_solver\":true' '${_out}/np1/stats.jsonl' && grep -q '\"neighbours_from_solver\":false' '${_out}/np1_no_neighbours/stats.jsonl'")
   mock_test(integration.mock.lists_used REQUIRES mock_np1 mock_nonb)
+
+  # The solver's ghosts and lists as a solver keeps them (issue 9; docs/ABI.md, "Ghosts and
+  # neighbour lists"). The default runs above pass each ghost's owner rank and index and the
+  # ghost layer (the solver's own 2 h reach, narrower than the 3 h fluidray needs); each
+  # variant below runs at 1, 2 and 3 ranks and must give the single-rank frames pixel for pixel
+  # (tolerance 0; measured 0 channels differing) and the same solver state: --ghost-width auto
+  # (as wide as fluidray_ghost_width_needed asks), --half-lists (each pair once), --no-ghost-ids
+  # (fluidray's own halo) against the default one-rank run, --periodic z (the fluid wraps around
+  # in z; its ghosts hold periodic images, the face stays closed) against its own one-rank run.
+  # Each run ~3-5 s on the loaded 2-core machine.
+  set(_ghost_variants auto own_halo half_lists periodic)
+  set(_ghost_args_auto --ghost-width auto)
+  set(_ghost_log_auto "ghost layer 0.375 m = 3 h_vis \\(as fluidray asks, --ghost-width auto\\)")
+  set(_ghost_args_own_halo --no-ghost-ids)
+  set(_ghost_log_own_halo "no ghost owners \\(--no-ghost-ids\\)")
+  set(_ghost_args_half_lists --half-lists)
+  set(_ghost_log_half_lists "${_layer_default}")
+  set(_ghost_args_periodic --periodic z)
+  set(_ghost_log_periodic "${_layer_default}")
+  foreach(variant ${_ghost_variants})
+    foreach(np 1 2 3)
+      if(variant STREQUAL "own_halo" AND np EQUAL 1)
+        continue() # no ghosts at one rank, so no halo of any kind
+      endif()
+      set(_dir ${_out}/ghosts_${variant}_np${np})
+      small_frames(_frames ${_dir})
+      add_test(NAME integration.ghosts.${variant}_np${np}
+        COMMAND ${_expect} 0 ${_ran_small} --stdout "${_ghost_log_${variant}}" ${_frames}
+                -- ${_mpirun} -np ${np} $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum
+                ${_ghost_args_${variant}} --out ${_dir})
+      mock_test(integration.ghosts.${variant}_np${np}
+        PROPERTIES FIXTURES_SETUP ghosts_${variant}_np${np} REQUIRES mock_clean)
+      if(variant STREQUAL "periodic")
+        if(np EQUAL 1)
+          continue()
+        endif()
+        set(_base ${_out}/ghosts_periodic_np1)
+        set(_base_fixture ghosts_periodic_np1)
+      else()
+        set(_base ${_out}/np1)
+        set(_base_fixture mock_np1)
+      endif()
+      add_test(NAME integration.ghosts.${variant}_np${np}_vs_np1
+        COMMAND mock_compare ${_base} ${_dir} 0 3)
+      mock_test(integration.ghosts.${variant}_np${np}_vs_np1
+        REQUIRES ${_base_fixture} ghosts_${variant}_np${np})
+    endforeach()
+  endforeach()
+  # All at once: periodic images in a half list, ghosts as wide as fluidray asks, 3 ranks.
+  set(_dir ${_out}/ghosts_periodic_half_auto_np3)
+  small_frames(_frames ${_dir})
+  add_test(NAME integration.ghosts.periodic_half_auto_np3
+    COMMAND ${_expect} 0 ${_ran_small} --stdout "${_ghost_log_auto}" ${_frames}
+            -- ${_mpirun} -np 3 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum
+            --periodic z --half-lists --ghost-width auto --out ${_dir})
+  mock_test(integration.ghosts.periodic_half_auto_np3
+    PROPERTIES FIXTURES_SETUP ghosts_pha_np3 REQUIRES mock_clean)
+  add_test(NAME integration.ghosts.periodic_half_auto_np3_vs_np1
+    COMMAND mock_compare ${_out}/ghosts_periodic_np1 ${_dir} 0 3)
+  mock_test(integration.ghosts.periodic_half_auto_np3_vs_np1
+    REQUIRES ghosts_periodic_np1 ghosts_pha_np3)
 
   # Other modes and colour mapping run through the same path (frames written, memory untouched).
   small_frames(_frames ${_out}/np2_shadows)
@@ -151,6 +214,21 @@ foreach(np 1 2)
             -- ${_mpirun} -np ${np} $<TARGET_FILE:fluidray-mock-solver> --mode bogus)
   mock_test(integration.mock.bad_mode_np${np})
 endforeach()
+# Ghost and list options the solver cannot honour: status 2 and one line naming the problem.
+add_test(NAME integration.ghosts.width_below_reach
+  COMMAND ${_expect} 2 --stderr "^fluidray-mock-solver: error: --ghost-width 1 is narrower than the solver's interaction reach, 1.28 h_vis"
+          -- ${_mpirun} -np 2 $<TARGET_FILE:fluidray-mock-solver> ${_small} --ghost-width 1)
+mock_test(integration.ghosts.width_below_reach)
+add_test(NAME integration.ghosts.half_lists_need_lists
+  COMMAND ${_expect} 2 --stderr "^fluidray-mock-solver: error: --half-lists needs the lists"
+          -- ${_mpirun} -np 1 $<TARGET_FILE:fluidray-mock-solver> --half-lists --no-neighbours)
+mock_test(integration.ghosts.half_lists_need_lists)
+# 64 particles: a tank 3 spacings deep, shallower than twice the lists' reach (6.9 spacings).
+add_test(NAME integration.ghosts.periodic_too_shallow
+  COMMAND ${_expect} 2 --stderr "^fluidray-mock-solver: error: --periodic z: the tank is .* m deep, it must be deeper than"
+          -- ${_mpirun} -np 1 $<TARGET_FILE:fluidray-mock-solver> --particles 64 --steps 0 --periodic z)
+mock_test(integration.ghosts.periodic_too_shallow)
+
 # --serve-keys only means something with --serve.
 add_test(NAME integration.mock.serve_keys_need_serve
   COMMAND ${_expect} 2 --stderr "^fluidray-mock-solver: error: --serve-keys needs --serve"
