@@ -67,6 +67,7 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
     c.out_dir = o.out_dir.empty() ? nullptr : o.out_dir.c_str();
     c.color_by = o.color_by.empty() ? nullptr : o.color_by.c_str();
     c.colormap = code_of<Colormap>(o.colormap);
+    c.distribution = code_of<Distribution>(o.distribution);
     if (o.camera_tank) {
         // A fixed oblique view of the whole tank, so frames of one run line up as a movie.
         c.camera_auto = 0;

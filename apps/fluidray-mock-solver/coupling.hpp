@@ -12,13 +12,14 @@
 namespace fluidray::mock {
 
 struct CouplingOptions {
-    int width = 640;                  // image width, pixels; default 640
-    int height = 360;                 // image height, pixels; default 360
-    std::string mode = "opaque";      // opaque | shadows | ao | transparent
-    int threads = 0;                  // OpenMP threads for fluidray; 0 = default
-    std::string out_dir;              // frames and stats.jsonl; "" = fluidray writes nothing
-    std::string color_by;             // "speed", "pressure", "density" or "" (uniform colour)
-    std::string colormap = "viridis"; // viridis | coolwarm | greyscale
+    int width = 640;                   // image width, pixels; default 640
+    int height = 360;                  // image height, pixels; default 360
+    std::string mode = "opaque";       // opaque | shadows | ao | transparent
+    int threads = 0;                   // OpenMP threads for fluidray; 0 = default
+    std::string out_dir;               // frames and stats.jsonl; "" = fluidray writes nothing
+    std::string color_by;              // "speed", "pressure", "density" or "" (uniform colour)
+    std::string colormap = "viridis";  // viridis | coolwarm | greyscale
+    std::string distribution = "auto"; // auto | halo | gather: how several ranks build the model
     bool neighbours = true;      // pass the solver's neighbour lists (false: fluidray searches)
     bool camera_tank = true;     // fixed camera on the tank (false: fluidray frames the fluid)
     bool tank_geometry = true;   // floor, back and left wall as static triangles (shadows, AO)

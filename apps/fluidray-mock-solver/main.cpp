@@ -192,6 +192,10 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
         ->check(CLI::IsMember({"", "speed", "pressure", "density"}));
     app.add_option("--colormap", vis.colormap, "transfer function")
         ->check(CLI::IsMember(fluidray::names_of<fluidray::Colormap>()));
+    app.add_option("--distribution", vis.distribution,
+                   "how several ranks build the model (config.distribution): auto (fluidray's "
+                   "choice), halo, gather")
+        ->check(CLI::IsMember(fluidray::names_of<fluidray::Distribution>()));
     app.add_option("--camera", camera,
                    "tank: fixed view of the tank; auto: fluidray frames the fluid")
         ->check(CLI::IsMember({"tank", "auto"}));

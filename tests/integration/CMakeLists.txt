@@ -91,14 +91,17 @@ if(TARGET fluidray)
 
   # The solver's ghosts and lists as a solver keeps them (issue 9; docs/ABI.md, "Ghosts and
   # neighbour lists"). The default runs above pass each ghost's owner rank and index and the
-  # ghost layer (the solver's own 2 h reach, narrower than the 3 h fluidray needs); each
-  # variant below runs at 1, 2 and 3 ranks and must give the single-rank frames pixel for pixel
-  # (tolerance 0; measured 0 channels differing) and the same solver state: --ghost-width auto
-  # (as wide as fluidray_ghost_width_needed asks), --half-lists (each pair once), --no-ghost-ids
-  # (fluidray's own halo) against the default one-rank run, --periodic z (the fluid wraps around
-  # in z; its ghosts hold periodic images, the face stays closed) against its own one-rank run.
-  # Each run ~3-5 s on the loaded 2-core machine.
-  set(_ghost_variants auto own_halo half_lists periodic)
+  # ghost layer (the solver's own 2 h reach, narrower than the 3 h fluidray needs). Below, with
+  # --distribution halo (a frame this small may otherwise be preprocessed at rank 0, where no
+  # ghost matters), each variant runs at 1, 2 and 3 ranks and must give the single-rank frames
+  # pixel for pixel (tolerance 0; measured 0 channels differing) and the same solver state: the
+  # default ghosts, --ghost-width auto (as wide as fluidray_ghost_width_needed asks),
+  # --half-lists (each pair once), --no-ghost-ids (fluidray's own halo) against the default
+  # one-rank run, --periodic z (the fluid wraps around in z; its ghosts hold periodic images,
+  # the face stays closed) against its own one-rank run. Each run ~3-5 s on the loaded 2-core
+  # machine.
+  set(_ghost_variants default auto own_halo half_lists periodic)
+  set(_ghost_log_default "${_layer_default}")
   set(_ghost_args_auto --ghost-width auto)
   set(_ghost_log_auto "ghost layer 0.375 m = 3 h_vis \\(as fluidray asks, --ghost-width auto\\)")
   set(_ghost_args_own_halo --no-ghost-ids)
@@ -109,15 +112,15 @@ if(TARGET fluidray)
   set(_ghost_log_periodic "${_layer_default}")
   foreach(variant ${_ghost_variants})
     foreach(np 1 2 3)
-      if(variant STREQUAL "own_halo" AND np EQUAL 1)
-        continue() # no ghosts at one rank, so no halo of any kind
+      if(variant MATCHES "^(default|own_halo)$" AND np EQUAL 1)
+        continue() # integration.mock.np1; no ghosts at one rank, so no halo of any kind
       endif()
       set(_dir ${_out}/ghosts_${variant}_np${np})
       small_frames(_frames ${_dir})
       add_test(NAME integration.ghosts.${variant}_np${np}
         COMMAND ${_expect} 0 ${_ran_small} --stdout "${_ghost_log_${variant}}" ${_frames}
                 -- ${_mpirun} -np ${np} $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum
-                ${_ghost_args_${variant}} --out ${_dir})
+                --distribution halo ${_ghost_args_${variant}} --out ${_dir})
       mock_test(integration.ghosts.${variant}_np${np}
         PROPERTIES FIXTURES_SETUP ghosts_${variant}_np${np} REQUIRES mock_clean)
       if(variant STREQUAL "periodic")
@@ -142,13 +145,22 @@ if(TARGET fluidray)
   add_test(NAME integration.ghosts.periodic_half_auto_np3
     COMMAND ${_expect} 0 ${_ran_small} --stdout "${_ghost_log_auto}" ${_frames}
             -- ${_mpirun} -np 3 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum
-            --periodic z --half-lists --ghost-width auto --out ${_dir})
+            --distribution halo --periodic z --half-lists --ghost-width auto --out ${_dir})
   mock_test(integration.ghosts.periodic_half_auto_np3
     PROPERTIES FIXTURES_SETUP ghosts_pha_np3 REQUIRES mock_clean)
   add_test(NAME integration.ghosts.periodic_half_auto_np3_vs_np1
     COMMAND mock_compare ${_out}/ghosts_periodic_np1 ${_dir} 0 3)
   mock_test(integration.ghosts.periodic_half_auto_np3_vs_np1
     REQUIRES ghosts_periodic_np1 ghosts_pha_np3)
+
+  # Every multi-rank frame above went through the halo path (the solver's ghosts), none gathered.
+  add_test(NAME integration.ghosts.halo_used
+    COMMAND sh -c "for f in '${_out}'/ghosts_*_np[23]/stats.jsonl; do n=$(grep -c '\"distribution\":\"halo\"' \"$f\"); [ \"$n\" -eq 3 ] || { echo \"$f: $n of 3 frames in the halo path\"; exit 1; }; done; echo ok")
+  set(_halo_fixtures)
+  foreach(variant ${_ghost_variants})
+    list(APPEND _halo_fixtures ghosts_${variant}_np2 ghosts_${variant}_np3)
+  endforeach()
+  mock_test(integration.ghosts.halo_used REQUIRES ${_halo_fixtures} ghosts_pha_np3)
 
   # Other modes and colour mapping run through the same path (frames written, memory untouched).
   small_frames(_frames ${_out}/np2_shadows)
