@@ -2,6 +2,9 @@
 // collected all-hit into the per-ray context (paper Listings 1 and 2).
 #include "render/gather.hpp"
 #include <cmath>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 #include <limits>
 
 namespace fluidray {
@@ -27,13 +30,11 @@ template <> inline const double* ray_dir<double>(const RayContext& rc) {
     return rc.dir;
 }
 
-// Ray–ellipsoid: transform the ray by G into the unit sphere, |a + t b| = 1 with
+// Ray–ellipsoid: transform the ray o + t d by G into the unit sphere, |a + t b| = 1 with
 // a = G (o - c), b = G d. Returns false when the ray misses.
 template <typename Real>
-inline bool ellipsoid_interval(const RayContext& rc, const KernelRecord& k, Real& tm, Real& A,
-                               Real& C, Real& t0, Real& t1) {
-    const Real* o = ray_org<Real>(rc);
-    const Real* d = ray_dir<Real>(rc);
+inline bool ellipsoid_interval(const Real* o, const Real* d, const KernelRecord& k, Real& tm,
+                               Real& A, Real& C, Real& t0, Real& t1) {
     const Real r0 = o[0] - Real(k.c[0]), r1 = o[1] - Real(k.c[1]), r2 = o[2] - Real(k.c[2]);
     const Real a0 = Real(k.G[0]) * r0 + Real(k.G[1]) * r1 + Real(k.G[2]) * r2;
     const Real a1 = Real(k.G[3]) * r0 + Real(k.G[4]) * r1 + Real(k.G[5]) * r2;
@@ -60,12 +61,11 @@ inline void gather_ellipsoid(RayContext& rc, GatherBuffers<Real>& B, uint32_t pr
                              float& tfar) {
     const KernelRecord& k = rc.scene->kernels[prim];
     Real tm, A, C, t0, t1;
-    if (!ellipsoid_interval<Real>(rc, k, tm, A, C, t0, t1)) return;
+    if (!ellipsoid_interval<Real>(ray_org<Real>(rc), ray_dir<Real>(rc), k, tm, A, C, t0, t1))
+        return;
     if (t1 < Real(tnear) || t0 > Real(tfar)) return; // behind the current end of the ray
     t0 = std::max(t0, Real(tnear));
     if (rc.mode == GatherMode::Culling) {
-        // Offset culling: everything that can contribute within `offset` of the frontmost
-        // entry still starts before the clamped end, so Embree keeps returning it.
         const float end = static_cast<float>(t0 + Real(rc.offset));
         if (end < tfar) tfar = end;
         B.hits.push(tm, A, C, Real(k.coeff), t0, t1, prim);
@@ -73,6 +73,89 @@ inline void gather_ellipsoid(RayContext& rc, GatherBuffers<Real>& B, uint32_t pr
         const uint32_t index = B.hits.n;
         B.hits.push(tm, A, C, Real(k.coeff), t0, t1, prim);
         B.events.insert(t0, index);
+    }
+}
+
+// A packet of N rays in Culling mode (float): one record load for every lane the leaf
+// reaches, and ellipsoid_interval<float> four lanes at a time, operation for operation (so
+// bit for bit: no FMA contraction in ISO C++ mode); lane l gathers into rc.lanes[l] exactly
+// as gather_ellipsoid does for a single ray.
+inline void gather_packet(RayContext& rc, const RTCIntersectFunctionNArguments* args) {
+    const KernelRecord& k = rc.scene->kernels[args->primID];
+    const unsigned N = args->N;
+    RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, N);
+    const float offset = static_cast<float>(rc.offset);
+#if defined(__SSE2__)
+    if (N % 4 == 0) {
+        auto set = [](float v) { return _mm_set1_ps(v); };
+        auto dot = [](__m128 x0, __m128 x1, __m128 x2, __m128 y0, __m128 y1, __m128 y2) {
+            return _mm_add_ps(_mm_add_ps(_mm_mul_ps(x0, y0), _mm_mul_ps(x1, y1)), _mm_mul_ps(x2, y2));
+        };
+        const __m128 c0 = set(k.c[0]), c1 = set(k.c[1]), c2 = set(k.c[2]);
+        const __m128 G0 = set(k.G[0]), G1 = set(k.G[1]), G2 = set(k.G[2]), G3 = set(k.G[3]),
+                     G4 = set(k.G[4]), G5 = set(k.G[5]), G6 = set(k.G[6]), G7 = set(k.G[7]),
+                     G8 = set(k.G[8]), one = set(1.0f), zero = _mm_setzero_ps();
+        for (unsigned l0 = 0; l0 < N; l0 += 4) {
+            const __m128i valid = _mm_loadu_si128(reinterpret_cast<const __m128i*>(args->valid + l0));
+            if (_mm_movemask_ps(_mm_castsi128_ps(valid)) == 0) continue;
+            const __m128 r0 = _mm_sub_ps(_mm_loadu_ps(&RTCRayN_org_x(ray, N, l0)), c0);
+            const __m128 r1 = _mm_sub_ps(_mm_loadu_ps(&RTCRayN_org_y(ray, N, l0)), c1);
+            const __m128 r2 = _mm_sub_ps(_mm_loadu_ps(&RTCRayN_org_z(ray, N, l0)), c2);
+            const __m128 d0 = _mm_loadu_ps(&RTCRayN_dir_x(ray, N, l0));
+            const __m128 d1 = _mm_loadu_ps(&RTCRayN_dir_y(ray, N, l0));
+            const __m128 d2 = _mm_loadu_ps(&RTCRayN_dir_z(ray, N, l0));
+            const __m128 a0 = dot(G0, G1, G2, r0, r1, r2), a1 = dot(G3, G4, G5, r0, r1, r2),
+                         a2 = dot(G6, G7, G8, r0, r1, r2);
+            const __m128 b0 = dot(G0, G1, G2, d0, d1, d2), b1 = dot(G3, G4, G5, d0, d1, d2),
+                         b2 = dot(G6, G7, G8, d0, d1, d2);
+            const __m128 A = dot(b0, b1, b2, b0, b1, b2);
+            const __m128 tm = _mm_div_ps(_mm_xor_ps(dot(a0, a1, a2, b0, b1, b2), set(-0.0f)), A);
+            const __m128 e0 = _mm_add_ps(a0, _mm_mul_ps(tm, b0)),
+                         e1 = _mm_add_ps(a1, _mm_mul_ps(tm, b1)),
+                         e2 = _mm_add_ps(a2, _mm_mul_ps(tm, b2));
+            const __m128 C = dot(e0, e1, e2, e0, e1, e2);
+            const __m128 half = _mm_sqrt_ps(_mm_div_ps(_mm_sub_ps(one, C), A));
+            const __m128 t0 = _mm_sub_ps(tm, half), t1 = _mm_add_ps(tm, half);
+            const __m128 tnear = _mm_loadu_ps(&RTCRayN_tnear(ray, N, l0));
+            const __m128 tfar = _mm_loadu_ps(&RTCRayN_tfar(ray, N, l0));
+            // The scalar tests: A > 0, C < 1, and neither t1 < tnear nor t0 > tfar.
+            const __m128 keep = _mm_and_ps(
+                _mm_and_ps(_mm_castsi128_ps(valid), _mm_and_ps(_mm_cmpgt_ps(A, zero), _mm_cmplt_ps(C, one))),
+                _mm_and_ps(_mm_cmpnlt_ps(t1, tnear), _mm_cmpngt_ps(t0, tfar)));
+            int bits = _mm_movemask_ps(keep);
+            if (bits == 0) continue;
+            alignas(16) float TM[4], AA[4], CC[4], T0[4], T1[4];
+            _mm_store_ps(TM, tm);
+            _mm_store_ps(AA, A);
+            _mm_store_ps(CC, C);
+            _mm_store_ps(T0, _mm_max_ps(t0, tnear));
+            _mm_store_ps(T1, t1);
+            for (; bits; bits &= bits - 1) {
+                const unsigned j = unsigned(__builtin_ctz(unsigned(bits))), l = l0 + j;
+                float& tf = RTCRayN_tfar(ray, N, l);
+                const float end = T0[j] + offset;
+                if (end < tf) tf = end;
+                rc.lanes[l]->push(TM[j], AA[j], CC[j], k.coeff, T0[j], T1[j], args->primID);
+            }
+        }
+        return;
+    }
+#endif
+    for (unsigned l = 0; l < N; ++l) {
+        if (!args->valid[l]) continue;
+        const float o[3] = {RTCRayN_org_x(ray, N, l), RTCRayN_org_y(ray, N, l),
+                            RTCRayN_org_z(ray, N, l)};
+        const float d[3] = {RTCRayN_dir_x(ray, N, l), RTCRayN_dir_y(ray, N, l),
+                            RTCRayN_dir_z(ray, N, l)};
+        float tm, A, C, t0, t1;
+        if (!ellipsoid_interval<float>(o, d, k, tm, A, C, t0, t1)) continue;
+        const float tnear = RTCRayN_tnear(ray, N, l);
+        float& tfar = RTCRayN_tfar(ray, N, l);
+        if (t1 < tnear || t0 > tfar) continue;
+        t0 = std::max(t0, tnear);
+        const float end = t0 + offset;
+        if (end < tfar) tfar = end;
+        rc.lanes[l]->push(tm, A, C, k.coeff, t0, t1, args->primID);
     }
 }
 
@@ -106,8 +189,12 @@ void ellipsoid_bounds_cb(const RTCBoundsFunctionArguments* args) {
 }
 
 void ellipsoid_intersect_cb(const RTCIntersectFunctionNArguments* args) {
-    if (!args->valid[0]) return;
     RayContext& rc = context_of(args->context);
+    if (args->N > 1) {
+        gather_packet(rc, args);
+        return;
+    }
+    if (!args->valid[0]) return;
     RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit); // N == 1 (rtcIntersect1)
     if (rc.precise)
         gather_ellipsoid<double>(rc, *rc.d, args->primID, rh->ray.tnear, rh->ray.tfar);

@@ -143,6 +143,9 @@ enum class GatherMode : int {
     Spheres = 2, // Listing 2: merge inner intervals
 };
 
+// Width of the primary-ray packets (rtcIntersect8): 4x2 pixels.
+constexpr int kPacket = 8;
+
 // Extended Embree intersect context: Embree hands the pointer back to the callbacks.
 struct RayContext {
     RTCIntersectContext ctx; // must stay first
@@ -156,6 +159,9 @@ struct RayContext {
     double offset = 0.0; // offset culling distance, model units
     GatherBuffers<float>* f = nullptr;
     GatherBuffers<double>* d = nullptr;
+    // Packet queries (rtcIntersect8: culled windows of primary rays, float): lane l gathers
+    // into lanes[l]; the rays themselves come from the packet.
+    KernelList<float>* lanes[kPacket] = {};
 };
 
 // Embree callbacks (registered by Scene::Impl).

@@ -12,6 +12,12 @@ namespace fluidray {
 namespace detail {
 namespace {
 
+// Adding and subtracting kGrid rounds |v| < 8 to a multiple of 2^-48 (see field<float>).
+constexpr double kGrid = 24.0;
+inline double on_grid(double v) {
+    return (v + kGrid) - kGrid;
+}
+
 // phi(t) over kernels [0, n) of L: P(x) = 1 - x^3 (6x^2 - 15x + 10) = 1 - q2 x (6 q2 - 15 x + 10)
 // with x = sqrt(q2), zero for q2 >= 1 (outside its [t_in, t_out] a kernel has q2 >= 1).
 template <typename Real> inline Real field(const KernelList<Real>& L, uint32_t n, Real t) {
@@ -30,12 +36,21 @@ template <typename Real> inline Real field(const KernelList<Real>& L, uint32_t n
 // loop above (sqrt may set errno, and the clamp becomes a branch) without -fno-math-errno
 // -fno-trapping-math, which a pragma does not give it. KernelList capacities are multiples of
 // 4, so the last group reads inside the arrays; its lanes >= n are masked out.
+//
+// The sum does not depend on the kernels' order: each contribution is rounded to a multiple
+// of 2^-48 (adding and subtracting 24 = 1.5 * 2^4 in double), and such numbers add exactly in
+// double while the sum stays below 32 (a contribution is at most coeff, <= 1 after preprocess,
+// and a field is O(1); beyond, the sum is merely rounded as usual).
+// The order in which Embree reports kernels depends on the other rays of a packet; with this
+// sum a pixel's depth does not (tile size, regions, packets). The rounding, 1e-15, is far
+// below float's.
 template <> inline float field<float>(const KernelList<float>& L, uint32_t n, float t) {
     const __m128 one = _mm_set1_ps(1.0f), six = _mm_set1_ps(6.0f), fifteen = _mm_set1_ps(15.0f),
                  ten = _mm_set1_ps(10.0f), tt = _mm_set1_ps(t);
+    const __m128d grid = _mm_set1_pd(kGrid);
     const __m128i count = _mm_set1_epi32(int(n));
     __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
-    __m128 acc = _mm_setzero_ps();
+    __m128d acc_lo = _mm_setzero_pd(), acc_hi = _mm_setzero_pd();
     for (uint32_t i = 0; i < n; i += 4) {
         const __m128 s = _mm_sub_ps(tt, _mm_loadu_ps(&L.tm[i]));
         const __m128 q2 =
@@ -46,12 +61,14 @@ template <> inline float field<float>(const KernelList<float>& L, uint32_t n, fl
         const __m128 x = _mm_sqrt_ps(qc);
         const __m128 poly = _mm_add_ps(_mm_sub_ps(_mm_mul_ps(six, qc), _mm_mul_ps(fifteen, x)), ten);
         const __m128 P = _mm_sub_ps(one, _mm_mul_ps(_mm_mul_ps(qc, x), poly));
-        acc = _mm_add_ps(acc, _mm_and_ps(live, _mm_mul_ps(_mm_loadu_ps(&L.coeff[i]), P)));
+        const __m128 c = _mm_and_ps(live, _mm_mul_ps(_mm_loadu_ps(&L.coeff[i]), P));
+        const __m128d lo = _mm_cvtps_pd(c), hi = _mm_cvtps_pd(_mm_movehl_ps(c, c));
+        acc_lo = _mm_add_pd(acc_lo, _mm_sub_pd(_mm_add_pd(lo, grid), grid));
+        acc_hi = _mm_add_pd(acc_hi, _mm_sub_pd(_mm_add_pd(hi, grid), grid));
         lane = _mm_add_epi32(lane, _mm_set1_epi32(4));
     }
-    // (a0 + a2) + (a1 + a3): a fixed order, so the sum depends only on the kernels' order.
-    const __m128 h = _mm_add_ps(acc, _mm_movehl_ps(acc, acc));
-    return _mm_cvtss_f32(_mm_add_ss(h, _mm_shuffle_ps(h, h, 1)));
+    const __m128d acc = _mm_add_pd(acc_lo, acc_hi);
+    return float(_mm_cvtsd_f64(_mm_add_sd(acc, _mm_unpackhi_pd(acc, acc))));
 }
 #endif
 
@@ -158,10 +175,15 @@ template <typename Real> struct Core {
 
     // Analytic normal (n = -grad phi / |grad phi|, grad of P(|G r|) = P'(q) G^T G r / q) and
     // the contribution-weighted attribute at ray parameter t over kernels [0, n) of L.
+    // The sums are rounded term by term as in field<float> (the gradient in units of 1/h_avg,
+    // the attribute over its range), so that they too do not depend on the kernels' order.
     void surface_props(const KernelList<Real>& L, uint32_t n, Real t, bool want_attr,
                        Eigen::Vector3d& normal, float& attr) const {
         const Real px = o[0] + t * d[0], py = o[1] + t * d[1], pz = o[2] + t * d[2];
-        Real g0 = 0, g1 = 0, g2 = 0, wsum = 0, asum = 0;
+        const double h = double(s.model.h_avg);
+        const double a_lo = s.attribute_min, a_range = double(s.attribute_max) - a_lo;
+        const double a_scale = a_range > 0 ? 1.0 / a_range : 0.0;
+        double g0 = 0, g1 = 0, g2 = 0, wsum = 0, asum = 0;
         for (uint32_t i = 0; i < n; ++i) {
             const KernelRecord& k = s.kernels[L.id[i]];
             const Real r0 = px - Real(k.c[0]), r1 = py - Real(k.c[1]), r2 = pz - Real(k.c[2]);
@@ -174,22 +196,22 @@ template <typename Real> struct Core {
             if (q > Real(0)) {
                 // P'(q)/q = -30 q (q - 1)^2
                 const Real s_ = Real(k.coeff) * Real(-30) * q * (q - Real(1)) * (q - Real(1));
-                g0 += s_ * (Real(k.G[0]) * u0 + Real(k.G[3]) * u1 + Real(k.G[6]) * u2);
-                g1 += s_ * (Real(k.G[1]) * u0 + Real(k.G[4]) * u1 + Real(k.G[7]) * u2);
-                g2 += s_ * (Real(k.G[2]) * u0 + Real(k.G[5]) * u1 + Real(k.G[8]) * u2);
+                g0 += on_grid(h * (s_ * (Real(k.G[0]) * u0 + Real(k.G[3]) * u1 + Real(k.G[6]) * u2)));
+                g1 += on_grid(h * (s_ * (Real(k.G[1]) * u0 + Real(k.G[4]) * u1 + Real(k.G[7]) * u2)));
+                g2 += on_grid(h * (s_ * (Real(k.G[2]) * u0 + Real(k.G[5]) * u1 + Real(k.G[8]) * u2)));
             }
             if (want_attr) {
-                const Real w = Real(k.coeff) * Real(kernel_profile(double(q)));
-                wsum += w;
-                asum += w * Real(k.attribute);
+                const double w = double(k.coeff) * kernel_profile(double(q));
+                wsum += on_grid(w);
+                asum += on_grid(w * ((double(k.attribute) - a_lo) * a_scale));
             }
         }
-        const double gn = std::sqrt(double(g0) * g0 + double(g1) * g1 + double(g2) * g2);
+        const double gn = std::sqrt(g0 * g0 + g1 * g1 + g2 * g2);
         if (gn > 0)
-            normal = Eigen::Vector3d(-double(g0) / gn, -double(g1) / gn, -double(g2) / gn);
+            normal = Eigen::Vector3d(-g0 / gn, -g1 / gn, -g2 / gn);
         else
             normal = Eigen::Vector3d(-double(d[0]), -double(d[1]), -double(d[2]));
-        attr = wsum > 0 ? float(asum / wsum) : 0.0f;
+        attr = wsum > 0 ? float(a_lo + asum / wsum * a_range) : 0.0f;
     }
 
     enum class Pass1 { NoKernels, Hit, NotFound };
@@ -202,6 +224,12 @@ template <typename Real> struct Core {
                       SurfaceHit& hit, Real& t_resume, QueryCounters& qc) {
         rc.offset = p.offset;
         const float wend = gather(GatherMode::Culling, float(tnear), float(tfar));
+        return culled_window(wend, iters, want_normal, want_attr, hit, t_resume, qc);
+    }
+
+    // The sampling of a window whose kernels B.hits holds (gathered up to wend).
+    Pass1 culled_window(float wend, int iters, bool want_normal, bool want_attr, SurfaceHit& hit,
+                        Real& t_resume, QueryCounters& qc) {
         const uint32_t n = B.hits.n;
         qc.kernels += n;
         if (n == 0) return Pass1::NoKernels;
@@ -353,6 +381,13 @@ template <typename Real> struct Core {
                                            t_resume, qc);
             if (r != Pass1::NotFound) return hit;
         }
+        full_first_hit(tnear, tfar, t_resume, want_normal, want_attr, hit, qc);
+        return hit;
+    }
+
+    // first_hit's full pass from t_resume (-inf: from the first entry).
+    void full_first_hit(Real tnear, Real tfar, Real t_resume, bool want_normal, bool want_attr,
+                        SurfaceHit& hit, QueryCounters& qc) {
         ++qc.full_passes;
         auto on_cross = [&](Real ta, Real fa, Real tb, Real fb, bool entering, uint32_t nk) {
             if (!entering) return true; // the ray started inside: look for the next entry
@@ -365,7 +400,6 @@ template <typename Real> struct Core {
             return false;
         };
         full_pass(tnear, tfar, t_resume, p.interval_skipping, on_cross, qc);
-        return hit;
     }
 
     bool occluded(Real tnear, Real tfar, QueryCounters& qc) {
@@ -435,6 +469,86 @@ Tracer::Tracer(const Scene::Impl& scene, const IntersectParams& params)
     rc_.precise = p_.precise;
     rc_.f = f_.get();
     rc_.d = d_.get();
+    for (int l = 0; l < kPacket; ++l) {
+        lanes_[l] = std::make_unique<GatherBuffers<float>>();
+        rc_.lanes[l] = &lanes_[l]->hits;
+    }
+}
+
+void Tracer::first_hits(const Eigen::Vector3d& org, const Eigen::Vector3d* dir, const bool* valid,
+                        const double* tfar, bool want_normal, bool want_attribute,
+                        SurfaceHit* hit, QueryCounters* qc) {
+    bool active[kPacket];
+    for (int l = 0; l < kPacket; ++l) {
+        hit[l] = SurfaceHit();
+        active[l] = valid[l];
+    }
+    if (p_.precise || !(p_.offset > 0) || !s_.ellipsoids) { // no culled windows: ray by ray
+        for (int l = 0; l < kPacket; ++l)
+            if (valid[l]) hit[l] = first_hit(org, dir[l], 0.0, tfar[l], want_normal,
+                                             want_attribute, qc[l]);
+        return;
+    }
+    // Culled windows of all lanes at once (one rtcIntersect8 per round); a lane leaves when it
+    // finds its crossing or runs out of kernels, and takes the full pass alone when its
+    // windows run out, as first_hit does.
+    float t_start[kPacket], t_far[kPacket];
+    bool full[kPacket] = {};
+    for (int l = 0; l < kPacket; ++l) {
+        t_start[l] = 0.0f;
+        t_far[l] = clamp_far(tfar[l]);
+    }
+    rc_.mode = GatherMode::Culling;
+    rc_.offset = p_.offset;
+    for (int w = 0; w < kMaxWindows; ++w) {
+        alignas(32) int vmask[kPacket];
+        RTCRayHit8 rh;
+        bool any = false;
+        for (int l = 0; l < kPacket; ++l) {
+            vmask[l] = active[l] ? -1 : 0;
+            any |= active[l];
+            const Eigen::Vector3d& d = valid[l] ? dir[l] : dir[0];
+            rh.ray.org_x[l] = float(org.x());
+            rh.ray.org_y[l] = float(org.y());
+            rh.ray.org_z[l] = float(org.z());
+            rh.ray.dir_x[l] = float(d.x());
+            rh.ray.dir_y[l] = float(d.y());
+            rh.ray.dir_z[l] = float(d.z());
+            rh.ray.tnear[l] = t_start[l];
+            rh.ray.tfar[l] = t_far[l];
+            rh.ray.time[l] = 0.0f;
+            rh.ray.mask[l] = ~0u;
+            rh.ray.id[l] = 0;
+            rh.ray.flags[l] = 0;
+            rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0][l] = RTC_INVALID_GEOMETRY_ID;
+            lanes_[l]->hits.clear();
+        }
+        if (!any) break;
+        rtcIntersect8(vmask, s_.ellipsoids, &rc_.ctx, &rh);
+        for (int l = 0; l < kPacket; ++l) {
+            if (!active[l]) continue;
+            set_ray(org, dir[l]);
+            Core<float> c(s_, p_, rc_, *lanes_[l]);
+            float tr = t_start[l];
+            const auto r = c.culled_window(rh.ray.tfar[l], p_.bisection, want_normal,
+                                           want_attribute, hit[l], tr, qc[l]);
+            if (r != Core<float>::Pass1::NotFound) {
+                active[l] = false;
+            } else if (!(tr > t_start[l])) { // a window shorter than one step: no progress
+                active[l] = false;
+                full[l] = true;
+            } else {
+                t_start[l] = tr;
+            }
+        }
+    }
+    for (int l = 0; l < kPacket; ++l) {
+        if (!full[l] && !active[l]) continue;
+        set_ray(org, dir[l]);
+        Core<float> c(s_, p_, rc_, *f_);
+        c.full_first_hit(0.0f, t_far[l], t_start[l], want_normal, want_attribute, hit[l], qc[l]);
+    }
 }
 
 Tracer::~Tracer() = default;

@@ -59,6 +59,14 @@ class Tracer {
     SurfaceHit first_hit(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
                          double tfar, bool want_normal, bool want_attribute, QueryCounters& qc);
 
+    // first_hit of a packet of rays from `org` in [0, tfar[l]], one per lane with valid[l]
+    // (the others are ignored): the culled windows of all lanes go through one rtcIntersect8
+    // per round, so coherent rays share the traversal and each record load. Lane l's result
+    // is first_hit's for that ray, bit for bit; its counters go to qc[l].
+    void first_hits(const Eigen::Vector3d& org, const Eigen::Vector3d* dir, const bool* valid,
+                    const double* tfar, bool want_normal, bool want_attribute, SurfaceHit* hit,
+                    QueryCounters* qc);
+
     // Cheap occlusion by the surface: culled windows then full pass, no bisection, no normals,
     // no attributes, no intervals (call spheres_occluded first).
     bool surface_occluded(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
@@ -85,6 +93,7 @@ class Tracer {
     IntersectParams p_;
     std::unique_ptr<GatherBuffers<float>> f_;
     std::unique_ptr<GatherBuffers<double>> d_;
+    std::unique_ptr<GatherBuffers<float>> lanes_[kPacket]; // first_hits' culled windows
     RayContext rc_;
 };
 

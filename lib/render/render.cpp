@@ -192,27 +192,66 @@ Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig
         detail::PixelCounters pc;
         std::vector<detail::Crossing> crossings;
         crossings.reserve(64);
+        // The pixels [bx, bx1) x [by, by1) (at most 4x2) as one packet of primary rays.
+        auto trace_packet = [&](int bx, int by, int bx1, int by1, auto&& store) {
+            constexpr int P = detail::kPacket;
+            Eigen::Vector3d dir[P];
+            bool valid[P];
+            double tfar[P];
+            detail::TriangleHit tri[P];
+            detail::SurfaceHit hit[P];
+            detail::QueryCounters qc[P];
+            for (int l = 0; l < P; ++l) {
+                const int x = bx + l % 4, y = by + l / 4;
+                valid[l] = x < bx1 && y < by1;
+                dir[l] = rays.direction(valid[l] ? x : bx, valid[l] ? y : by);
+                tri[l] = valid[l] ? detail::primary_triangle(tracer, org, dir[l])
+                                  : detail::TriangleHit();
+                tfar[l] = tri[l].t;
+            }
+            tracer.first_hits(org, dir, valid, tfar, true, sp.colour_map, hit, qc);
+            for (int l = 0; l < P; ++l) {
+                if (!valid[l]) continue;
+                const int x = bx + l % 4, y = by + l / 4;
+                detail::PixelResult r = detail::shade_surface(
+                    sp, tracer, S, org, dir[l], std::size_t(y) * W + x, tri[l], hit[l], pc);
+                r.kernels = qc[l].kernels;
+                pc.primary.kernels += qc[l].kernels;
+                pc.primary.samples += qc[l].samples;
+                pc.primary.full_passes += qc[l].full_passes;
+                pc.full_pass_rays += qc[l].full_passes > 0 ? 1 : 0;
+                store(x, y, r);
+            }
+        };
 #pragma omp for schedule(dynamic, 1)
         for (int tile = 0; tile < ntiles; ++tile) {
             const int x0 = R.x0 + (tile % tiles_x) * ts, y0 = R.y0 + (tile / tiles_x) * ts;
             const int x1 = std::min(x0 + ts, R.x1), y1 = std::min(y0 + ts, R.y1);
-            for (int y = y0; y < y1; ++y) {
-                for (int x = x0; x < x1; ++x) {
-                    const std::size_t p = std::size_t(y) * W + x; // seeds the pixel's samples
-                    const detail::PixelResult r = detail::shade_pixel(
-                        sp, tracer, S, org, rays.direction(x, y), p, crossings, pc);
-                    const std::size_t i = std::size_t(y - oy) * img.width + (x - ox);
-                    img.rgba[4 * i + 0] = to_byte(r.colour.x());
-                    img.rgba[4 * i + 1] = to_byte(r.colour.y());
-                    img.rgba[4 * i + 2] = to_byte(r.colour.z());
-                    img.depth[i] = r.depth;
-                    if (config.normals)
-                        for (int a = 0; a < 3; ++a)
-                            img.normal[3 * i + a] = r.normal[a];
-                    if (config.kernel_counts)
-                        img.kernel_count[i] = uint16_t(std::min<uint64_t>(r.kernels, 65535));
-                    ++rays_n;
-                }
+            auto store = [&](int x, int y, const detail::PixelResult& r) {
+                const std::size_t i = std::size_t(y - oy) * img.width + (x - ox);
+                img.rgba[4 * i + 0] = to_byte(r.colour.x());
+                img.rgba[4 * i + 1] = to_byte(r.colour.y());
+                img.rgba[4 * i + 2] = to_byte(r.colour.z());
+                img.depth[i] = r.depth;
+                if (config.normals)
+                    for (int a = 0; a < 3; ++a)
+                        img.normal[3 * i + a] = r.normal[a];
+                if (config.kernel_counts)
+                    img.kernel_count[i] = uint16_t(std::min<uint64_t>(r.kernels, 65535));
+                ++rays_n;
+            };
+            if (config.mode == RenderMode::Transparent) {
+                for (int y = y0; y < y1; ++y)
+                    for (int x = x0; x < x1; ++x) {
+                        const std::size_t p = std::size_t(y) * W + x; // seeds its samples
+                        store(x, y, detail::shade_pixel(sp, tracer, S, org, rays.direction(x, y),
+                                                        p, crossings, pc));
+                    }
+            } else {
+                // Primary rays in 4x2 packets (coherent: they share traversal and loads).
+                for (int by = y0; by < y1; by += 2)
+                    for (int bx = x0; bx < x1; bx += 4)
+                        trace_packet(bx, by, std::min(bx + 4, x1), std::min(by + 2, y1), store);
             }
             progress.tick();
         }

@@ -103,6 +103,11 @@ Eigen::Vector3f environment(const ShadeParams& sp, const Eigen::Vector3d& r) {
     return (1.0f - w) * sp.background + w * sky;
 }
 
+Eigen::Vector3f triangle_colour(const Scene::Impl& scene, const TriangleHit& tri) {
+    return tri.geom < scene.mesh_colour.size() ? scene.mesh_colour[tri.geom]
+                                               : Eigen::Vector3f(0.7f, 0.7f, 0.7f);
+}
+
 Eigen::Vector3f surface_base(const ShadeParams& sp, float attribute) {
     return sp.colour_map ? colormap(sp.colormap, attribute, sp.range_lo, sp.range_hi)
                          : sp.surface_colour;
@@ -110,46 +115,55 @@ Eigen::Vector3f surface_base(const ShadeParams& sp, float attribute) {
 
 } // namespace
 
-PixelResult shade_pixel(const ShadeParams& sp, Tracer& tr, const Scene::Impl& scene,
-                        const Eigen::Vector3d& org, const Eigen::Vector3d& dir, uint64_t pixel_id,
-                        std::vector<Crossing>& cs, PixelCounters& pc) {
+TriangleHit primary_triangle(Tracer& tr, const Eigen::Vector3d& org, const Eigen::Vector3d& dir) {
+    TriangleHit t;
+    t.t = tr.triangle_hit(org, dir, 0.0, kInf, t.normal, t.geom);
+    return t;
+}
+
+PixelResult shade_surface(const ShadeParams& sp, Tracer& tr, const Scene::Impl& scene,
+                          const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
+                          uint64_t pixel_id, const TriangleHit& tri, const SurfaceHit& hit,
+                          PixelCounters& pc) {
     PixelResult out;
     out.colour = sp.background;
     out.depth = std::numeric_limits<float>::infinity();
     Rng rng{sp.seed * 0x2545F4914F6CDD1Dull + pixel_id};
-    Eigen::Vector3d tri_n;
-    unsigned tri_geom = 0;
-    const double t_tri = tr.triangle_hit(org, dir, 0.0, kInf, tri_n, tri_geom);
-    auto shade_triangle = [&]() {
-        const Eigen::Vector3f base = tri_geom < scene.mesh_colour.size()
-                                         ? scene.mesh_colour[tri_geom]
-                                         : Eigen::Vector3f(0.7f, 0.7f, 0.7f);
-        return light(sp, tr, org + t_tri * dir, tri_n, dir, base, rng, pc);
-    };
+    if (hit.hit) {
+        out.depth = float(hit.t);
+        out.normal = hit.normal.cast<float>();
+        out.colour = light(sp, tr, org + hit.t * dir, hit.normal, dir,
+                           surface_base(sp, hit.attribute), rng, pc);
+    } else if (std::isfinite(tri.t)) {
+        out.depth = float(tri.t);
+        out.normal = tri.normal.cast<float>();
+        out.colour = light(sp, tr, org + tri.t * dir, tri.normal, dir, triangle_colour(scene, tri),
+                           rng, pc);
+    }
+    return out;
+}
 
+PixelResult shade_pixel(const ShadeParams& sp, Tracer& tr, const Scene::Impl& scene,
+                        const Eigen::Vector3d& org, const Eigen::Vector3d& dir, uint64_t pixel_id,
+                        std::vector<Crossing>& cs, PixelCounters& pc) {
+    const TriangleHit tri = primary_triangle(tr, org, dir);
     QueryCounters& qc = pc.primary;
     const uint64_t k0 = qc.kernels, f0 = qc.full_passes;
+    PixelResult out;
     if (sp.mode != RenderMode::Transparent) {
-        const SurfaceHit hit = tr.first_hit(org, dir, 0.0, t_tri, true, sp.colour_map, qc);
-        if (hit.hit) {
-            out.depth = float(hit.t);
-            out.normal = hit.normal.cast<float>();
-            out.colour = light(sp, tr, org + hit.t * dir, hit.normal, dir,
-                               surface_base(sp, hit.attribute), rng, pc);
-        } else if (std::isfinite(t_tri)) {
-            out.depth = float(t_tri);
-            out.normal = tri_n.cast<float>();
-            out.colour = shade_triangle();
-        }
+        const SurfaceHit hit = tr.first_hit(org, dir, 0.0, tri.t, true, sp.colour_map, qc);
+        out = shade_surface(sp, tr, scene, org, dir, pixel_id, tri, hit, pc);
     } else {
         // One straight (refraction-free) ray carries every crossing: gathered once, walked
         // entry -> exit -> entry ... with the continuation starting just past each crossing.
-        tr.crossings(org, dir, 0.0, t_tri, 2 * std::max(1, sp.max_bounces), sp.colour_map, cs, qc);
+        out.colour = sp.background;
+        out.depth = std::numeric_limits<float>::infinity();
+        tr.crossings(org, dir, 0.0, tri.t, 2 * std::max(1, sp.max_bounces), sp.colour_map, cs, qc);
         Eigen::Vector3f L = Eigen::Vector3f::Zero();
         float thr = 1.0f;
         bool first = true;
         int bounces = 0;
-        const double t_end = std::isfinite(t_tri) ? t_tri : kInf;
+        const double t_end = std::isfinite(tri.t) ? tri.t : kInf;
         for (std::size_t i = 0; i < cs.size() && bounces < sp.max_bounces; ++i) {
             if (!cs[i].entering) continue;
             const Crossing& in = cs[i];
@@ -175,12 +189,14 @@ PixelResult shade_pixel(const ShadeParams& sp, Tracer& tr, const Scene::Impl& sc
             ++bounces;
             if (!std::isfinite(t_out)) break;
         }
-        if (std::isfinite(t_tri)) {
+        if (std::isfinite(tri.t)) {
             if (first) {
-                out.depth = float(t_tri);
-                out.normal = tri_n.cast<float>();
+                out.depth = float(tri.t);
+                out.normal = tri.normal.cast<float>();
             }
-            L += thr * shade_triangle();
+            Rng rng{sp.seed * 0x2545F4914F6CDD1Dull + pixel_id};
+            L += thr * light(sp, tr, org + tri.t * dir, tri.normal, dir,
+                             triangle_colour(scene, tri), rng, pc);
         } else {
             L += thr * sp.background;
         }

@@ -43,6 +43,22 @@ struct PixelResult {
     uint64_t kernels = 0;
 };
 
+// The nearest triangle along a primary ray (t = +inf without one).
+struct TriangleHit {
+    double t = 0.0;
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    unsigned geom = 0;
+};
+TriangleHit primary_triangle(Tracer& tracer, const Eigen::Vector3d& org, const Eigen::Vector3d& dir);
+
+// Shades pixel `pixel_id` in the opaque, shadow and AO modes, given what its primary ray met:
+// the triangle `tri` and the surface `hit` (Tracer::first_hit in [0, tri.t], with the normal,
+// and the attribute when colour mapping). Counts only the secondary rays.
+PixelResult shade_surface(const ShadeParams& sp, Tracer& tracer, const Scene::Impl& scene,
+                          const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
+                          uint64_t pixel_id, const TriangleHit& tri, const SurfaceHit& hit,
+                          PixelCounters& pc);
+
 // Shades the primary ray org + t dir (model coordinates, unit dir) of pixel `pixel_id`.
 PixelResult shade_pixel(const ShadeParams& sp, Tracer& tracer, const Scene::Impl& scene,
                         const Eigen::Vector3d& org, const Eigen::Vector3d& dir, uint64_t pixel_id,

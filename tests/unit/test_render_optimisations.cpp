@@ -351,3 +351,60 @@ TEST_CASE("default settings against the reference on a preprocessed dam break",
     CHECK(p.max <= 7.5e-5);
     CHECK(p.mismatch_fraction == 0.0);
 }
+
+TEST_CASE("packets of primary rays give first_hit's result ray by ray", "[render][optim]") {
+    const uint64_t seed = 3;
+    const ParticleData data = generate_dam_break(20000, seed);
+    PreprocessConfig pc;
+    pc.attribute = "speed";
+    const SurfaceModel m = preprocess(data.frame(), pc);
+    Scene scene(m);
+    Camera cam = frame_model(m, 4.0 / 3.0);
+    cam.eye = cam.target + 0.5 * (cam.eye - cam.target);
+    detail::IntersectParams ip;
+    ip.step = 0.1 * m.h_avg;
+    ip.offset = 0.5 * m.h_avg;
+    ip.iso = m.iso;
+    detail::Tracer packets(scene.impl(), ip), single(scene.impl(), ip);
+    const Vector3d org = cam.eye - m.origin, fwd = (cam.target - cam.eye).normalized();
+    std::mt19937 rng(71);
+    std::uniform_real_distribution<double> u(-0.35, 0.35);
+    std::bernoulli_distribution lane_on(0.8);
+    int rays = 0, hits = 0, differing = 0;
+    for (int k = 0; k < 400; ++k) {
+        Vector3d dir[detail::kPacket];
+        bool valid[detail::kPacket];
+        double tfar[detail::kPacket];
+        detail::SurfaceHit hit[detail::kPacket];
+        detail::QueryCounters qc[detail::kPacket];
+        const Vector3d centre = (fwd + Vector3d(u(rng), u(rng), u(rng))).normalized();
+        for (int l = 0; l < detail::kPacket; ++l) { // a coherent bundle, some lanes off
+            dir[l] = (centre + 0.004 * Vector3d(l % 4, l / 4, 0)).normalized();
+            valid[l] = lane_on(rng);
+            tfar[l] = l == 5 ? 1.5 * (cam.target - cam.eye).norm() : 1e30; // one short ray
+        }
+        packets.first_hits(org, dir, valid, tfar, true, true, hit, qc);
+        for (int l = 0; l < detail::kPacket; ++l) {
+            if (!valid[l]) continue;
+            detail::QueryCounters q;
+            const detail::SurfaceHit s = single.first_hit(org, dir[l], 0.0, tfar[l], true, true, q);
+            ++rays;
+            hits += s.hit ? 1 : 0;
+            if (s.hit != hit[l].hit || s.t != hit[l].t || s.normal != hit[l].normal ||
+                s.attribute != hit[l].attribute)
+                ++differing;
+        }
+    }
+    INFO("rays " << rays << " hits " << hits << " differing " << differing);
+    CHECK(hits > rays / 8); // measured 602 of 2573
+    CHECK(differing == 0);  // bit for bit
+    // Whole images: tile size 1 makes every packet a single lane.
+    RenderConfig a = small_config(RenderMode::Shadows), b = a;
+    a.colour_map = b.colour_map = true;
+    a.normals = b.normals = true;
+    b.tile_size = 1;
+    const Image ia = render(scene, cam, a), ib = render(scene, cam, b);
+    CHECK(ia.rgba == ib.rgba);
+    CHECK(std::memcmp(ia.depth.data(), ib.depth.data(), ia.depth.size() * sizeof(float)) == 0);
+    CHECK(ia.normal == ib.normal);
+}
