@@ -299,14 +299,21 @@ std::unique_ptr<SurfaceModel> InSituEngine::Impl::build_model(const Job& job,
         detail::check_mpi(MPI_Allreduce(&mine, &total, 1, MPI_UINT64_T, MPI_SUM, comm.comm),
                           "MPI_Allreduce of the particle count");
     }
-    const bool halo = comm.parallel() && s.distribution != Distribution::Gather;
-    out.distribution = distribution_label(comm.parallel(), halo);
+    // Auto: frames too small to gain from several ranks are preprocessed at rank 0.
+    const bool root = s.distribution == Distribution::Auto && small_frame(total, comm);
+    const bool halo = comm.parallel() && !root && s.distribution != Distribution::Gather;
+    out.distribution = root ? "root" : distribution_label(comm.parallel(), halo);
     std::unique_ptr<SurfaceModel> m;
     if (total == 0) {
         m = std::make_unique<SurfaceModel>(empty_model(pc.attribute));
     } else if (!comm.parallel()) {
         // One rank: the solver's memory as it is (zero copy, ghosts and neighbour lists used).
         all_or_none(comm, [&] { m = std::make_unique<SurfaceModel>(preprocess(local, pc)); });
+    } else if (root) {
+        all_or_none(comm, [&] {
+            m = std::make_unique<SurfaceModel>(
+                preprocess_at_root(local, pc, comm, &out.gather_particles_s));
+        });
     } else if (halo) {
         DistributedPreprocessStats ds;
         all_or_none(comm, [&] {

@@ -1,13 +1,17 @@
-// Allgather of owned particles and the sort-first row-band render with an MPI_Gatherv of pixels.
+// Gathers of owned particles (to every rank or to rank 0), preprocessing at rank 0 with the
+// model broadcast, and the sort-first row-band render with an MPI_Gatherv of pixels.
 #include "distributed.hpp"
 #include "core/timing.hpp"
 #include "fluidray/error.hpp"
 #include "halo.hpp"
 #include "mpi_util.hpp"
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <limits>
+#include <thread>
 
 namespace fluidray {
 
@@ -36,14 +40,21 @@ std::vector<int> scaled_counts(const GlobalFrameInfo& info, int per) {
     return counts;
 }
 
+// Every rank's `mine` in rank order, on every rank (root < 0) or at `root` (empty elsewhere).
 template <class T>
-void allgatherv(const std::vector<T>& mine, std::vector<T>& all, const std::vector<int>& counts,
-                MPI_Datatype type, const Communicator& comm, const char* what) {
+void gatherv(const std::vector<T>& mine, std::vector<T>& all, const std::vector<int>& counts,
+             MPI_Datatype type, const Communicator& comm, int root, const char* what) {
     const std::vector<int> displ = displacements(counts);
-    all.resize(static_cast<std::size_t>(displ.back() + counts.back()));
-    check(MPI_Allgatherv(mine.data(), static_cast<int>(mine.size()), type, all.data(),
-                         counts.data(), displ.data(), type, comm.comm),
-          what);
+    all.resize(
+        root < 0 || comm.rank == root ? static_cast<std::size_t>(displ.back() + counts.back()) : 0);
+    if (root < 0)
+        check(MPI_Allgatherv(mine.data(), static_cast<int>(mine.size()), type, all.data(),
+                             counts.data(), displ.data(), type, comm.comm),
+              what);
+    else
+        check(MPI_Gatherv(mine.data(), static_cast<int>(mine.size()), type, all.data(),
+                          counts.data(), displ.data(), type, root, comm.comm),
+              what);
 }
 
 } // namespace
@@ -63,7 +74,7 @@ ParticleFrame GatheredFrame::frame() const {
 }
 
 GatheredFrame gather_frame(const ParticleFrame& local, const std::string& attribute,
-                           const Communicator& comm) {
+                           const Communicator& comm, int root) {
     Stopwatch watch;
     GatheredFrame g;
     const std::size_t n = local.count;
@@ -71,7 +82,7 @@ GatheredFrame gather_frame(const ParticleFrame& local, const std::string& attrib
 
     // 1. Who has what; ranks with particles must agree (every rank throws alike).
     const GlobalFrameInfo info = global_frame_info(local, attribute, comm);
-    g.count = info.particles;
+    g.count = root < 0 || comm.rank == root ? info.particles : 0;
     if (info.particles == 0) {
         g.gather_s = watch.seconds();
         return g; // no particles anywhere; the caller decides what an empty frame means
@@ -95,35 +106,172 @@ GatheredFrame gather_frame(const ParticleFrame& local, const std::string& attrib
             out = buf;
             return;
         }
-        allgatherv(buf, out, scaled_counts(info, comps), MPI_DOUBLE, comm, what);
+        gatherv(buf, out, scaled_counts(info, comps), MPI_DOUBLE, comm, root, what);
     };
     pack(local.position, 3);
-    gather(g.position, 3, "MPI_Allgatherv of positions");
+    gather(g.position, 3, "the gather of positions");
     if (info.has_velocity) {
         pack(local.velocity, 3);
-        gather(g.velocity, 3, "MPI_Allgatherv of velocities");
+        gather(g.velocity, 3, "the gather of velocities");
     }
     if (info.has_h) {
         pack(local.smoothing_length, 1);
-        gather(g.smoothing_length, 1, "MPI_Allgatherv of smoothing lengths");
+        gather(g.smoothing_length, 1, "the gather of smoothing lengths");
     }
     if (!g.attribute_name.empty()) {
         pack(attr != nullptr ? attr->view : ArrayView{}, g.attribute_components);
         if (attr == nullptr) buf.clear();
-        gather(g.attribute, g.attribute_components, "MPI_Allgatherv of the attribute");
+        gather(g.attribute, g.attribute_components, "the gather of the attribute");
     }
     if (info.has_kind) {
         std::vector<int32_t> kinds(n);
         for (std::size_t i = 0; i < n; ++i)
             kinds[i] = static_cast<int32_t>(local.kind.get_int(i));
         if (comm.mpi)
-            allgatherv(kinds, g.kind, scaled_counts(info, 1), MPI_INT32_T, comm,
-                       "MPI_Allgatherv of kinds");
+            gatherv(kinds, g.kind, scaled_counts(info, 1), MPI_INT32_T, comm, root,
+                    "the gather of kinds");
         else
             g.kind = std::move(kinds);
     }
     g.gather_s = watch.seconds();
     return g;
+}
+
+namespace {
+
+// A SurfaceModel as bytes (same machine type on every rank), for the broadcast from rank 0.
+class ModelBytes {
+  public:
+    std::vector<unsigned char> bytes;
+    std::size_t at = 0;
+
+    template <class T> void put(const T& v) {
+        const auto* p = reinterpret_cast<const unsigned char*>(&v);
+        bytes.insert(bytes.end(), p, p + sizeof(T));
+    }
+    template <class T> void put(const std::vector<T>& v) {
+        put(v.size());
+        const auto* p = reinterpret_cast<const unsigned char*>(v.data());
+        bytes.insert(bytes.end(), p, p + v.size() * sizeof(T));
+    }
+    void put(const std::string& s) { put(std::vector<char>(s.begin(), s.end())); }
+    template <class T> void get(T& v) {
+        std::memcpy(static_cast<void*>(&v), bytes.data() + at, sizeof(T));
+        at += sizeof(T);
+    }
+    template <class T> void get(std::vector<T>& v) {
+        std::size_t n = 0;
+        get(n);
+        v.resize(n);
+        if (n > 0) std::memcpy(static_cast<void*>(v.data()), bytes.data() + at, n * sizeof(T));
+        at += n * sizeof(T);
+    }
+    void get(std::string& s) {
+        std::vector<char> c;
+        get(c);
+        s.assign(c.begin(), c.end());
+    }
+
+    // Every field, in one order for both directions.
+    template <class Io> static void fields(SurfaceModel& m, Io&& io) {
+        io(m.origin);
+        io(m.h_avg);
+        io(m.iso);
+        io(m.centre);
+        io(m.G);
+        io(m.bounds);
+        io(m.coeff);
+        io(m.source_index);
+        io(m.attribute_name);
+        io(m.attribute);
+        io(m.inner_centre);
+        io(m.inner_radius);
+        auto& st = m.stats;
+        io(st.particles);
+        io(st.thick_particles);
+        io(st.inner_particles);
+        io(st.boundary_particles);
+        io(st.isolated_particles);
+        io(st.components);
+        io(st.degenerate_kernels);
+        io(st.kinds_from_solver);
+        io(st.neighbours_from_solver);
+        io(st.scaling_fit);
+        io(st.scaling_coeffs);
+        io(st.total_s);
+        std::size_t stages = st.stage_s.size();
+        io(stages);
+        st.stage_s.resize(stages);
+        for (auto& t : st.stage_s) {
+            io(t.name);
+            io(t.seconds);
+        }
+    }
+};
+
+// Rank 0's model on every rank.
+void broadcast_model(SurfaceModel& m, const Communicator& comm) {
+    ModelBytes b;
+    if (comm.rank == 0) ModelBytes::fields(m, [&](const auto& v) { b.put(v); });
+    uint64_t size = b.bytes.size();
+    check(MPI_Bcast(&size, 1, MPI_UINT64_T, 0, comm.comm), "MPI_Bcast of the model size");
+    b.bytes.resize(static_cast<std::size_t>(size));
+    for (uint64_t off = 0; off < size;) { // in pieces MPI's int counts can carry
+        const int piece = static_cast<int>(std::min<uint64_t>(size - off, 1u << 30));
+        check(MPI_Bcast(b.bytes.data() + off, piece, MPI_BYTE, 0, comm.comm),
+              "MPI_Bcast of the model");
+        off += static_cast<uint64_t>(piece);
+    }
+    if (comm.rank != 0) ModelBytes::fields(m, [&](auto& v) { b.get(v); });
+}
+
+// Waits until rank 0 reaches the same barrier, sleeping between tests, so that a waiting rank
+// leaves its core to rank 0's threads (a blocking collective would spin on it).
+void wait_for_root(const Communicator& comm) {
+    MPI_Request req;
+    check(MPI_Ibarrier(comm.comm, &req), "MPI_Ibarrier");
+    if (comm.rank == 0) {
+        check(MPI_Wait(&req, MPI_STATUS_IGNORE), "MPI_Wait");
+        return;
+    }
+    for (int done = 0;;) {
+        check(MPI_Test(&req, &done, MPI_STATUS_IGNORE), "MPI_Test");
+        if (done) return;
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+}
+
+} // namespace
+
+bool small_frame(std::size_t particles, const Communicator& comm) {
+    return comm.parallel() && particles > 0 &&
+           particles < kSmallFramePerRank * static_cast<std::size_t>(comm.size);
+}
+
+SurfaceModel preprocess_at_root(const ParticleFrame& local, const PreprocessConfig& config,
+                                const Communicator& comm, double* gather_s) {
+    if (!comm.parallel()) return preprocess(local, config);
+    GatheredFrame g;
+    all_or_none(comm, [&] { g = gather_frame(local, config.attribute, comm, 0); });
+    PreprocessConfig cfg = config;
+    if (cfg.threads > 0) cfg.threads *= comm.node_ranks;
+    SurfaceModel m;
+    std::exception_ptr failure; // rank 0's, passed on after the others stopped waiting
+    if (comm.rank == 0) {
+        try {
+            m = preprocess(g.frame(), cfg);
+        } catch (...) {
+            failure = std::current_exception();
+        }
+    }
+    wait_for_root(comm);
+    all_or_none(comm, [&] {
+        if (failure) std::rethrow_exception(failure);
+    });
+    Stopwatch watch;
+    broadcast_model(m, comm);
+    if (gather_s != nullptr) *gather_s = g.gather_s + watch.seconds();
+    return m;
 }
 
 std::vector<PixelRegion> rank_regions(int width, int height, int rank, int size) {

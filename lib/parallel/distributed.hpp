@@ -1,11 +1,12 @@
 // Distribution over MPI ranks: the gather baseline (every rank gathers all owned particles and
-// preprocesses the same full frame; Distribution::Gather) and the sort-first render every
-// distribution shares (interleaved row bands, each rendered into an image of its own size, and
-// the pixels gathered at rank 0). Per-rank preprocessing with halos, the default, is
-// preprocess_mpi.hpp.
+// preprocesses the same full frame; Distribution::Gather), the small-frame path (gathered and
+// preprocessed at rank 0) and the sort-first render every distribution shares (interleaved row
+// bands, each rendered into an image of its own size, and the pixels gathered at rank 0). Per-rank
+// preprocessing with halos, the default, is preprocess_mpi.hpp.
 #pragma once
 #include "communicator.hpp"
 #include "fluidray/frame.hpp"
+#include "fluidray/preprocess.hpp"
 #include "fluidray/render.hpp"
 #include <cstdint>
 #include <string>
@@ -33,11 +34,28 @@ struct GatheredFrame {
 };
 
 // Collective. Gathers the owned particles of `local` and the attribute named `attribute`
-// ("" = none) from every rank, identically on every rank. Ranks that own particles must agree
-// on which arrays they pass; a rank with no particles may pass none. Throws
+// ("" = none) from every rank, identically on every rank (root < 0) or at rank `root` only
+// (the others get count and arrays of no particles). Ranks that own particles must agree on
+// which arrays they pass; a rank with no particles may pass none. Throws
 // Error(Stage::Parallel) on every rank when they do not.
 GatheredFrame gather_frame(const ParticleFrame& local, const std::string& attribute,
-                           const Communicator& comm);
+                           const Communicator& comm, int root = -1);
+
+// Frames with fewer owned particles per rank than this preprocess faster at one rank than with
+// halos (Distribution::Auto then takes preprocess_at_root): measured on bench_preprocess_ghosts'
+// crossover, docs/DISTRIBUTION.md "Small frames".
+constexpr std::size_t kSmallFramePerRank = 10000;
+
+// Whether Distribution::Auto preprocesses a frame of `particles` (over all ranks, > 0) at rank 0.
+bool small_frame(std::size_t particles, const Communicator& comm);
+
+// Collective. The owned particles gathered at rank 0, which preprocesses them with the threads
+// of all the ranks of its node (config.threads is per rank; they wait without spinning) and
+// broadcasts the model, identical on every rank (source_index: the index in the concatenation
+// of all ranks' owned particles). Throws Error on every rank alike. gather_s: the particle
+// gather and the model broadcast.
+SurfaceModel preprocess_at_root(const ParticleFrame& local, const PreprocessConfig& config,
+                                const Communicator& comm, double* gather_s = nullptr);
 
 // The row bands rank `rank` of `size` renders: min(height, 4 * size) bands of about equal
 // height, assigned round-robin so that every rank gets sky and fluid alike.

@@ -1,6 +1,7 @@
 // Distributed preprocessing: halo, per-stage refresh of halo copies, component merge, gathered
 // scaling fit, and the all-gather of the owned model parts.
 #include "preprocess_mpi.hpp"
+#include "core/periodic.hpp"
 #include "core/timing.hpp"
 #include "fluidray/error.hpp"
 #include "halo.hpp"
@@ -9,6 +10,7 @@
 #include <algorithm>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <unordered_map>
 
@@ -65,6 +67,7 @@ class MpiHooks final : public detail::PreprocessHooks {
 
     std::size_t global_components = 0;
     double exchange_s = 0.0;
+    uint64_t refresh_bytes = 0; // sent by this rank
 
     void after_boundary(detail::Workspace& ws, std::vector<uint8_t>& thick) override {
         Stopwatch w;
@@ -215,6 +218,8 @@ class MpiHooks final : public detail::PreprocessHooks {
     }
 
     template <class T, class Pack, class Unpack> void update(Pack pack, Unpack unpack) {
+        for (const auto& s : halo_.send)
+            refresh_bytes += s.size() * sizeof(T);
         halo_update(
             halo_, sizeof(T),
             [&](std::size_t f, unsigned char* out) {
@@ -239,16 +244,26 @@ class MpiHooks final : public detail::PreprocessHooks {
 } // namespace
 
 SurfaceModel preprocess_distributed(const ParticleFrame& local, const PreprocessConfig& config,
-                                    const Communicator& comm, DistributedPreprocessStats* stats) {
+                                    const Communicator& comm, DistributedPreprocessStats* stats,
+                                    HaloSource source) {
     if (!comm.parallel()) return preprocess(local, config);
     DistributedPreprocessStats ds;
 
     // Global layout, h_avg and origin: the same numbers the single-rank pipeline derives.
-    if (!config.validated) all_or_none(comm, [&] { validate(local); });
-    const GlobalFrameInfo info = global_frame_info(local, config.attribute, comm);
+    if (!config.validated) {
+        ValidateOptions checks;
+        checks.rank = comm.rank;
+        checks.ranks = comm.size;
+        all_or_none(comm, [&] { validate(local, checks); });
+    }
+    std::unique_ptr<FrameWithoutImages> closed;
+    all_or_none(comm,
+                [&] { closed = std::make_unique<FrameWithoutImages>(local, config.attribute); });
+    const ParticleFrame& solver = closed->frame();
+    GlobalFrameInfo info = global_frame_info(solver, config.attribute, comm);
+    if (source == HaloSource::Own) info.ghost_owners = false;
     PreprocessConfig cfg = config;
-    cfg.use_solver_neighbours = false; // the solver's rows index its ghosts, not our halo
-    cfg.validated = true;              // the halo frame is made of validated owned particles
+    cfg.validated = true; // the halo frame is made of validated particles
     if (info.particles == 0) {
         ParticleFrame empty = local;
         empty.count = empty.ghost_count = 0;
@@ -260,9 +275,17 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
         cfg.origin = 0.5 * (info.lo + info.hi);
     }
 
-    HaloFrame halo = build_halo(local, config.attribute, info, kHaloWidth * info.h_max, comm);
+    // The rows serve the boundary pass (radius max(1, r_b) h_i) and smoothing (r_s h_i).
+    const double rows_reach = cfg.use_solver_neighbours
+                                  ? std::max({1.0, cfg.r_boundary, cfg.r_smooth}) * info.h_max
+                                  : -1.0;
+    const HaloFrame halo =
+        build_halo(solver, config.attribute, info, kHaloWidth * info.h_max, rows_reach, comm,
+                   [&](std::size_t g) { return closed->input_ghost(g); });
     ds.halo_s = halo.exchange_s;
     ds.halo_particles = halo.halo;
+    ds.solver_ghosts = halo.ghosts;
+    ds.solver_rows = !halo.row_offset.empty();
     const ParticleFrame frame = halo.frame();
 
     // Local h range for the scaling guard, made global.
@@ -311,14 +334,18 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
 
     // Statistics: sums over ranks; stage times of this rank plus the distribution's.
     m.stats = part.stats;
-    uint64_t c[6] = {part.stats.particles,
+    uint64_t c[7] = {part.stats.particles,
                      part.stats.boundary_particles,
                      part.stats.isolated_particles,
                      part.stats.degenerate_kernels,
-                     0,
-                     0};
-    uint64_t s[6];
-    check(MPI_Allreduce(c, s, 6, MPI_UINT64_T, MPI_SUM, comm.comm), "MPI_Allreduce of counts");
+                     halo.particle_bytes,
+                     halo.index_bytes,
+                     hooks.refresh_bytes};
+    uint64_t s[7];
+    check(MPI_Allreduce(c, s, 7, MPI_UINT64_T, MPI_SUM, comm.comm), "MPI_Allreduce of counts");
+    ds.particle_bytes = s[4];
+    ds.index_bytes = s[5];
+    ds.refresh_bytes = s[6];
     m.stats.particles = s[0];
     m.stats.boundary_particles = s[1];
     m.stats.isolated_particles = s[2];

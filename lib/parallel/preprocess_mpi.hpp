@@ -10,12 +10,26 @@
 
 namespace fluidray {
 
-// Extra timings of a distributed preprocessing, wall-clock seconds on this rank.
+// Extra figures of a distributed preprocessing: wall-clock seconds and copies on this rank,
+// bytes summed over all ranks (payload each rank sent).
 struct DistributedPreprocessStats {
     double halo_s = 0.0;            // building the halo
     double exchange_s = 0.0;        // refreshing halo copies and merging components
     double gather_s = 0.0;          // all-gathering the model
     std::size_t halo_particles = 0; // halo copies this rank held
+    std::size_t solver_ghosts = 0;  // of them, the solver's ghosts (copied, not exchanged)
+    bool solver_rows = false;       // this rank's stages read the solver's neighbour rows
+    uint64_t particle_bytes = 0;    // particles sent to build the halo
+    uint64_t index_bytes = 0;       // ghost indices, their checks and the domains' cells
+    uint64_t refresh_bytes = 0;     // values of halo copies refreshed after the stages
+};
+
+// Where the halo comes from.
+enum class HaloSource : int {
+    // The solver's ghosts when every rank that has ghosts names their owners, topped up with
+    // the particles they miss; else as Own.
+    SolverGhosts = 0,
+    Own = 1, // the ghosts are ignored: owners send every copy
 };
 
 // Halo width in units of the largest h of the frame: covers every stage's dependency on
@@ -23,10 +37,13 @@ struct DistributedPreprocessStats {
 // semi-axis plus smoothing displacements for the densities).
 constexpr double kHaloWidth = 3.0;
 
-// Collective. The full SurfaceModel on every rank (ghosts of `local` are ignored; the halo is
-// built from the owned particles of all ranks). Throws Error on every rank alike.
+// Collective. The full SurfaceModel on every rank, with the halo from `source` (build_halo;
+// periodic images among the ghosts are left out, FrameWithoutImages). The solver's neighbour
+// rows are used (config.use_solver_neighbours) on ranks whose ghost layer reaches every
+// neighbour a row must hold. Throws Error on every rank alike.
 SurfaceModel preprocess_distributed(const ParticleFrame& local, const PreprocessConfig& config,
                                     const Communicator& comm,
-                                    DistributedPreprocessStats* stats = nullptr);
+                                    DistributedPreprocessStats* stats = nullptr,
+                                    HaloSource source = HaloSource::SolverGhosts);
 
 } // namespace fluidray

@@ -1,6 +1,9 @@
 // Distributed preprocessing equals single-rank preprocessing: the same particles split over
 // K ranks (slabs along x, or scattered at random so that every rank's halo is everything) give
-// the same discrete decisions, the same kernels to float precision, and the same image.
+// the same discrete decisions, the same kernels to float precision, and the same image — with
+// fluidray's own halo, or with the solver's ghosts (as wide as needed, or thinner and topped
+// up), periodic images among them, and the solver's full or half neighbour lists. Bad ghosts
+// fail on every rank with the holder's message.
 #include "fluidray/error.hpp"
 #include "fluidray/generate.hpp"
 #include "fluidray/preprocess.hpp"
@@ -8,6 +11,7 @@
 #include "parallel/communicator.hpp"
 #include "parallel/distributed.hpp"
 #include "parallel/preprocess_mpi.hpp"
+#include "solver_split.hpp"
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +21,7 @@
 #include <vector>
 
 using namespace fluidray;
+using testing::Lists;
 
 namespace {
 
@@ -28,62 +33,74 @@ void expect(bool ok, const std::string& what) {
     }
 }
 
-// The owned share of `all` on `rank`: particle indices of this rank, in ascending order.
-std::vector<std::size_t> share(const ParticleData& all, const std::string& split, int rank,
-                               int size, uint64_t seed) {
-    std::vector<std::size_t> mine;
-    const std::size_t n = all.count();
-    if (split == "onerank") { // everything on the last rank, the others own nothing
-        if (rank == size - 1)
-            for (std::size_t i = 0; i < n; ++i)
-                mine.push_back(i);
-        return mine;
-    }
-    if (split == "scatter") {
-        std::mt19937_64 rng(seed);
-        for (std::size_t i = 0; i < n; ++i)
-            if (static_cast<int>(rng() % static_cast<uint64_t>(size)) == rank) mine.push_back(i);
-        return mine;
-    }
-    double lo = 1e300, hi = -1e300;
-    for (std::size_t i = 0; i < n; ++i)
-        lo = std::min(lo, all.position[3 * i]), hi = std::max(hi, all.position[3 * i]);
-    for (std::size_t i = 0; i < n; ++i) {
-        int r = static_cast<int>((all.position[3 * i] - lo) / (hi - lo + 1e-12) * size);
-        if (std::min(r, size - 1) == rank) mine.push_back(i);
-    }
-    return mine;
-}
-
-ParticleData subset(const ParticleData& all, const std::vector<std::size_t>& idx) {
-    ParticleData d;
-    d.attribute_names = all.attribute_names;
-    d.attributes.resize(all.attributes.size());
-    for (std::size_t i : idx) {
-        for (int c = 0; c < 3; ++c)
-            d.position.push_back(all.position[3 * i + c]);
-        if (!all.velocity.empty())
-            for (int c = 0; c < 3; ++c)
-                d.velocity.push_back(all.velocity[3 * i + c]);
-        if (!all.smoothing_length.empty()) d.smoothing_length.push_back(all.smoothing_length[i]);
-        if (!all.kind.empty()) d.kind.push_back(all.kind[i]);
-        for (std::size_t a = 0; a < all.attributes.size(); ++a)
-            d.attributes[a].push_back(all.attributes[a][i]);
-    }
-    return d;
-}
-
 bool same_bits(float a, float b) {
     return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+// The single-rank frame of `all` with the lists the ranks were given, as one solver rank holds it.
+struct SerialFrame {
+    testing::Rows rows;
+    ParticleFrame frame;
+};
+SerialFrame serial_frame(const ParticleData& all, Lists lists, double radius_h) {
+    SerialFrame s;
+    if (lists != Lists::None) s.rows = testing::global_rows(all, radius_h, lists == Lists::Half);
+    s.frame = all.frame();
+    if (lists != Lists::None) {
+        s.frame.neighbour_offsets = ArrayView::of(s.rows.offset.data());
+        s.frame.neighbour_indices = ArrayView::of(s.rows.index.data());
+        s.frame.neighbour_half = lists == Lists::Half;
+        s.frame.neighbour_radius_h = radius_h;
+    }
+    return s;
+}
+
+// Corrupts ghost 0 of the last rank ("owner-index": beyond its owner's particles; "stale": moved)
+// and checks that every rank fails with that rank's message.
+void expect_bad_ghosts(testing::SolverFrame& sf, const std::string& bad,
+                       const std::vector<int>& owner_of, const PreprocessConfig& cfg,
+                       const Communicator& comm) {
+    const int culprit = comm.size - 1;
+    if (comm.rank == culprit && !sf.owner.empty()) {
+        if (bad == "owner-index")
+            sf.owner_index[0] =
+                static_cast<int32_t>(testing::owned_by(owner_of, sf.owner[0]).size() + 3);
+        else
+            sf.data.position[3 * sf.owned] += 1e-3;
+    }
+    const std::string want = bad == "owner-index" ? "ghost_owner_index is" : "has x = ";
+    try {
+        preprocess_distributed(sf.frame(), cfg, comm);
+        expect(false, "bad ghosts (" + bad + ") are refused");
+    } catch (const Error& e) {
+        if (comm.rank == 0) std::printf("rank 0: refused as expected: %s\n", e.what());
+        expect(e.rank() == culprit, "the error names the rank holding the bad ghost");
+        expect(std::string(e.what()).find(want) != std::string::npos,
+               "the message says '" + want + "'");
+        const std::size_t at = testing::owned_by(owner_of, culprit).size();
+        expect(std::string(e.what()).find("ghost 0 (frame index " + std::to_string(at) + ")") !=
+                   std::string::npos,
+               "the message names the ghost");
+    }
 }
 
 } // namespace
 
 int main(int argc, char** argv) {
     MPI_Init(&argc, &argv);
-    std::string split = "slabs";
-    for (int i = 1; i + 1 < argc; ++i)
-        if (std::string(argv[i]) == "--split") split = argv[i + 1];
+    std::string split = "slabs", ghosts = "none", lists_arg = "none", bad = "none";
+    bool periodic = false;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i], v = i + 1 < argc ? argv[i + 1] : "";
+        if (a == "--split") split = v;
+        if (a == "--ghosts")
+            ghosts = v; // none, wide (3 h_max), thin (2 h_max), unknown (2 h_max, width 0)
+        if (a == "--lists") lists_arg = v; // none, full, half
+        if (a == "--bad") bad = v;         // none, owner-index, stale
+        if (a == "--periodic") periodic = true;
+    }
+    const Lists lists =
+        lists_arg == "full" ? Lists::Full : (lists_arg == "half" ? Lists::Half : Lists::None);
     {
         Communicator comm = Communicator::from_fortran(MPI_Comm_c2f(MPI_COMM_WORLD));
         const uint64_t seed = 20261213;
@@ -92,116 +109,154 @@ int main(int argc, char** argv) {
         opt.h_variation = 0.3;        // variable h: halo and scaling fit must cope
         opt.kinds = split == "slabs"; // scatter: fluidray classifies
         const ParticleData all = generate_dam_break(40000, seed, opt);
-        const std::vector<std::size_t> mine = share(all, split, comm.rank, comm.size, seed);
-        const ParticleData local = subset(all, mine);
+        const std::vector<int> owner_of = testing::split_owners(all, split, comm.size, seed);
+        const std::vector<std::size_t> mine = testing::owned_by(owner_of, comm.rank);
+        double h_max = 0.0;
+        for (double h : all.smoothing_length)
+            h_max = std::max(h_max, h);
+        testing::SolverOptions so;
+        so.lists = lists;
+        so.periodic_z = periodic;
+        so.seed = seed;
+        if (ghosts != "none") {
+            so.ghost_reach = (ghosts == "wide" ? kHaloWidth : 2.0) * h_max;
+            so.ghost_width = ghosts == "unknown" ? 0.0 : so.ghost_reach;
+        }
+        testing::SolverFrame local = testing::solver_frame(all, owner_of, comm.rank, so);
 
         PreprocessConfig cfg;
         cfg.attribute = "speed";
         cfg.seed = 5;
-        const SurfaceModel serial = preprocess(all.frame(), cfg);
-        DistributedPreprocessStats ds;
-        const SurfaceModel dist = preprocess_distributed(local.frame(), cfg, comm, &ds);
-        std::printf("rank %d (%s, seed %llu): owned %zu halo %zu; thick %zu vs %zu, components %zu "
-                    "vs %zu\n",
-                    comm.rank, split.c_str(), static_cast<unsigned long long>(seed), mine.size(),
-                    ds.halo_particles, dist.thick_count(), serial.thick_count(),
-                    dist.stats.components, serial.stats.components);
+        if (bad != "none") {
+            expect_bad_ghosts(local, bad, owner_of, cfg, comm);
+        } else {
+            const SerialFrame whole = serial_frame(all, lists, so.list_radius_h);
+            const SurfaceModel serial = preprocess(whole.frame, cfg);
+            DistributedPreprocessStats ds;
+            const SurfaceModel dist = preprocess_distributed(local.frame(), cfg, comm, &ds);
+            std::printf(
+                "rank %d (%s, ghosts %s, lists %s%s, seed %llu): owned %zu, ghosts given %zu; "
+                "halo %zu (solver ghosts %zu, rows %s); thick %zu vs %zu, components %zu vs %zu; "
+                "bytes sent: "
+                "particles %llu, indices %llu, refresh %llu\n",
+                comm.rank, split.c_str(), ghosts.c_str(), lists_arg.c_str(),
+                periodic ? ", periodic" : "", static_cast<unsigned long long>(seed), mine.size(),
+                local.owner.size(), ds.halo_particles, ds.solver_ghosts,
+                ds.solver_rows ? "used" : "not used", dist.thick_count(), serial.thick_count(),
+                dist.stats.components, serial.stats.components,
+                static_cast<unsigned long long>(ds.particle_bytes),
+                static_cast<unsigned long long>(ds.index_bytes),
+                static_cast<unsigned long long>(ds.refresh_bytes));
+            // Which path ran: the solver's ghosts whenever given; no particle sent when they are
+            // as wide as needed; rows whenever given with ghosts reaching them.
+            expect((ds.solver_ghosts > 0) == (ghosts != "none" && ds.halo_particles > 0),
+                   "the solver's ghosts are used when given");
+            if (ghosts == "wide") expect(ds.particle_bytes == 0, "wide ghosts: no particle sent");
+            expect(ds.solver_rows ==
+                       (lists != Lists::None && ghosts != "none" && ghosts != "unknown"),
+                   "the solver's rows are used when the ghosts reach them");
 
-        // Discrete decisions.
-        expect(dist.stats.particles == serial.stats.particles, "particle count");
-        expect(dist.thick_count() == serial.thick_count(), "thick count");
-        expect(dist.inner_count() == serial.inner_count(), "inner count");
-        expect(dist.stats.boundary_particles == serial.stats.boundary_particles, "boundary count");
-        expect(dist.stats.isolated_particles == serial.stats.isolated_particles, "isolated count");
-        expect(dist.stats.components == serial.stats.components, "component count");
-        expect(dist.stats.scaling_fit == serial.stats.scaling_fit, "scaling fit path");
-        // The sampled k_s are sums over neighbours in another order: equal to rounding.
-        double coeff_diff =
-            dist.stats.scaling_coeffs.size() == serial.stats.scaling_coeffs.size() ? 0.0 : 1.0;
-        for (std::size_t k = 0; coeff_diff < 1.0 && k < serial.stats.scaling_coeffs.size(); ++k)
-            coeff_diff =
-                std::max(coeff_diff,
-                         std::abs(dist.stats.scaling_coeffs[k] - serial.stats.scaling_coeffs[k]) /
-                             (std::abs(serial.stats.scaling_coeffs[0]) + 1e-300));
-        std::printf("rank %d: scaling fit %s, relative coefficient difference %.3g\n", comm.rank,
-                    scaling_fit_name(serial.stats.scaling_fit), coeff_diff);
-        // Measured <= 2.2e-13 over np 2 and 3, every split.
-        expect(coeff_diff <= 2e-12, "scaling coefficients agree to rounding");
-        expect(dist.h_avg == serial.h_avg, "h_avg");
-        expect(dist.origin == serial.origin, "origin");
+            // Discrete decisions.
+            expect(dist.stats.particles == serial.stats.particles, "particle count");
+            expect(dist.thick_count() == serial.thick_count(), "thick count");
+            expect(dist.inner_count() == serial.inner_count(), "inner count");
+            expect(dist.stats.boundary_particles == serial.stats.boundary_particles,
+                   "boundary count");
+            expect(dist.stats.isolated_particles == serial.stats.isolated_particles,
+                   "isolated count");
+            expect(dist.stats.components == serial.stats.components, "component count");
+            expect(dist.stats.scaling_fit == serial.stats.scaling_fit, "scaling fit path");
+            // The sampled k_s are sums over neighbours in another order: equal to rounding.
+            double coeff_diff =
+                dist.stats.scaling_coeffs.size() == serial.stats.scaling_coeffs.size() ? 0.0 : 1.0;
+            for (std::size_t k = 0; coeff_diff < 1.0 && k < serial.stats.scaling_coeffs.size(); ++k)
+                coeff_diff =
+                    std::max(coeff_diff, std::abs(dist.stats.scaling_coeffs[k] -
+                                                  serial.stats.scaling_coeffs[k]) /
+                                             (std::abs(serial.stats.scaling_coeffs[0]) + 1e-300));
+            std::printf("rank %d: scaling fit %s, relative coefficient difference %.3g\n",
+                        comm.rank, scaling_fit_name(serial.stats.scaling_fit), coeff_diff);
+            // Measured <= 2.2e-13 over np 2 and 3, every split.
+            expect(coeff_diff <= 2e-12, "scaling coefficients agree to rounding");
+            expect(dist.h_avg == serial.h_avg, "h_avg");
+            expect(dist.origin == serial.origin, "origin");
 
-        // Kernels, matched through the source index (global index = rank-ordered concatenation).
-        std::vector<std::size_t> global_of;
-        {
-            // Rebuild every rank's share to map concatenation index -> original index.
-            for (int r = 0; r < comm.size; ++r) {
-                const auto s = share(all, split, r, comm.size, seed);
-                global_of.insert(global_of.end(), s.begin(), s.end());
-            }
-        }
-        std::vector<long> serial_slot(all.count(), -1);
-        for (std::size_t k = 0; k < serial.thick_count(); ++k)
-            serial_slot[serial.source_index[k]] = static_cast<long>(k);
-        std::size_t unmatched = 0, differing_bits = 0;
-        double max_rel = 0.0;
-        if (dist.thick_count() == serial.thick_count())
-            for (std::size_t k = 0; k < dist.thick_count(); ++k) {
-                const long s = serial_slot[global_of[dist.source_index[k]]];
-                if (s < 0) {
-                    ++unmatched;
-                    continue;
+            // Kernels, matched through the source index (global index = rank-ordered
+            // concatenation).
+            std::vector<std::size_t> global_of;
+            {
+                // Rebuild every rank's share to map concatenation index -> original index.
+                for (int r = 0; r < comm.size; ++r) {
+                    const auto s = testing::owned_by(owner_of, r);
+                    global_of.insert(global_of.end(), s.begin(), s.end());
                 }
-                const auto& a = dist;
-                const auto& b = serial;
-                bool bits = same_bits(a.coeff[k], b.coeff[s]);
-                for (int c = 0; c < 3; ++c)
-                    bits = bits && same_bits(a.centre[k][c], b.centre[s][c]);
-                for (int c = 0; c < 9; ++c)
-                    bits = bits && same_bits(a.G[k](c), b.G[s](c));
-                differing_bits += !bits;
-                max_rel = std::max(max_rel, std::abs(double(a.coeff[k]) - b.coeff[s]) /
-                                                std::abs(double(b.coeff[s])));
-                max_rel = std::max(max_rel, double((a.G[k] - b.G[s]).norm() / b.G[s].norm()));
-                max_rel =
-                    std::max(max_rel, double((a.centre[k] - b.centre[s]).norm() / serial.h_avg));
-                expect(a.attribute[k] == b.attribute[s],
-                       "attribute of kernel " + std::to_string(k));
             }
-        std::printf(
-            "rank %d: kernels unmatched %zu, not bit-identical %zu, max relative difference %.3g\n",
-            comm.rank, unmatched, differing_bits, max_rel);
-        expect(unmatched == 0, "every distributed kernel is a single-rank thick particle");
-        // Measured: bit-identical for np 2 and 3 and every split (max relative difference 0);
-        // two float ulps allowed for a k_s rounded the other way.
-        expect(max_rel <= 1.2e-7, "kernels agree to float precision");
+            std::vector<long> serial_slot(all.count(), -1);
+            for (std::size_t k = 0; k < serial.thick_count(); ++k)
+                serial_slot[serial.source_index[k]] = static_cast<long>(k);
+            std::size_t unmatched = 0, differing_bits = 0;
+            double max_rel = 0.0;
+            if (dist.thick_count() == serial.thick_count())
+                for (std::size_t k = 0; k < dist.thick_count(); ++k) {
+                    const long s = serial_slot[global_of[dist.source_index[k]]];
+                    if (s < 0) {
+                        ++unmatched;
+                        continue;
+                    }
+                    const auto& a = dist;
+                    const auto& b = serial;
+                    bool bits = same_bits(a.coeff[k], b.coeff[s]);
+                    for (int c = 0; c < 3; ++c)
+                        bits = bits && same_bits(a.centre[k][c], b.centre[s][c]);
+                    for (int c = 0; c < 9; ++c)
+                        bits = bits && same_bits(a.G[k](c), b.G[s](c));
+                    differing_bits += !bits;
+                    max_rel = std::max(max_rel, std::abs(double(a.coeff[k]) - b.coeff[s]) /
+                                                    std::abs(double(b.coeff[s])));
+                    max_rel = std::max(max_rel, double((a.G[k] - b.G[s]).norm() / b.G[s].norm()));
+                    max_rel = std::max(max_rel,
+                                       double((a.centre[k] - b.centre[s]).norm() / serial.h_avg));
+                    expect(a.attribute[k] == b.attribute[s],
+                           "attribute of kernel " + std::to_string(k));
+                }
+            std::printf("rank %d: kernels unmatched %zu, not bit-identical %zu, max relative "
+                        "difference %.3g\n",
+                        comm.rank, unmatched, differing_bits, max_rel);
+            expect(unmatched == 0, "every distributed kernel is a single-rank thick particle");
+            // Measured: bit-identical for np 2 and 3 and every split (max relative difference 0);
+            // two float ulps allowed for a k_s rounded the other way.
+            expect(max_rel <= 1.2e-7, "kernels agree to float precision");
 
-        // The image in every mode: the single-rank model rendered whole on one rank against
-        // the distributed model rendered sort-first in bands and gathered at rank 0.
-        Scene s1(serial), s2(dist);
-        const AABB b = serial.bounds_all();
-        for (RenderMode mode :
-             {RenderMode::Opaque, RenderMode::Shadows, RenderMode::AO, RenderMode::Transparent}) {
-            RenderConfig rc;
-            rc.width = 96;
-            rc.height = 64;
-            rc.mode = mode;
-            rc.colour_map = mode != RenderMode::AO;
-            const Camera cam =
-                Camera::frame(serial.origin + b.lo.cast<double>(),
-                              serial.origin + b.hi.cast<double>(), double(rc.width) / rc.height);
-            const Image i1 = render(s1, cam, rc);
-            const Image i2 = render_distributed(s2, cam, rc, comm, nullptr, true);
-            if (comm.rank != 0) continue;
-            std::size_t px = 0, dp = 0;
-            for (std::size_t k = 0; k < i1.rgba.size(); ++k)
-                px += i1.rgba[k] != i2.rgba[k];
-            for (std::size_t k = 0; k < i1.depth.size(); ++k)
-                dp += !(i1.depth[k] == i2.depth[k] ||
-                        (std::isinf(i1.depth[k]) && std::isinf(i2.depth[k])));
-            std::printf("rank 0: mode %d: channels differing %zu of %zu, depths differing %zu\n",
-                        static_cast<int>(mode), px, i1.rgba.size(), dp);
-            expect(px == 0 && dp == 0, "distributed image equals the single-rank image in mode " +
-                                           std::to_string(static_cast<int>(mode)));
+            // The image in every mode: the single-rank model rendered whole on one rank against
+            // the distributed model rendered sort-first in bands and gathered at rank 0.
+            Scene s1(serial), s2(dist);
+            const AABB b = serial.bounds_all();
+            for (RenderMode mode : {RenderMode::Opaque, RenderMode::Shadows, RenderMode::AO,
+                                    RenderMode::Transparent}) {
+                RenderConfig rc;
+                rc.width = 96;
+                rc.height = 64;
+                rc.mode = mode;
+                rc.colour_map = mode != RenderMode::AO;
+                const Camera cam = Camera::frame(serial.origin + b.lo.cast<double>(),
+                                                 serial.origin + b.hi.cast<double>(),
+                                                 double(rc.width) / rc.height);
+                const Image i1 = render(s1, cam, rc);
+                const Image i2 = render_distributed(s2, cam, rc, comm, nullptr, true);
+                if (comm.rank != 0) continue;
+                std::size_t px = 0, dp = 0;
+                for (std::size_t k = 0; k < i1.rgba.size(); ++k)
+                    px += i1.rgba[k] != i2.rgba[k];
+                for (std::size_t k = 0; k < i1.depth.size(); ++k)
+                    dp += !(i1.depth[k] == i2.depth[k] ||
+                            (std::isinf(i1.depth[k]) && std::isinf(i2.depth[k])));
+                std::printf(
+                    "rank 0: mode %d: channels differing %zu of %zu, depths differing %zu\n",
+                    static_cast<int>(mode), px, i1.rgba.size(), dp);
+                expect(px == 0 && dp == 0,
+                       "distributed image equals the single-rank image in mode " +
+                           std::to_string(static_cast<int>(mode)));
+            }
         }
     }
     int local_fail = failures, any = 0;
