@@ -28,8 +28,12 @@ struct FrameStats {
         double time = 0.0;
         double solver_step_s = -1.0; // < 0 unknown (written as null)
         int ranks = 1;
-        std::string distribution = "local"; // "local" (one rank), "halo" or "gather"
-        std::size_t halo_particles = 0;     // written with "halo" only
+        // "local" (one rank), "halo", "gather" or "root" (a small frame at rank 0)
+        std::string distribution = "local";
+        std::size_t halo_particles = 0;     // written with "halo" only, as the next ones
+        std::size_t solver_ghosts = 0;      // of them, the solver's ghosts (not exchanged)
+        bool solver_rows = false;           // the solver's neighbour rows were used
+        uint64_t particle_bytes = 0, index_bytes = 0, refresh_bytes = 0; // sent, all ranks
         double gather_particles_s = 0.0;    // the particle allgather, or halo + model gather
         double gather_pixels_s = 0.0;       // the pixel gather at rank 0
         std::string image;                  // file name of the frame; "" = none written

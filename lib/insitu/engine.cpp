@@ -321,6 +321,11 @@ std::unique_ptr<SurfaceModel> InSituEngine::Impl::build_model(const Job& job,
         });
         out.gather_particles_s = ds.halo_s + ds.gather_s;
         out.halo_particles = ds.halo_particles;
+        out.solver_ghosts = ds.solver_ghosts;
+        out.solver_rows = ds.solver_rows;
+        out.particle_bytes = ds.particle_bytes;
+        out.index_bytes = ds.index_bytes;
+        out.refresh_bytes = ds.refresh_bytes;
     } else {
         GatheredFrame gathered;
         all_or_none(comm, [&] { gathered = gather_frame(local, pc.attribute, comm); });

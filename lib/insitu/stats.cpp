@@ -72,7 +72,15 @@ std::string stats_json(const FrameStats& s, int indent) {
         j["gather_particles_s"] = k.gather_particles_s;
         j["gather_pixels_s"] = k.gather_pixels_s;
         j["distribution"] = k.distribution;
-        if (k.distribution == "halo") j["halo_particles"] = k.halo_particles;
+        if (k.distribution == "halo") {
+            j["halo_particles"] = k.halo_particles;
+            j["halo"] = {{"solver_ghosts", k.solver_ghosts},
+                         {"solver_rows", k.solver_rows},
+                         {"bytes",
+                          {{"particles", k.particle_bytes},
+                           {"indices", k.index_bytes},
+                           {"refresh", k.refresh_bytes}}}};
+        }
         if (k.solver_step_s >= 0.0)
             j["solver_step_s"] = k.solver_step_s;
         else
