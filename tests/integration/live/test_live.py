@@ -288,10 +288,9 @@ def test_three_clients_steer_watch_stall(solvers, clients, tmp_path):
     again = run_client(PYCLIENT, ep, "--set", "width=200", "--set", "encoding=png", "--out", out,
                        "--frames", 2, "--timeout", 30, "--quiet")
     assert again.returncode == 0, again.stderr
-    # The client counts the reduced frame too (100 wide); the newest of the two is full size.
-    widths = [image_size("png", f.read_bytes())[0]
-              for f in sorted(out.iterdir(), key=lambda f: int(f.stem.split("_")[-1]))]
-    assert len(widths) == 2 and widths[-1] == 200 and set(widths) <= {100, 200}, widths
+    # The reduced frame (100 wide) is neither counted nor written: both files are full size.
+    widths = [image_size("png", f.read_bytes())[0] for f in out.iterdir()]
+    assert widths == [200, 200], widths
 
     stopper = joined(ep, steer=True)
     assert stopper.request("solver", command="stop")["error"] == 0
@@ -302,34 +301,36 @@ def test_three_clients_steer_watch_stall(solvers, clients, tmp_path):
 
 
 def watched_run(solvers, clients, stalled):
-    """A 2-rank run with one watcher throughout and, if `stalled`, a client stopped after its
-    first frame; returns the done line and the frames the watcher got."""
-    solver = solvers(2, *SMALL, "--steps", 96, "--every", 6, "--step-delay", 0.01, "--quiet",
+    """A 2-rank run with one watcher and, if `stalled`, a client stopped after its first frame.
+    The solver runs until the watcher has had 12 frames and a client then stops it, so clients
+    that start slowly on a loaded machine cannot find the run over (bounded: 5000 steps, the
+    clients' 60 s timeouts). Returns the done line and the frames the watcher got."""
+    solver = solvers(2, *SMALL, "--steps", 5000, "--every", 6, "--step-delay", 0.01, "--quiet",
                      "--serve", ANY_PORT)
     ep = solver.endpoint()
     if stalled:
         stall(clients(PYCLIENT, ep, "--frames", 100000, "--timeout", 60))
-    watcher = clients(CLIENT_LINES, ep, "--frames", 100000, "--timeout", 60)
-    rc, done = solver.finish()
-    assert rc == 0 and done["steps"] == 96 and done["failures"] == 0, solver.log()
-    watcher.kill()
+    watcher = clients(CLIENT_LINES, ep, "--frames", 12, "--timeout", 60)
+    assert watcher.wait(120) == 0, watcher.stderr.read()
     frames = sum(1 for line in watcher.stdout if line.startswith("frame "))
+    stopper = joined(ep, steer=True)
+    assert stopper.request("solver", command="stop")["error"] == 0
+    rc, done = solver.finish()
+    stopper.close()
+    assert rc == 0 and done["stopped"] and done["failures"] == 0, solver.log()
     return done, frames
 
 
 def test_stalled_client_does_not_slow_the_solver(solvers, clients):
-    """The same run with and without a stalled client: the solver finishes every step and the
-    watcher keeps receiving. The step time ratio is a reported figure."""
+    """The same run with and without a stalled client: the watcher receives all its frames
+    beside the stalled one. The step time ratio is a reported figure."""
     alone, frames_alone = watched_run(solvers, clients, stalled=False)
     beside, frames_beside = watched_run(solvers, clients, stalled=True)
-    # Both runs publish 17 frames (steps 0, 6, ..., 96); a watcher that joins late or is
-    # briefly behind misses a few (measured: 15-17).
-    assert frames_alone >= 10 and frames_beside >= 10
+    assert frames_alone == 12 and frames_beside == 12
     figure("solver step with a stalled client / without", round(
         beside["solver_step_s"] / alone["solver_step_s"], 3))
     figure("blocked_s median with a stalled client / without", round(
         beside["blocked_s"] / max(alone["blocked_s"], 1e-9), 3))
-    figure("watcher frames without / with a stalled client", f"{frames_alone} / {frames_beside}")
 
 
 def test_solver_commands(solvers):
