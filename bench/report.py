@@ -71,7 +71,8 @@ def load_pair(m):
 
 ORDER = ["render_error.json", "render_scale.json", "render_complexity.json",
          "render_complexity_5m.json", "preprocess.json", "eigen.json", "io_read.json",
-         "server_encode.json", "server_latency.json", "live_reduced.json", "live.json"]
+         "server_encode.json", "server_latency.json", "live_reduced.json", "live.json",
+         "ghosts.json"]
 
 
 def result_files():
@@ -580,6 +581,88 @@ def live_section(j):
     return {"live": "\n\n".join(out)}
 
 
+# --- the solver's ghosts ---------------------------------------------------------------------
+
+GHOST_NAMES = {"lists": "solver's lists (no ghosts at 1 rank)",
+               "no_lists": "fluidray's search (`--no-neighbours`)",
+               "own_halo": "(a) fluidray's own halo (`--no-ghost-ids`)",
+               "ghosts_2h": "(b) solver's ghosts at 2 h + shell top-up",
+               "wide": "(c) ghosts as wide as asked (`--ghost-width auto`)",
+               "wide_no_lists": "(c) without lists (`--no-neighbours`)"}
+GHOST_SHORT = {"ghosts_2h": "(b)", "wide": "(c)", "wide_no_lists": "(c) without lists"}
+
+
+def ghosts_section(j):
+    if j is None:
+        return {"ghosts": missing("ghosts.json")}
+    m = j.get("machine", {})
+    out = [f"`PARTICLES={j['particles']} STEPS={j['steps']} EVERY={j['every']} "
+           f"REPEAT={j['repeat']} RANKS=\"{' '.join(map(str, j['ranks']))}\"`: "
+           f"{n(j['particles_actual'])} particles, {j['width']}×{j['height']}; "
+           f"{j['repeat']} interleaved rounds, each figure the median over the rounds of the "
+           f"frames after step 0; load {load_pair(m)}, {f(m.get('benchmark_wall_s'), 0)} s "
+           f"wall, {f(m.get('benchmark_cpu_s'), 0)} s CPU."]
+    for r in j["results"]:
+        rows = []
+        for name, v in r["variants"].items():
+            a = r["own_halo_over_variant"].get(name)
+            halo = median_of([x["preprocess_stages_s"].get("halo") for x in v["repeats"]])
+            diff = v["image_max_channel_difference"]
+            b = v.get("bytes") or {}
+            rows.append([GHOST_NAMES.get(name, name), f(v["preprocess_s"], 2),
+                         g(a) if a is not None else NA, g(r["variant_over_1_rank"][name]),
+                         f(halo, 2), n(v["halo_particles"]), n(v.get("solver_ghosts")),
+                         n(b.get("particles")), n(v["bytes_total"]),
+                         "yes" if v["neighbours_from_solver"] else "no",
+                         "identical" if diff == 0 else f"max {diff}/255",
+                         f(v["wall_s"], 0)])
+        spread = r.get("own_halo_over_variant_per_repeat", {})
+        out.append(
+            f"{r['ranks']} rank(s) × {r['threads_per_rank']} thread(s):\n\n"
+            + table(["variant", "preprocess s", "× faster than (a)", "× 1 rank", "halo stage s",
+                     "halo copies", "of them the solver's", "particle bytes sent",
+                     "all bytes sent", "lists used", "image vs 1 rank", "run wall s"], rows)
+            + ("\n\nPer round, (a) over each variant: " + "; ".join(
+                f"{GHOST_SHORT.get(k, k)} {', '.join(g(x) for x in xs)}"
+                for k, xs in spread.items() if k != "own_halo") + "." if spread else ""))
+    goal = j["goal"]["wide_over_own_halo_speedup_at_3_ranks"]
+    three = next((r for r in j["results"] if r["ranks"] == 3), None)
+    if three is not None:
+        c = three["own_halo_over_variant"].get("wide")
+        met = c is not None and c >= goal
+        out.append(f"The issue's goal, (c) at least {g(goal)}× faster than (a) at 3 ranks: "
+                   f"{g(c)}×, {'met' if met else 'not met'} on this run." + ghost_reading(three))
+    return {"ghosts": "\n\n".join(out)}
+
+
+def ghost_reading(r):
+    """Where (c) gains and loses against (a): the halo stage, the particles sent, the rest."""
+    v = r["variants"]
+    if "own_halo" not in v or "wide" not in v:
+        return ""
+
+    def halo(name):
+        return median_of([x["preprocess_stages_s"].get("halo") for x in v[name]["repeats"]])
+
+    ha, hc = halo("own_halo"), halo("wide")
+    if ha is None or hc is None:
+        return ""
+    pa, pc = v["own_halo"]["preprocess_s"], v["wide"]["preprocess_s"]
+    ba, bc = (v[k].get("bytes", {}).get("particles") for k in ("own_halo", "wide"))
+    return (f" At {r['ranks']} ranks the solver's ghosts spare fluidray "
+            f"{n(ba)} → {n(bc)} particle bytes per frame, but its halo stage takes "
+            f"{f(ha, 2)} s with its own halo and {f(hc, 2)} s with the solver's ghosts; the "
+            f"other stages take {f(pa - ha, 2)} s and {f(pc - hc, 2)} s.")
+
+
+def median_of(xs):
+    xs = sorted(x for x in xs if x is not None)
+    if not xs:
+        return None
+    k = len(xs) // 2
+    return xs[k] if len(xs) % 2 else 0.5 * (xs[k - 1] + xs[k])
+
+
 # --- in situ ---------------------------------------------------------------------------------
 
 def insitu_sections(data):
@@ -693,6 +776,7 @@ def render():
     values.update(latency_section(data.get("server_latency.json")))
     values.update(live_reduced_section(data.get("live_reduced.json")))
     values.update(live_section(data.get("live.json")))
+    values.update(ghosts_section(data.get("ghosts.json")))
     values.update(insitu_sections(data))
     with open(TEMPLATE) as fh:
         text = fh.read()

@@ -13,9 +13,10 @@ machine load:
 
 At one rank there are no ghosts, so the four collapse into two: `lists` and `no_lists`, the
 reference every rank count is held against. Per run: preprocess_s (stats.jsonl, rank 0's
-`preprocess_s.total` and its stages; median over the frames after step 0), the bytes exchanged
-per frame when the stats line has `*_bytes` fields (else only `halo_particles`, the particles
-fluidray's halo holds), and every frame compared with the one-rank `lists` frame of the same
+`preprocess_s.total` and its stages; median over the frames after step 0), the bytes all ranks
+sent for the halo per frame (`halo.bytes`: particles, indices, refresh) when the stats line has
+them, else only `halo_particles` (the copies fluidray's halo holds; `halo.solver_ghosts` of them
+the solver's), and every frame compared with the one-rank `lists` frame of the same
 round (tests/mock_compare, tolerance 0). Ratios: (a) over each variant (how many times faster
 than fluidray's own halo; the issue's goal: (c) >= 1.5 at 3 ranks on 500 k particles) and each
 variant over one rank with lists. Every run asks for --distribution halo (fluidray's auto
@@ -98,9 +99,9 @@ def run_once(build, variant, ranks, args, work, tag):
         lines = [json.loads(x) for x in f if x.strip()]
     later = [x for x in lines if x["step"] > 0] or lines  # step 0 also builds the first lists
     layer = LAYER.search(p.stdout)
-    bytes_keys = sorted({k for x in later for k, v in x.items()
-                         if k.endswith("_bytes") and isinstance(v, (int, float))})
-    per_bytes = {k: median([x.get(k) for x in later]) for k in bytes_keys}
+    halo = [x["halo"] for x in later if isinstance(x.get("halo"), dict)]
+    bytes_keys = sorted({k for h in halo for k in h.get("bytes", {})})
+    per_bytes = {k: median([h["bytes"].get(k) for h in halo]) for k in bytes_keys}
     stages = sorted({k for x in later for k in x["preprocess_s"]})
     return {
         "out": out, "wall_s": wall, "cpu_s": cpu, "threads_per_rank": threads,
@@ -110,6 +111,8 @@ def run_once(build, variant, ranks, args, work, tag):
                                 for k in stages if k != "total"},
         "render_s": median([x["render_s"] for x in later]),
         "halo_particles": median([x.get("halo_particles") for x in later]),
+        "solver_ghosts": median([h.get("solver_ghosts") for h in halo]),
+        "solver_rows": halo[0].get("solver_rows") if halo else None,
         "bytes": per_bytes,
         "bytes_total": sum(per_bytes.values()) if per_bytes else None,
         "distribution": later[0].get("distribution"),
@@ -159,10 +162,13 @@ def main():
             xs = runs[(v, r)]
             rows[v] = {
                 **{k: median([x[k] for x in xs])
-                   for k in ["preprocess_s", "render_s", "halo_particles", "bytes_total",
+                   for k in ["preprocess_s", "render_s", "halo_particles", "solver_ghosts",
+                             "bytes_total",
                              "wall_s", "cpu_s", "solver_step_s_mean", "ghost_layer_h_vis"]},
                 "distribution": xs[0]["distribution"],
                 "neighbours_from_solver": xs[0]["neighbours_from_solver"],
+                "solver_rows": xs[0]["solver_rows"],
+                "bytes": {k: median([x["bytes"].get(k) for x in xs]) for k in xs[0]["bytes"]},
                 "image_max_channel_difference": max(
                     (x["image_vs_1_rank"]["max_channel_difference"]
                      if x["image_vs_1_rank"] else 256) for x in xs),

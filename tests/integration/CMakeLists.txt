@@ -92,7 +92,7 @@ if(TARGET fluidray)
   # The solver's ghosts and lists as a solver keeps them (issue 9; docs/ABI.md, "Ghosts and
   # neighbour lists"). The default runs above pass each ghost's owner rank and index and the
   # ghost layer (the solver's own 2 h reach, narrower than the 3 h fluidray needs). Below, with
-  # --distribution halo (a frame this small may otherwise be preprocessed at rank 0, where no
+  # --distribution halo (fluidray's auto preprocesses a frame this small at rank 0, where no
   # ghost matters), each variant runs at 1, 2 and 3 ranks and must give the single-rank frames
   # pixel for pixel (tolerance 0; measured 0 channels differing) and the same solver state: the
   # default ghosts, --ghost-width auto (as wide as fluidray_ghost_width_needed asks),
@@ -100,8 +100,18 @@ if(TARGET fluidray)
   # one-rank run, --periodic z (the fluid wraps around in z; its ghosts hold periodic images,
   # the face stays closed) against its own one-rank run. Each run ~3-5 s on the loaded 2-core
   # machine.
+  # At 2 and 3 ranks every stats line must also say where the halo came from (measured at
+  # 3400 particles, 3 ranks: own halo 422 kB of particles sent; the solver's 2 h ghosts 1323 of
+  # 2223 halo copies, 134 kB topped up; auto: all 2223, no particle sent).
+  set(_halo "\"distribution\":\"halo\"")
+  set(_solver_rows "\"solver_rows\":true")
   set(_ghost_variants default auto own_halo half_lists periodic)
   set(_ghost_log_default "${_layer_default}")
+  set(_ghost_stats_default ${_halo} ${_solver_rows})
+  set(_ghost_stats_auto ${_halo} ${_solver_rows} "\"bytes\":{\"particles\":0,")
+  set(_ghost_stats_own_halo ${_halo} "\"solver_ghosts\":0,\"solver_rows\":false")
+  set(_ghost_stats_half_lists ${_halo} ${_solver_rows})
+  set(_ghost_stats_periodic ${_halo} ${_solver_rows})
   set(_ghost_args_auto --ghost-width auto)
   set(_ghost_log_auto "ghost layer 0.375 m = 3 h_vis \\(as fluidray asks, --ghost-width auto\\)")
   set(_ghost_args_own_halo --no-ghost-ids)
@@ -117,9 +127,15 @@ if(TARGET fluidray)
       endif()
       set(_dir ${_out}/ghosts_${variant}_np${np})
       small_frames(_frames ${_dir})
+      set(_stats)
+      if(np GREATER 1)
+        foreach(text ${_ghost_stats_${variant}})
+          list(APPEND _stats --stats ${_dir} ${text})
+        endforeach()
+      endif()
       add_test(NAME integration.ghosts.${variant}_np${np}
         COMMAND ${_expect} 0 ${_ran_small} --stdout "${_ghost_log_${variant}}" ${_frames}
-                -- ${_mpirun} -np ${np} $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum
+                ${_stats} -- ${_mpirun} -np ${np} $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum
                 --distribution halo ${_ghost_args_${variant}} --out ${_dir})
       mock_test(integration.ghosts.${variant}_np${np}
         PROPERTIES FIXTURES_SETUP ghosts_${variant}_np${np} REQUIRES mock_clean)
@@ -142,8 +158,12 @@ if(TARGET fluidray)
   # All at once: periodic images in a half list, ghosts as wide as fluidray asks, 3 ranks.
   set(_dir ${_out}/ghosts_periodic_half_auto_np3)
   small_frames(_frames ${_dir})
+  set(_stats)
+  foreach(text ${_ghost_stats_auto})
+    list(APPEND _stats --stats ${_dir} ${text})
+  endforeach()
   add_test(NAME integration.ghosts.periodic_half_auto_np3
-    COMMAND ${_expect} 0 ${_ran_small} --stdout "${_ghost_log_auto}" ${_frames}
+    COMMAND ${_expect} 0 ${_ran_small} --stdout "${_ghost_log_auto}" ${_frames} ${_stats}
             -- ${_mpirun} -np 3 $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum
             --distribution halo --periodic z --half-lists --ghost-width auto --out ${_dir})
   mock_test(integration.ghosts.periodic_half_auto_np3
@@ -152,15 +172,6 @@ if(TARGET fluidray)
     COMMAND mock_compare ${_out}/ghosts_periodic_np1 ${_dir} 0 3)
   mock_test(integration.ghosts.periodic_half_auto_np3_vs_np1
     REQUIRES ghosts_periodic_np1 ghosts_pha_np3)
-
-  # Every multi-rank frame above went through the halo path (the solver's ghosts), none gathered.
-  add_test(NAME integration.ghosts.halo_used
-    COMMAND sh -c "for f in '${_out}'/ghosts_*_np[23]/stats.jsonl; do n=$(grep -c '\"distribution\":\"halo\"' \"$f\"); [ \"$n\" -eq 3 ] || { echo \"$f: $n of 3 frames in the halo path\"; exit 1; }; done; echo ok")
-  set(_halo_fixtures)
-  foreach(variant ${_ghost_variants})
-    list(APPEND _halo_fixtures ghosts_${variant}_np2 ghosts_${variant}_np3)
-  endforeach()
-  mock_test(integration.ghosts.halo_used REQUIRES ${_halo_fixtures} ghosts_pha_np3)
 
   # Other modes and colour mapping run through the same path (frames written, memory untouched).
   small_frames(_frames ${_out}/np2_shadows)

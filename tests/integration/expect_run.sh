@@ -11,6 +11,7 @@
 #                         (comma-separated), each W x H with MIN_FLUID fluid pixels, and a
 #                         stats.jsonl line for each (see image_check)
 #   --no-frames DIR       DIR holds no frame and no stats.jsonl
+#   --stats DIR TEXT      DIR/stats.jsonl has lines and every one contains TEXT (grep -F)
 set -u
 status=$1
 shift
@@ -35,6 +36,13 @@ while [ $# -gt 0 ]; do
       IFS=',' read -r -a steps <<<"$7"
       "$2" frames "$3" "$4" "$5" "$6" "${steps[@]}" || fail=1
       shift 7 ;;
+    --stats)
+      lines=$(grep -c '' "$2/stats.jsonl" 2>/dev/null); lines=${lines:-0}
+      with=$(grep -cF -- "$3" "$2/stats.jsonl" 2>/dev/null); with=${with:-0}
+      if [ "$lines" -eq 0 ] || [ "$with" -ne "$lines" ]; then
+        echo "FAIL: $with of $lines lines of $2/stats.jsonl contain '$3'"; fail=1
+      fi
+      shift 3 ;;
     --no-frames)
       if ls "$2"/frame_*.png "$2"/stats.jsonl >/dev/null 2>&1; then echo "FAIL: $2 holds frames"; fail=1; fi
       shift 2 ;;
