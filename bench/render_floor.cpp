@@ -1,7 +1,8 @@
 // render_floor.cpp — our opaque render against the floor: Embree's native spheres
 // (RTC_GEOMETRY_TYPE_SPHERE_POINT, radius 0.5 h, one per particle, first hit only), same camera
 // and size, on the shared SPlisHSPlasH frame and a generated dam break; scene build times of
-// both; error of the default render against the reference. With --baseline (an older build of
+// both (and of our scene at BuildQuality::Low, with its render time); error of the default
+// render against the reference. With --baseline (an older build of
 // this program) each figure is also taken from that build, interleaved, for the speed-up.
 //
 // The measurements run in worker processes (this program with --worker, and the baseline's),
@@ -36,7 +37,7 @@ struct Loaded {
     fluidray::ParticleData data;
     double constant_h = 0.0;
     fluidray::SurfaceModel model;
-    std::unique_ptr<fluidray::Scene> ours;
+    std::unique_ptr<fluidray::Scene> ours, low; // BuildQuality High (the default) and Low
     RTCScene floor = nullptr;
 };
 
@@ -157,8 +158,8 @@ nlohmann::json load_scene(std::map<std::string, Loaded>& scenes, const std::stri
 
 // Commands (one per line; the reply is one JSON line):
 //   load <scene> <particles>
-//   build <scene> ours|floor
-//   render <scene> <zoom> <W> <H> ours|floor|reference [raw depth path]
+//   build <scene> ours|low|floor
+//   render <scene> <zoom> <W> <H> ours|low|floor|reference [raw depth path]
 int worker() {
     std::map<std::string, Loaded> scenes;
     for (std::string line; std::getline(std::cin, line);) {
@@ -175,9 +176,13 @@ int worker() {
                 in >> what;
                 Loaded& L = scenes.at(name);
                 const bench::Sample s = bench::timed([&] {
-                    if (what == "ours") {
-                        L.ours.reset(); // the old BVH out of memory before the new one
-                        L.ours = std::make_unique<fluidray::Scene>(L.model);
+                    if (what == "ours" || what == "low") {
+                        auto& scene = what == "ours" ? L.ours : L.low;
+                        scene.reset(); // the old BVH out of memory before the new one
+                        scene = std::make_unique<fluidray::Scene>(
+                            L.model, std::vector<fluidray::TriangleMesh>{},
+                            what == "ours" ? fluidray::BuildQuality::High
+                                           : fluidray::BuildQuality::Low);
                     } else {
                         if (L.floor) rtcReleaseScene(L.floor);
                         L.floor = build_floor(L);
@@ -201,7 +206,7 @@ int worker() {
                         cfg.width = W;
                         cfg.height = H;
                         cfg.reference = what == "reference";
-                        img = fluidray::render(*L.ours, cam, cfg, &st);
+                        img = fluidray::render(what == "low" ? *L.low : *L.ours, cam, cfg, &st);
                     }
                 });
                 if (!depth_path.empty()) write_depth_raw(depth_path, img);
@@ -366,13 +371,16 @@ int run(int argc, char** argv) {
         S["model"] = cur.ask("load " + sc + " " + std::to_string(particles));
         if (base) base->ask("load " + sc + " " + std::to_string(particles));
         const double h_avg = S["model"]["h_avg"];
-        std::vector<nlohmann::json> b_ours, b_floor, b_base;
+        std::vector<nlohmann::json> b_ours, b_floor, b_base, b_low;
         for (int r = 0; r < repeat; ++r) {
             b_ours.push_back(cur.ask("build " + sc + " ours"));
             if (base) b_base.push_back(base->ask("build " + sc + " ours"));
             b_floor.push_back(cur.ask("build " + sc + " floor"));
+            b_low.push_back(cur.ask("build " + sc + " low"));
         }
-        S["build"] = {{"ours", best_of(b_ours)}, {"floor", best_of(b_floor)}};
+        S["build"] = {{"ours", best_of(b_ours)}, {"floor", best_of(b_floor)}, {"low", best_of(b_low)}};
+        S["build"]["low_over_floor_cpu"] =
+            bench::ratio(S["build"]["low"]["cpu_s"], S["build"]["floor"]["cpu_s"]);
         S["build"]["ours_over_floor_cpu"] =
             bench::ratio(S["build"]["ours"]["cpu_s"], S["build"]["floor"]["cpu_s"]);
         S["build"]["ours_over_floor_wall"] =
@@ -389,15 +397,18 @@ int run(int argc, char** argv) {
                 const auto [W, H] = parse_size(size);
                 const std::string cam = sc + " " + std::to_string(zoom) + " " +
                                         std::to_string(W) + " " + std::to_string(H);
-                std::vector<nlohmann::json> ro, rf, rb;
+                std::vector<nlohmann::json> ro, rf, rb, rl;
                 for (int r = 0; r < repeat; ++r) {
                     ro.push_back(cur.ask("render " + cam + " ours"));
                     if (base) rb.push_back(base->ask("render " + cam + " ours"));
                     rf.push_back(cur.ask("render " + cam + " floor"));
+                    rl.push_back(cur.ask("render " + cam + " low"));
                 }
                 nlohmann::json R = {{"view", view}, {"size", size}, {"zoom", zoom}};
                 R["ours"] = best_of(ro);
                 R["floor"] = best_of(rf);
+                R["low"] = best_of(rl); // the same image (tests): only the time differs
+                R["low_over_ours_cpu"] = bench::ratio(R["low"]["cpu_s"], R["ours"]["cpu_s"]);
                 R["ours_over_floor_cpu"] = bench::ratio(R["ours"]["cpu_s"], R["floor"]["cpu_s"]);
                 R["ours_over_floor_wall"] =
                     bench::ratio(R["ours"]["wall_s"], R["floor"]["wall_s"]);

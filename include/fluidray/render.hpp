@@ -105,12 +105,19 @@ struct PixelRegion {
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
 };
 
+// What a Scene's BVH build spends on quality (Embree's RTC_BUILD_QUALITY_*). High traces
+// fastest; Low builds the ellipsoid and sphere BVHs about 2.7x faster and traces about 5 %
+// slower (bench_render_floor): for a scene rendered only once or twice, such as each timestep
+// of a simulation that is watched live.
+enum class BuildQuality : int { Low = 0, Medium = 1, High = 2 };
+
 // The Embree scenes built from one SurfaceModel: ellipsoid user geometry, inner spheres
 // (only when there are inner particles) and optional triangles. Rebuilt only when the model
 // changes; camera, mode and colour changes reuse it.
 class Scene {
   public:
-    explicit Scene(const SurfaceModel& model, const std::vector<TriangleMesh>& meshes = {});
+    explicit Scene(const SurfaceModel& model, const std::vector<TriangleMesh>& meshes = {},
+                   BuildQuality quality = BuildQuality::High);
     ~Scene();
     Scene(const Scene&) = delete;
     Scene& operator=(const Scene&) = delete;

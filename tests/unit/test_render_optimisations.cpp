@@ -408,3 +408,22 @@ TEST_CASE("packets of primary rays give first_hit's result ray by ray", "[render
     CHECK(std::memcmp(ia.depth.data(), ib.depth.data(), ia.depth.size() * sizeof(float)) == 0);
     CHECK(ia.normal == ib.normal);
 }
+
+TEST_CASE("every build quality gives the same image", "[render][optim]") {
+    // The BVH changes the order in which kernels are reported, which no sum depends on.
+    const SurfaceModel m = random_clusters(81, 4, 40, 0.2f);
+    const Camera cam = frame_model(m, 96.0 / 72.0);
+    const Scene high(m), low(m, {}, BuildQuality::Low), medium(m, {}, BuildQuality::Medium);
+    for (RenderMode mode : {RenderMode::AO, RenderMode::Transparent}) {
+        RenderConfig cfg = small_config(mode);
+        cfg.width = 48;
+        cfg.height = 36;
+        const Image a = render(high, cam, cfg), b = render(low, cam, cfg),
+                    c = render(medium, cam, cfg);
+        INFO("mode " << int(mode));
+        CHECK(a.rgba == b.rgba);
+        CHECK(a.rgba == c.rgba);
+        CHECK(std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0);
+    }
+    CHECK_THROWS_WITH(Scene(m, {}, BuildQuality(7)), Catch::Contains("unknown build quality 7"));
+}
