@@ -61,6 +61,12 @@ struct RenderConfig {
     bool interval_skipping = true;   // skip merged inner-sphere intervals
     bool occlusion_fast_path = true; // secondary rays: spheres first, no bisection
     bool reference = false; // all kernels, no culling/skipping, step 0.005, 40 bisections, double
+    // For live views (opaque, shadows, AO; ignored in transparent and reference mode): trace
+    // the pixels with even x and y, and the others only where those neighbours disagree (a
+    // hit/miss edge, another surface, depth spread > 0.5 h_avg, normals > 25 degrees apart, a
+    // colour step > 8/255); elsewhere fill them with the neighbours' mean. Its error against
+    // the reference is in docs/BENCHMARKS.md (render_floor).
+    bool adaptive = false;
     // Shading.
     int ao_samples = 16;
     double ao_distance = 8.0;                       // AO ray length, units of h_avg
