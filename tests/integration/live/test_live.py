@@ -23,7 +23,9 @@ SOLVER = os.environ["FLUIDRAY_MOCK_SOLVER"]
 CLIENT = [os.environ["FLUIDRAY_CLIENT"]]
 # fluidray-client's stdout is a pipe here, fully buffered: line buffering lets a test read each
 # frame line as it comes (and keeps them when the client is killed).
-CLIENT_LINES = ["stdbuf", "-oL"] + CLIENT
+# fluidray-client flushes a line per frame, so its output can be read while it runs (stdbuf
+# would preload a library before an ASan build's runtime, which ASan refuses).
+CLIENT_LINES = CLIENT
 PYCLIENT = [sys.executable, "-m", "fluidray_client"]
 ANY_PORT = "tcp://127.0.0.1:*"
 # Small and quick: ~3400 particles, 160x90 frames, one thread per rank (two ranks share the
