@@ -36,7 +36,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from machine import children_cpu_s, cpu_model, load_average  # noqa: E402
+from machine import children_cpu_s, load_average, machine_facts, write_result  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ARGS = {"own_halo": ["--no-ghost-ids"], "ghosts_2h": [], "wide": ["--ghost-width", "auto"],
@@ -193,15 +193,8 @@ def main():
         "mode": "opaque, tank camera, frames and stats written (--out) in every variant",
         "results": results,
         "goal": {"wide_over_own_halo_speedup_at_3_ranks": 1.5},
-        "machine": {"nproc": os.cpu_count(), "cpu_model": cpu_model(),
-                    "load_average_start": load_start, "load_average_end": load_average(),
-                    "started_utc": started, "benchmark_wall_s": time.monotonic() - w0,
-                    "benchmark_cpu_s": children_cpu_s() - c0}}
-    text = json.dumps(result, indent=2)
-    print(text)
-    os.makedirs(os.path.dirname(dest), exist_ok=True)
-    with open(dest, "w") as f:
-        f.write(text + "\n")
+        "machine": machine_facts(load_start, started, w0, c0)}
+    write_result(result, dest)
 
 
 if __name__ == "__main__":
