@@ -1,7 +1,8 @@
 // render_floor.cpp — our opaque render against the floor: Embree's native spheres
 // (RTC_GEOMETRY_TYPE_SPHERE_POINT, radius 0.5 h, one per particle, first hit only), same camera
 // and size, on the shared SPlisHSPlasH frame and a generated dam break; scene build times of
-// both; error of the default render against the reference. With --baseline (an older build of
+// both (and of our scene at BuildQuality::Low, with its render time); error of the default
+// render against the reference. With --baseline (an older build of
 // this program) each figure is also taken from that build, interleaved, for the speed-up.
 //
 // The measurements run in worker processes (this program with --worker, and the baseline's),
@@ -36,7 +37,7 @@ struct Loaded {
     fluidray::ParticleData data;
     double constant_h = 0.0;
     fluidray::SurfaceModel model;
-    std::unique_ptr<fluidray::Scene> ours;
+    std::unique_ptr<fluidray::Scene> ours, low; // BuildQuality High (the default) and Low
     RTCScene floor = nullptr;
 };
 
@@ -128,10 +129,13 @@ fluidray::Image render_floor(const Loaded& L, const fluidray::Camera& cam, int W
     return img;
 }
 
-void write_depth_raw(const std::string& path, const fluidray::Image& img) {
+// Depth (float) to `path`, RGBA8 to `path`.rgba.
+void write_raw(const std::string& path, const fluidray::Image& img) {
     std::ofstream f(path, std::ios::binary);
     f.write(reinterpret_cast<const char*>(img.depth.data()),
             std::streamsize(img.depth.size() * sizeof(float)));
+    std::ofstream c(path + ".rgba", std::ios::binary);
+    c.write(reinterpret_cast<const char*>(img.rgba.data()), std::streamsize(img.rgba.size()));
 }
 
 nlohmann::json load_scene(std::map<std::string, Loaded>& scenes, const std::string& name,
@@ -157,8 +161,8 @@ nlohmann::json load_scene(std::map<std::string, Loaded>& scenes, const std::stri
 
 // Commands (one per line; the reply is one JSON line):
 //   load <scene> <particles>
-//   build <scene> ours|floor
-//   render <scene> <zoom> <W> <H> ours|floor|reference [raw depth path]
+//   build <scene> ours|low|floor
+//   render <scene> <zoom> <W> <H> ours|low|adaptive|floor|reference [raw image path]
 int worker() {
     std::map<std::string, Loaded> scenes;
     for (std::string line; std::getline(std::cin, line);) {
@@ -175,9 +179,13 @@ int worker() {
                 in >> what;
                 Loaded& L = scenes.at(name);
                 const bench::Sample s = bench::timed([&] {
-                    if (what == "ours") {
-                        L.ours.reset(); // the old BVH out of memory before the new one
-                        L.ours = std::make_unique<fluidray::Scene>(L.model);
+                    if (what == "ours" || what == "low") {
+                        auto& scene = what == "ours" ? L.ours : L.low;
+                        scene.reset(); // the old BVH out of memory before the new one
+                        scene = std::make_unique<fluidray::Scene>(
+                            L.model, std::vector<fluidray::TriangleMesh>{},
+                            what == "ours" ? fluidray::BuildQuality::High
+                                           : fluidray::BuildQuality::Low);
                     } else {
                         if (L.floor) rtcReleaseScene(L.floor);
                         L.floor = build_floor(L);
@@ -201,15 +209,17 @@ int worker() {
                         cfg.width = W;
                         cfg.height = H;
                         cfg.reference = what == "reference";
-                        img = fluidray::render(*L.ours, cam, cfg, &st);
+                        cfg.adaptive = what == "adaptive";
+                        img = fluidray::render(what == "low" ? *L.low : *L.ours, cam, cfg, &st);
                     }
                 });
-                if (!depth_path.empty()) write_depth_raw(depth_path, img);
+                if (!depth_path.empty()) write_raw(depth_path, img);
                 r = {{"wall_s", s.wall}, {"cpu_s", s.cpu}, {"coverage", bench::coverage(img)}};
                 if (what != "floor") {
                     r["kernels_per_ray"] = st.kernels_per_ray_mean;
                     r["samples_per_ray"] = st.samples_per_ray_mean;
                     r["full_pass_rays"] = st.full_pass_rays;
+                    r["rays_fraction"] = double(st.rays) / (double(W) * H);
                 }
             } else {
                 r = {{"error", "unknown command '" + cmd + "'"}};
@@ -274,16 +284,39 @@ class Worker {
     FILE* out_ = nullptr;
 };
 
-fluidray::Image read_depth_raw(const std::string& path, int W, int H) {
+// What write_raw wrote; colours only when there are (an older baseline writes depth only).
+fluidray::Image read_raw(const std::string& path, int W, int H) {
     fluidray::Image img;
     img.width = W;
     img.height = H;
     img.depth.resize(std::size_t(W) * H);
-    std::ifstream f(path, std::ios::binary);
+    std::ifstream f(path, std::ios::binary), c(path + ".rgba", std::ios::binary);
     f.read(reinterpret_cast<char*>(img.depth.data()),
            std::streamsize(img.depth.size() * sizeof(float)));
     if (!f) throw std::runtime_error("cannot read " + path);
+    if (c) {
+        img.rgba.resize(4 * img.depth.size());
+        c.read(reinterpret_cast<char*>(img.rgba.data()), std::streamsize(img.rgba.size()));
+    }
     return img;
+}
+
+// Colour of `a` against `b`: mean |difference| per channel (of 255) and the share of pixels
+// with a channel more than 8/255 off.
+nlohmann::json colour_json(const fluidray::Image& a, const fluidray::Image& b) {
+    double sum = 0;
+    std::size_t off = 0;
+    for (std::size_t i = 0; i < a.depth.size(); ++i) {
+        int worst = 0;
+        for (int k = 0; k < 3; ++k) {
+            const int d = std::abs(int(a.rgba[4 * i + k]) - int(b.rgba[4 * i + k]));
+            sum += d;
+            worst = std::max(worst, d);
+        }
+        off += worst > 8 ? 1 : 0;
+    }
+    const double n = double(a.depth.size());
+    return {{"mean_abs", sum / (3 * n)}, {"off_8_fraction", double(off) / n}};
 }
 
 nlohmann::json error_json(const fluidray::DepthError& e) {
@@ -366,13 +399,16 @@ int run(int argc, char** argv) {
         S["model"] = cur.ask("load " + sc + " " + std::to_string(particles));
         if (base) base->ask("load " + sc + " " + std::to_string(particles));
         const double h_avg = S["model"]["h_avg"];
-        std::vector<nlohmann::json> b_ours, b_floor, b_base;
+        std::vector<nlohmann::json> b_ours, b_floor, b_base, b_low;
         for (int r = 0; r < repeat; ++r) {
             b_ours.push_back(cur.ask("build " + sc + " ours"));
             if (base) b_base.push_back(base->ask("build " + sc + " ours"));
             b_floor.push_back(cur.ask("build " + sc + " floor"));
+            b_low.push_back(cur.ask("build " + sc + " low"));
         }
-        S["build"] = {{"ours", best_of(b_ours)}, {"floor", best_of(b_floor)}};
+        S["build"] = {{"ours", best_of(b_ours)}, {"floor", best_of(b_floor)}, {"low", best_of(b_low)}};
+        S["build"]["low_over_floor_cpu"] =
+            bench::ratio(S["build"]["low"]["cpu_s"], S["build"]["floor"]["cpu_s"]);
         S["build"]["ours_over_floor_cpu"] =
             bench::ratio(S["build"]["ours"]["cpu_s"], S["build"]["floor"]["cpu_s"]);
         S["build"]["ours_over_floor_wall"] =
@@ -389,15 +425,22 @@ int run(int argc, char** argv) {
                 const auto [W, H] = parse_size(size);
                 const std::string cam = sc + " " + std::to_string(zoom) + " " +
                                         std::to_string(W) + " " + std::to_string(H);
-                std::vector<nlohmann::json> ro, rf, rb;
+                std::vector<nlohmann::json> ro, rf, rb, rl, ra;
                 for (int r = 0; r < repeat; ++r) {
                     ro.push_back(cur.ask("render " + cam + " ours"));
                     if (base) rb.push_back(base->ask("render " + cam + " ours"));
                     rf.push_back(cur.ask("render " + cam + " floor"));
+                    rl.push_back(cur.ask("render " + cam + " low"));
+                    ra.push_back(cur.ask("render " + cam + " adaptive"));
                 }
                 nlohmann::json R = {{"view", view}, {"size", size}, {"zoom", zoom}};
                 R["ours"] = best_of(ro);
                 R["floor"] = best_of(rf);
+                R["low"] = best_of(rl); // the same image (tests): only the time differs
+                R["low_over_ours_cpu"] = bench::ratio(R["low"]["cpu_s"], R["ours"]["cpu_s"]);
+                R["adaptive"] = best_of(ra);
+                R["adaptive_over_ours_cpu"] =
+                    bench::ratio(R["adaptive"]["cpu_s"], R["ours"]["cpu_s"]);
                 R["ours_over_floor_cpu"] = bench::ratio(R["ours"]["cpu_s"], R["floor"]["cpu_s"]);
                 R["ours_over_floor_wall"] =
                     bench::ratio(R["ours"]["wall_s"], R["floor"]["wall_s"]);
@@ -408,17 +451,22 @@ int run(int argc, char** argv) {
                         bench::ratio(R["baseline"]["wall_s"], R["ours"]["wall_s"]);
                 }
                 if (size == error_size) {
-                    // Default against the reference (and the baseline's default against it).
+                    // Default against the reference (and the baseline's default and the
+                    // adaptive render against it; the adaptive colours against the default's).
                     const std::string ref = tmp + "/ref.f32", def = tmp + "/def.f32";
                     R["reference"] = cur.ask("render " + cam + " reference " + ref);
                     cur.ask("render " + cam + " ours " + def);
-                    const fluidray::Image a = read_depth_raw(def, W, H),
-                                          b = read_depth_raw(ref, W, H);
+                    const fluidray::Image a = read_raw(def, W, H), b = read_raw(ref, W, H);
                     R["error"] = error_json(fluidray::compare_depth(a, b, h_avg));
+                    cur.ask("render " + cam + " adaptive " + def);
+                    const fluidray::Image c = read_raw(def, W, H);
+                    R["adaptive_error"] = error_json(fluidray::compare_depth(c, b, h_avg));
+                    R["adaptive_colour"] = colour_json(c, a);
                     if (base) {
-                        base->ask("render " + cam + " ours " + def);
+                        const std::string old = tmp + "/baseline.f32";
+                        base->ask("render " + cam + " ours " + old);
                         R["baseline_error"] = error_json(
-                            fluidray::compare_depth(read_depth_raw(def, W, H), b, h_avg));
+                            fluidray::compare_depth(read_raw(old, W, H), b, h_avg));
                     }
                 }
                 std::cerr << sc << " " << view << " " << size << ": ours "

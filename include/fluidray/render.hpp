@@ -61,6 +61,12 @@ struct RenderConfig {
     bool interval_skipping = true;   // skip merged inner-sphere intervals
     bool occlusion_fast_path = true; // secondary rays: spheres first, no bisection
     bool reference = false; // all kernels, no culling/skipping, step 0.005, 40 bisections, double
+    // For live views (opaque, shadows, AO; ignored in transparent and reference mode): trace
+    // the pixels with even x and y, and the others only where those neighbours disagree (a
+    // hit/miss edge, another surface, depth spread > 0.5 h_avg, normals > 25 degrees apart, a
+    // colour step > 8/255); elsewhere fill them with the neighbours' mean. Its error against
+    // the reference is in docs/BENCHMARKS.md (render_floor).
+    bool adaptive = false;
     // Shading.
     int ao_samples = 16;
     double ao_distance = 8.0;                       // AO ray length, units of h_avg
@@ -105,12 +111,19 @@ struct PixelRegion {
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
 };
 
+// What a Scene's BVH build spends on quality (Embree's RTC_BUILD_QUALITY_*). High traces
+// fastest; Low builds the ellipsoid and sphere BVHs about 2.7x faster and traces about 5 %
+// slower (bench_render_floor): for a scene rendered only once or twice, such as each timestep
+// of a simulation that is watched live.
+enum class BuildQuality : int { Low = 0, Medium = 1, High = 2 };
+
 // The Embree scenes built from one SurfaceModel: ellipsoid user geometry, inner spheres
 // (only when there are inner particles) and optional triangles. Rebuilt only when the model
 // changes; camera, mode and colour changes reuse it.
 class Scene {
   public:
-    explicit Scene(const SurfaceModel& model, const std::vector<TriangleMesh>& meshes = {});
+    explicit Scene(const SurfaceModel& model, const std::vector<TriangleMesh>& meshes = {},
+                   BuildQuality quality = BuildQuality::High);
     ~Scene();
     Scene(const Scene&) = delete;
     Scene& operator=(const Scene&) = delete;

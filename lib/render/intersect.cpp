@@ -525,7 +525,9 @@ void Tracer::first_hits(const Eigen::Vector3d& org, const Eigen::Vector3d* dir, 
             lanes_[l]->hits.clear();
         }
         if (!any) break;
+        rc_.ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
         rtcIntersect8(vmask, s_.ellipsoids, &rc_.ctx, &rh);
+        rc_.ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
         for (int l = 0; l < kPacket; ++l) {
             if (!active[l]) continue;
             set_ray(org, dir[l]);

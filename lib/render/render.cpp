@@ -102,6 +102,42 @@ class Progress {
     int last_percent_ = -1;
 };
 
+// Adaptive sampling: pixel `out` is the mean of its traced neighbours n[0, k) when they all
+// exist and agree (all missed, or all met the same surface within 0.5 h_avg of depth, normals
+// within 25 degrees, colours within 8/255); false when the pixel must be traced.
+bool fill_from(const detail::PixelResult* const* n, int k, double h_avg, detail::PixelResult& out) {
+    for (int i = 0; i < k; ++i)
+        if (!n[i] || n[i]->surface != n[0]->surface) return false;
+    out = detail::PixelResult();
+    out.surface = n[0]->surface;
+    if (n[0]->surface < 0) {
+        out.colour = n[0]->colour;
+        out.depth = n[0]->depth;
+        for (int i = 1; i < k; ++i)
+            if ((n[i]->colour - out.colour).cwiseAbs().maxCoeff() > 8.0f / 255.0f) return false;
+        return true;
+    }
+    float dlo = n[0]->depth, dhi = n[0]->depth;
+    Eigen::Vector3f colour = Eigen::Vector3f::Zero(), normal = Eigen::Vector3f::Zero();
+    double depth = 0.0;
+    for (int i = 0; i < k; ++i) {
+        dlo = std::min(dlo, n[i]->depth);
+        dhi = std::max(dhi, n[i]->depth);
+        for (int j = 0; j < i; ++j) {
+            if (n[i]->normal.dot(n[j]->normal) < 0.906f) return false; // cos 25 degrees
+            if ((n[i]->colour - n[j]->colour).cwiseAbs().maxCoeff() > 8.0f / 255.0f) return false;
+        }
+        colour += n[i]->colour;
+        normal += n[i]->normal;
+        depth += n[i]->depth;
+    }
+    if (double(dhi) - double(dlo) > 0.5 * h_avg) return false;
+    out.colour = colour / float(k);
+    out.normal = normal.normalized();
+    out.depth = float(depth / k);
+    return true;
+}
+
 } // namespace
 
 namespace {
@@ -162,6 +198,7 @@ Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig
     sp.fast_occlusion = config.occlusion_fast_path && !config.reference;
     sp.seed = config.seed;
 
+    const bool adaptive = config.adaptive && !config.reference;
     Image img;
     const int ox = crop ? R.x0 : 0, oy = crop ? R.y0 : 0; // full-image origin of the output
     img.width = crop ? R.x1 - R.x0 : W;
@@ -192,8 +229,9 @@ Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig
         detail::PixelCounters pc;
         std::vector<detail::Crossing> crossings;
         crossings.reserve(64);
-        // The pixels [bx, bx1) x [by, by1) (at most 4x2) as one packet of primary rays.
-        auto trace_packet = [&](int bx, int by, int bx1, int by1, auto&& store) {
+        // Pixels (xs[l], ys[l]), l < count <= kPacket, as one packet of primary rays;
+        // out(l, result) receives each.
+        auto trace_packet = [&](const int* xs, const int* ys, int count, auto&& out) {
             constexpr int P = detail::kPacket;
             Eigen::Vector3d dir[P];
             bool valid[P];
@@ -202,27 +240,31 @@ Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig
             detail::SurfaceHit hit[P];
             detail::QueryCounters qc[P];
             for (int l = 0; l < P; ++l) {
-                const int x = bx + l % 4, y = by + l / 4;
-                valid[l] = x < bx1 && y < by1;
-                dir[l] = rays.direction(valid[l] ? x : bx, valid[l] ? y : by);
+                valid[l] = l < count;
+                dir[l] = rays.direction(xs[valid[l] ? l : 0], ys[valid[l] ? l : 0]);
                 tri[l] = valid[l] ? detail::primary_triangle(tracer, org, dir[l])
                                   : detail::TriangleHit();
                 tfar[l] = tri[l].t;
             }
             tracer.first_hits(org, dir, valid, tfar, true, sp.colour_map, hit, qc);
-            for (int l = 0; l < P; ++l) {
-                if (!valid[l]) continue;
-                const int x = bx + l % 4, y = by + l / 4;
-                detail::PixelResult r = detail::shade_surface(
-                    sp, tracer, S, org, dir[l], std::size_t(y) * W + x, tri[l], hit[l], pc);
+            for (int l = 0; l < count; ++l) {
+                detail::PixelResult r =
+                    detail::shade_surface(sp, tracer, S, org, dir[l],
+                                          std::size_t(ys[l]) * W + xs[l], tri[l], hit[l], pc);
                 r.kernels = qc[l].kernels;
                 pc.primary.kernels += qc[l].kernels;
                 pc.primary.samples += qc[l].samples;
                 pc.primary.full_passes += qc[l].full_passes;
                 pc.full_pass_rays += qc[l].full_passes > 0 ? 1 : 0;
-                store(x, y, r);
+                ++rays_n;
+                out(l, r);
             }
         };
+        // Adaptive sampling's traced pixels of a tile: the even-x, even-y ones from one column
+        // and row before the tile to one after (its odd pixels' neighbours), and the pixels
+        // filled from them cannot be.
+        std::vector<detail::PixelResult> coarse;
+        std::vector<int> pending_x, pending_y;
 #pragma omp for schedule(dynamic, 1)
         for (int tile = 0; tile < ntiles; ++tile) {
             const int x0 = R.x0 + (tile % tiles_x) * ts, y0 = R.y0 + (tile / tiles_x) * ts;
@@ -238,7 +280,22 @@ Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig
                         img.normal[3 * i + a] = r.normal[a];
                 if (config.kernel_counts)
                     img.kernel_count[i] = uint16_t(std::min<uint64_t>(r.kernels, 65535));
-                ++rays_n;
+            };
+            // Primary rays of the pixels {x0, x0 + step, ...} x {y0, y0 + step, ...} below
+            // (x1, y1), in packets of 4x2 of them (coherent: they share traversal and loads).
+            auto trace_grid = [&](int gx0, int gy0, int gx1, int gy1, int step, auto&& out) {
+                for (int by = gy0; by < gy1; by += 2 * step)
+                    for (int bx = gx0; bx < gx1; bx += 4 * step) {
+                        int xs[detail::kPacket], ys[detail::kPacket], n = 0;
+                        for (int y = by; y < std::min(by + 2 * step, gy1); y += step)
+                            for (int x = bx; x < std::min(bx + 4 * step, gx1); x += step) {
+                                xs[n] = x;
+                                ys[n++] = y;
+                            }
+                        trace_packet(xs, ys, n, [&](int l, const detail::PixelResult& r) {
+                            out(xs[l], ys[l], r);
+                        });
+                    }
             };
             if (config.mode == RenderMode::Transparent) {
                 for (int y = y0; y < y1; ++y)
@@ -246,12 +303,50 @@ Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig
                         const std::size_t p = std::size_t(y) * W + x; // seeds its samples
                         store(x, y, detail::shade_pixel(sp, tracer, S, org, rays.direction(x, y),
                                                         p, crossings, pc));
+                        ++rays_n;
                     }
+            } else if (!adaptive) {
+                trace_grid(x0, y0, x1, y1, 1, store);
             } else {
-                // Primary rays in 4x2 packets (coherent: they share traversal and loads).
-                for (int by = y0; by < y1; by += 2)
-                    for (int bx = x0; bx < x1; bx += 4)
-                        trace_packet(bx, by, std::min(bx + 4, x1), std::min(by + 2, y1), store);
+                // The even pixels from cx0 to cx1, cy0 to cy1 (inclusive, inside the image).
+                const int cx0 = x0 & ~1, cy0 = y0 & ~1;
+                const int cx1 = std::min(W - 1, x1) & ~1, cy1 = std::min(H - 1, y1) & ~1;
+                const int ncx = (cx1 - cx0) / 2 + 1, ncy = (cy1 - cy0) / 2 + 1;
+                coarse.assign(std::size_t(ncx) * std::size_t(ncy), detail::PixelResult());
+                trace_grid(cx0, cy0, cx1 + 1, cy1 + 1, 2, [&](int x, int y, const detail::PixelResult& r) {
+                    coarse[std::size_t((y - cy0) / 2) * ncx + (x - cx0) / 2] = r;
+                });
+                auto at = [&](int x, int y) -> const detail::PixelResult* {
+                    if (x < cx0 || x > cx1 || y < cy0 || y > cy1) return nullptr;
+                    return &coarse[std::size_t((y - cy0) / 2) * ncx + (x - cx0) / 2];
+                };
+                pending_x.clear();
+                pending_y.clear();
+                for (int y = y0; y < y1; ++y)
+                    for (int x = x0; x < x1; ++x) {
+                        const detail::PixelResult* n[4];
+                        int k = 0;
+                        if (x % 2 == 0 && y % 2 == 0) {
+                            store(x, y, *at(x, y));
+                            continue;
+                        }
+                        for (int dy = -(y % 2); dy <= y % 2; dy += 2)
+                            for (int dx = -(x % 2); dx <= x % 2; dx += 2)
+                                n[k++] = at(x + dx, y + dy);
+                        detail::PixelResult filled;
+                        if (fill_from(n, k, h, filled)) {
+                            store(x, y, filled);
+                        } else {
+                            pending_x.push_back(x);
+                            pending_y.push_back(y);
+                        }
+                    }
+                for (std::size_t i = 0; i < pending_x.size(); i += detail::kPacket) {
+                    const int n = int(std::min<std::size_t>(detail::kPacket, pending_x.size() - i));
+                    trace_packet(&pending_x[i], &pending_y[i], n, [&](int l, const detail::PixelResult& r) {
+                        store(pending_x[i + l], pending_y[i + l], r);
+                    });
+                }
             }
             progress.tick();
         }

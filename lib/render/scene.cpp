@@ -107,17 +107,20 @@ std::shared_ptr<RTCDeviceTy> shared_device() {
 namespace {
 
 RTCScene user_scene(RTCDevice device, unsigned count, void* user, RTCBoundsFunction bounds,
-                    RTCIntersectFunctionN intersect, RTCOccludedFunctionN occluded) {
+                    RTCIntersectFunctionN intersect, RTCOccludedFunctionN occluded,
+                    BuildQuality quality) {
     RTCScene scene = rtcNewScene(device);
-    // Built once per model and traced by millions of rays: spend on BVH quality.
-    rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
+    const RTCBuildQuality q = quality == BuildQuality::Low      ? RTC_BUILD_QUALITY_LOW
+                              : quality == BuildQuality::Medium ? RTC_BUILD_QUALITY_MEDIUM
+                                                                : RTC_BUILD_QUALITY_HIGH;
+    rtcSetSceneBuildQuality(scene, q);
     RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
     rtcSetGeometryUserPrimitiveCount(g, count);
     rtcSetGeometryUserData(g, user);
     rtcSetGeometryBoundsFunction(g, bounds, user);
     rtcSetGeometryIntersectFunction(g, intersect);
     rtcSetGeometryOccludedFunction(g, occluded);
-    rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_HIGH);
+    rtcSetGeometryBuildQuality(g, q);
     rtcCommitGeometry(g);
     rtcAttachGeometry(scene, g);
     rtcReleaseGeometry(g);
@@ -172,8 +175,19 @@ std::vector<uint32_t> morton_order(const std::vector<Eigen::Vector3f>& pts) {
 
 } // namespace
 
-Scene::Impl::Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes) : model(m) {
+Scene::Impl::Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes,
+                  BuildQuality quality)
+    : model(m) {
     detail::validate_model(model);
+    switch (quality) {
+    case BuildQuality::Low:
+    case BuildQuality::Medium:
+    case BuildQuality::High:
+        break;
+    default:
+        throw Error(Stage::Render, "Scene: unknown build quality " +
+                                       std::to_string(static_cast<int>(quality)));
+    }
     const std::size_t n = model.thick_count();
     if (model.bounds.empty()) {
         model.bounds.resize(n);
@@ -232,11 +246,12 @@ Scene::Impl::Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes
     RTCDevice dev = device.get();
     if (n > 0)
         ellipsoids = user_scene(dev, static_cast<unsigned>(n), this, detail::ellipsoid_bounds_cb,
-                                detail::ellipsoid_intersect_cb, detail::ellipsoid_occluded_cb);
+                                detail::ellipsoid_intersect_cb, detail::ellipsoid_occluded_cb,
+                                quality);
     if (!inner.empty())
         spheres =
             user_scene(dev, static_cast<unsigned>(inner.size()), this, detail::sphere_bounds_cb,
-                       detail::sphere_intersect_cb, detail::sphere_occluded_cb);
+                       detail::sphere_intersect_cb, detail::sphere_occluded_cb, quality);
     bool any_triangles = false;
     for (const auto& mesh : meshes)
         any_triangles |= !mesh.indices.empty();
@@ -284,8 +299,9 @@ void Scene::Impl::release() {
     ellipsoids = spheres = triangles = nullptr;
 }
 
-Scene::Scene(const SurfaceModel& model, const std::vector<TriangleMesh>& meshes)
-    : impl_(std::make_unique<Impl>(model, meshes)) {}
+Scene::Scene(const SurfaceModel& model, const std::vector<TriangleMesh>& meshes,
+             BuildQuality quality)
+    : impl_(std::make_unique<Impl>(model, meshes, quality)) {}
 Scene::~Scene() = default;
 const SurfaceModel& Scene::model() const {
     return impl_->model;

@@ -49,7 +49,7 @@ struct Scene::Impl {
     bool has_attribute = false;
     float attribute_min = 0.0f, attribute_max = 1.0f;
 
-    explicit Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes);
+    Impl(const SurfaceModel& m, const std::vector<TriangleMesh>& meshes, BuildQuality quality);
     ~Impl();
     Impl(const Impl&) = delete;
     Impl& operator=(const Impl&) = delete;

@@ -130,11 +130,13 @@ PixelResult shade_surface(const ShadeParams& sp, Tracer& tr, const Scene::Impl& 
     out.depth = std::numeric_limits<float>::infinity();
     Rng rng{sp.seed * 0x2545F4914F6CDD1Dull + pixel_id};
     if (hit.hit) {
+        out.surface = 0;
         out.depth = float(hit.t);
         out.normal = hit.normal.cast<float>();
         out.colour = light(sp, tr, org + hit.t * dir, hit.normal, dir,
                            surface_base(sp, hit.attribute), rng, pc);
     } else if (std::isfinite(tri.t)) {
+        out.surface = 1 + int(tri.geom);
         out.depth = float(tri.t);
         out.normal = tri.normal.cast<float>();
         out.colour = light(sp, tr, org + tri.t * dir, tri.normal, dir, triangle_colour(scene, tri),

@@ -41,6 +41,7 @@ struct PixelResult {
     float depth = 0.0f; // +inf for a miss
     Eigen::Vector3f normal{0, 0, 0};
     uint64_t kernels = 0;
+    int surface = -1; // what the primary ray met first: -1 nothing, 0 fluid, 1 + g triangle geometry g
 };
 
 // The nearest triangle along a primary ray (t = +inf without one).

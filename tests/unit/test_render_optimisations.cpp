@@ -408,3 +408,60 @@ TEST_CASE("packets of primary rays give first_hit's result ray by ray", "[render
     CHECK(std::memcmp(ia.depth.data(), ib.depth.data(), ia.depth.size() * sizeof(float)) == 0);
     CHECK(ia.normal == ib.normal);
 }
+
+TEST_CASE("every build quality gives the same image", "[render][optim]") {
+    // The BVH changes the order in which kernels are reported, which no sum depends on.
+    const SurfaceModel m = random_clusters(81, 4, 40, 0.2f);
+    const Camera cam = frame_model(m, 96.0 / 72.0);
+    const Scene high(m), low(m, {}, BuildQuality::Low), medium(m, {}, BuildQuality::Medium);
+    for (RenderMode mode : {RenderMode::AO, RenderMode::Transparent}) {
+        RenderConfig cfg = small_config(mode);
+        cfg.width = 48;
+        cfg.height = 36;
+        const Image a = render(high, cam, cfg), b = render(low, cam, cfg),
+                    c = render(medium, cam, cfg);
+        INFO("mode " << int(mode));
+        CHECK(a.rgba == b.rgba);
+        CHECK(a.rgba == c.rgba);
+        CHECK(std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0);
+    }
+    CHECK_THROWS_WITH(Scene(m, {}, BuildQuality(7)), Catch::Contains("unknown build quality 7"));
+}
+
+TEST_CASE("adaptive sampling fills flat regions from traced neighbours", "[render][optim]") {
+    const SurfaceModel m = lattice_scene();
+    Scene scene(m);
+    const Camera cam = closer(frame_model(m, 4.0 / 3.0), 0.7);
+    RenderConfig full = small_config(RenderMode::Shadows), adaptive = full;
+    adaptive.adaptive = true;
+    RenderStats sf, sa;
+    const Image a = render(scene, cam, full, &sf), b = render(scene, cam, adaptive, &sa);
+    const MaskDiff d = diff(a, b, m.h_avg);
+    INFO("rays " << sa.rays << " of " << sf.rays << " only-one " << d.only_one << " max err/h "
+                 << d.max_err << " colour diffs " << d.colour_diff);
+    CHECK(sf.rays == 96u * 72u);
+    // Measured: 4296 of 6912 rays (a quarter, the refined edges, and each tile's border of
+    // traced neighbours), depth off by at most 0.06 h, 70 pixels more than 8/255 off (the
+    // lattice's ripples between traced pixels).
+    CHECK(sa.rays < 0.7 * sf.rays);
+    CHECK(d.only_one == 0); // measured 0: the block has no feature below two pixels
+    CHECK(d.max_err <= 0.6);
+    CHECK(d.colour_diff <= 700);
+
+    // A pixel's value depends only on where it is: other tile sizes, and bands of rows.
+    RenderConfig tiles = adaptive;
+    tiles.tile_size = 7;
+    const Image c = render(scene, cam, tiles);
+    CHECK(c.rgba == b.rgba);
+    CHECK(std::memcmp(c.depth.data(), b.depth.data(), b.depth.size() * sizeof(float)) == 0);
+    const PixelRegion band{0, 33, 96, 52};
+    const Image part = render_region(scene, cam, adaptive, band);
+    const std::size_t from = std::size_t(band.y0) * 96;
+    CHECK(std::equal(part.rgba.begin(), part.rgba.end(), b.rgba.begin() + 4 * from));
+    CHECK(std::equal(part.depth.begin(), part.depth.end(), b.depth.begin() + from));
+
+    // Transparent mode traces every pixel.
+    RenderConfig tf = small_config(RenderMode::Transparent), ta = tf;
+    ta.adaptive = true;
+    CHECK(render(scene, cam, tf).rgba == render(scene, cam, ta).rgba);
+}
