@@ -372,6 +372,8 @@ int run(int argc, char** argv) {
     app.add_option("--repeat", repeat, "interleaved rounds (fastest kept)")
         ->check(CLI::Range(1, 100));
     app.add_option("--baseline", baseline, "an older build of bench_render_floor to compare");
+    std::string baseline_label;
+    app.add_option("--baseline-label", baseline_label, "what the baseline is (its commit)");
     app.add_option("--error-size", error_size, "size of the error measurement ('' = none)");
     app.add_option("--out", out, "JSON output file ('' = none)");
     CLI11_PARSE(app, argc, argv);
@@ -391,7 +393,9 @@ int run(int argc, char** argv) {
     j["benchmark"] = "render_floor";
     j["repeat"] = repeat;
     j["baseline"] = baseline.empty() ? nlohmann::json(nullptr)
-                                     : nlohmann::json(std::filesystem::path(baseline).filename());
+                    : baseline_label.empty()
+                        ? nlohmann::json(std::filesystem::path(baseline).filename())
+                        : nlohmann::json(baseline_label);
     j["scenes"] = nlohmann::json::array();
     for (const std::string& sc : scenes) {
         nlohmann::json S;

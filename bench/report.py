@@ -70,7 +70,7 @@ def load_pair(m):
 # --- machine table ---------------------------------------------------------------------------
 
 ORDER = ["render_error.json", "render_scale.json", "render_complexity.json",
-         "render_complexity_5m.json", "preprocess.json", "eigen.json", "io_read.json",
+         "render_complexity_5m.json", "render_floor.json", "render_profile.json", "preprocess.json", "eigen.json", "io_read.json",
          "server_encode.json", "server_latency.json", "live_reduced.json", "live.json",
          "ghosts.json"]
 
@@ -315,6 +315,116 @@ def target_section(scale, err, cplx, j5):
         elif j is not None:
             costs.append(f"`{name}` not recorded (older run)")
     return {"target": target, "render_cost": "; ".join(costs) + "." if costs else NA}
+
+
+# --- against the floor (bench_render_floor, bench/render_profile.py) -------------------------
+
+SCENE_NAMES = {"splishsplash": "SPlisHSPlasH frame", "dam_break": "dam break"}
+
+
+def floor_section(j, prof):
+    keys = ["floor_setup", "floor_table", "floor_error_table", "floor_build_table",
+            "floor_adaptive_table", "floor_profile_table", "floor_reading"]
+    if j is None:
+        return {k: missing("render_floor.json") if k == "floor_table" else "" for k in keys}
+    scenes = j["scenes"]
+    base = j.get("baseline")
+
+    def view_text(S):
+        out = []
+        for R in S["renders"]:
+            if R["size"] == S["renders"][0]["size"]:
+                out.append(f"{R['view']} {pct(R['ours']['coverage'])}"
+                           + (f" (eye at {g(R['zoom'])})" if R["view"] != "auto" else ""))
+        return ", ".join(out)
+
+    models = "; ".join(
+        f"{SCENE_NAMES.get(S['scene'], S['scene'])}: {n(S['model']['particles'])} particles, "
+        f"{n(S['model']['thick'])} thick, {n(S['model']['inner'])} inner, fluid pixels "
+        + view_text(S) for S in scenes)
+    setup = (f"`bench_render_floor`: the shared SPlisHSPlasH frame (`../shared/data`, h = 0.04) "
+             f"and `generate_dam_break(586000, seed 1)`, each preprocessed in the run ({models}). "
+             f"Views: `auto` = `Camera::frame`; `close` = the auto camera's direction aimed at "
+             f"the fluid's centre of mass, the eye at the given fraction of the auto distance. "
+             f"The floor: Embree's native spheres (`RTC_GEOMETRY_TYPE_SPHERE_POINT`, radius "
+             f"0.5 h, one per particle), first hit only, the same rays, tiles and schedule; its "
+             f"BVH at Embree's default quality. \"Before\" = {base or 'none'}, run as a second "
+             f"worker process beside today's, interleaved (A B A B, fastest of {j['repeat']} "
+             f"rounds). CPU s = the worker's process CPU time during the call (est. idle "
+             f"2-core s = CPU / 2).")
+    rows, erows, arows = [], [], []
+    for S in scenes:
+        name = SCENE_NAMES.get(S["scene"], S["scene"])
+        for R in S["renders"]:
+            o, fl = R["ours"], R["floor"]
+            b = R.get("baseline")
+            rows.append([name, R["view"], R["size"].replace("x", "×"), f(fl["cpu_s"], 3),
+                         f(o["cpu_s"], 3), g(R["ours_over_floor_cpu"]),
+                         f(b["cpu_s"], 3) if b else NA, g(R.get("speedup_cpu")),
+                         f(o["cpu_s"] / 2, 3), f(o["kernels_per_ray"], 1)])
+            a = R["adaptive"]
+            ae = R.get("adaptive_error")
+            arows.append([name, R["view"], R["size"].replace("x", "×"),
+                          pct(a["rays_fraction"]), g(R["adaptive_over_ours_cpu"]),
+                          e(ae["median"]) if ae else NA, e(ae["p99"]) if ae else NA,
+                          pct(ae["mismatch_fraction"], 2) if ae else NA,
+                          f(R["adaptive_colour"]["mean_abs"]) if ae else NA,
+                          pct(R["adaptive_colour"]["off_8_fraction"], 2) if ae else NA])
+            if "error" in R:
+                er, be = R["error"], R.get("baseline_error")
+                erows.append([name, R["view"], R["size"].replace("x", "×"), e(er["median"]),
+                              e(er["p99"]), pct(er["mismatch_fraction"], 3),
+                              e(be["median"]) if be else NA, e(be["p99"]) if be else NA,
+                              pct(be["mismatch_fraction"], 3) if be else NA])
+    table_ = table(["scene", "view", "size", "floor CPU s", "ours CPU s", "ours / floor",
+                    "before CPU s", "speed-up", "ours est. idle 2-core s", "kernels/ray"], rows)
+    etable = table(["scene", "view", "size", "median", "p99", "mismatch", "before: median",
+                    "p99", "mismatch"], erows)
+    atable = table(["scene", "view", "size", "rays traced", "time / default", "median", "p99",
+                    "mismatch", "colours: mean abs. difference (of 255)", "pixels > 8/255 off"],
+                   arows)
+    brows = []
+    for S in scenes:
+        B = S["build"]
+        low = "; ".join(f"{R['view']} {R['size'].replace('x', '×')} {g(R['low_over_ours_cpu'])}"
+                        for R in S["renders"])
+        brows.append([SCENE_NAMES.get(S["scene"], S["scene"]),
+                      n(S["model"]["thick"] + S["model"]["inner"]),
+                      f(B["ours"]["cpu_s"], 3), f(B["low"]["cpu_s"], 3), f(B["floor"]["cpu_s"], 3),
+                      g(B["ours_over_floor_cpu"]), g(B["low_over_floor_cpu"]),
+                      f(B["baseline"]["cpu_s"], 3) if "baseline" in B else NA, low])
+    btable = table(["scene", "kernels + spheres", "High CPU s", "Low CPU s", "floor CPU s",
+                    "High / floor", "Low / floor", "before CPU s", "Low's render time / High's"],
+                   brows)
+    if prof is None:
+        ptable = missing("render_profile.json")
+    else:
+        cats = []
+        for r in prof["runs"]:
+            for c in r["shares_percent"]:
+                if c not in cats:
+                    cats.append(c)
+        head = ["share of the render"] + [
+            f"{r['build']}, {SCENE_NAMES.get(r['scene'], r['scene'])} "
+            f"{'auto' if r['zoom'] == 1 else 'close'} ({f(r['render_cpu_s'], 3)} CPU s)"
+            for r in prof["runs"]]
+        prow = [[c] + [f(r["shares_percent"][c], 1) + " %" if c in r["shares_percent"] else NA
+                       for r in prof["runs"]] for c in cats]
+        ptable = table(head, prow)
+    goals = []
+    for S in scenes:
+        name = SCENE_NAMES.get(S["scene"], S["scene"])
+        for R in S["renders"]:
+            if R["size"] == "960x540" or R["view"] == "close":
+                goals.append(f"{name} {R['view']} {R['size'].replace('x', '×')} "
+                             f"{g(R['ours_over_floor_cpu'])}×")
+        goals.append(f"{name} build {g(S['build']['ours_over_floor_cpu'])}× "
+                     f"(Low {g(S['build']['low_over_floor_cpu'])}×)")
+    reading = ("Ours over the floor (goal ≤ 3× for the renders, ≤ 2× for the build): "
+               + "; ".join(goals) + ".")
+    return {"floor_setup": setup, "floor_table": table_, "floor_error_table": etable,
+            "floor_build_table": btable, "floor_adaptive_table": atable,
+            "floor_profile_table": ptable, "floor_reading": reading}
 
 
 # --- preprocessing, eigen, io ----------------------------------------------------------------
@@ -769,6 +879,7 @@ def render():
     values.update(scale_section(scale))
     values.update(complexity_section(cplx, c5))
     values.update(target_section(scale, err, cplx, c5))
+    values.update(floor_section(data.get("render_floor.json"), data.get("render_profile.json")))
     values.update(pre_section(data["preprocess.json"]))
     values.update(eigen_section(data["eigen.json"]))
     values.update(io_section(data["io_read.json"]))
