@@ -4,8 +4,31 @@
 #include "fluidray/generate.hpp"
 #include "fluidray/preprocess.hpp"
 #include <CLI/CLI.hpp>
+#include <cstdio>
 
 namespace {
+
+// FNV-1a over every array of the model: equal checksums mean a bit-identical model, which is
+// how a speed-up of the stages shows it changed nothing.
+uint64_t model_checksum(const fluidray::SurfaceModel& m) {
+    uint64_t h = 0xcbf29ce484222325ull;
+    auto add = [&h](const void* data, std::size_t bytes) {
+        const auto* p = static_cast<const unsigned char*>(data);
+        for (std::size_t k = 0; k < bytes; ++k)
+            h = (h ^ p[k]) * 0x100000001b3ull;
+    };
+    auto vec = [&add](const auto& v) { add(v.data(), v.size() * sizeof(v[0])); };
+    add(&m.h_avg, sizeof m.h_avg);
+    vec(m.centre);
+    vec(m.G);
+    vec(m.bounds);
+    vec(m.coeff);
+    vec(m.source_index);
+    vec(m.inner_centre);
+    vec(m.inner_radius);
+    vec(m.stats.scaling_coeffs);
+    return h;
+}
 int run(int argc, char** argv) {
     bench::Session session;
     CLI::App app{"bench_preprocess: preprocess() on a generated dam break"};
@@ -64,6 +87,9 @@ int run(int argc, char** argv) {
     j["thick_fraction"] = st.particles ? double(st.thick_particles) / double(st.particles) : 0.0;
     j["threads"] = threads > 0 ? threads : omp_get_max_threads();
     j["scaling_fit"] = fluidray::scaling_fit_name(st.scaling_fit);
+    char sum[17];
+    std::snprintf(sum, sizeof sum, "%016llx", static_cast<unsigned long long>(model_checksum(best)));
+    j["model_checksum"] = sum;
     j["total_s"] = st.total_s;
     j["cpu_s"] = best_cpu; // least CPU time of one run, all threads together
     j["runs_total_s"] = totals;

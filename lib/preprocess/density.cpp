@@ -8,6 +8,9 @@
 #include <cmath>
 #include <string>
 #include <utility>
+#if defined(__SSE2__) && !defined(FLUIDRAY_NO_SIMD)
+#include <emmintrin.h>
+#endif
 
 namespace fluidray::detail {
 
@@ -45,10 +48,11 @@ double largest_semi_axis(const Eigen::Matrix3d& G) {
 // would outgrow a few entries per kernel (sparse frames).
 class CellSorted {
   public:
-    // Over the kernels `members` (non-empty), whose semi-axes are all <= radius.
+    // Over the kernels `members` (non-empty, ascending), whose semi-axes are all <= radius;
+    // queries and members have no coordinate beyond max_abs in magnitude.
     CellSorted(const Workspace& ws, const std::vector<double>& det, const std::vector<double>& semi,
-               const std::vector<uint32_t>& members, double radius)
-        : radius_(radius) {
+               const std::vector<uint32_t>& members, double radius, double max_abs)
+        : radius_(radius), max_abs_(max_abs) {
         const std::size_t n = members.size();
         Eigen::Vector3d lo = ws.xs[members[0]], hi = lo;
         for (uint32_t i : members) {
@@ -70,19 +74,35 @@ class CellSorted {
             cell_ *= 1.5;
         }
         inv_ = 1.0 / cell_;
-        std::vector<std::pair<uint64_t, uint32_t>> order(n);
+        // Sorted by (cell key, index): a counting sort into rows (members are ascending, so
+        // each row is too), then each row by key, in parallel. Same order as one global sort.
+        std::vector<uint64_t> key(n);
 #pragma omp parallel for schedule(static)
         for (int64_t i = 0; i < static_cast<int64_t>(n); ++i)
-            order[i] = {key_of(ws.xs[members[i]]), members[i]};
-        std::sort(order.begin(), order.end());
+            key[i] = key_of(ws.xs[members[i]]);
+        row_start_.assign(static_cast<std::size_t>(dim_[1] * dim_[2]) + 1, 0);
+        for (std::size_t k = 0; k < n; ++k)
+            ++row_start_[key[k] / dim_[0] + 1];
+        for (std::size_t r = 1; r < row_start_.size(); ++r)
+            row_start_[r] += row_start_[r - 1];
+        std::vector<std::pair<uint64_t, uint32_t>> order(n);
+        {
+            std::vector<uint32_t> fill(row_start_.begin(), row_start_.end() - 1);
+            for (std::size_t k = 0; k < n; ++k)
+                order[fill[key[k] / dim_[0]]++] = {key[k], members[k]};
+        }
+        const auto rows = static_cast<int64_t>(row_start_.size() - 1);
+#pragma omp parallel for schedule(dynamic, 64)
+        for (int64_t r = 0; r < rows; ++r)
+            if (row_start_[r + 1] - row_start_[r] > 1)
+                std::sort(order.begin() + row_start_[r], order.begin() + row_start_[r + 1]);
         keys_.resize(n);
         near_.resize(n);
         far_.resize(n);
-        row_start_.assign(static_cast<std::size_t>(dim_[1] * dim_[2]) + 1, 0);
-        for (std::size_t k = 0; k < n; ++k)
-            ++row_start_[order[k].first / dim_[0] + 1];
-        for (std::size_t r = 1; r < row_start_.size(); ++r)
-            row_start_[r] += row_start_[r - 1];
+        fx_.resize(n);
+        fy_.resize(n);
+        fz_.resize(n);
+        fa2_.resize(n);
 #pragma omp parallel for schedule(static)
         for (int64_t kk = 0; kk < static_cast<int64_t>(n); ++kk) {
             const std::size_t k = static_cast<std::size_t>(kk);
@@ -90,6 +110,14 @@ class CellSorted {
             keys_[k] = order[k].first;
             near_[k] = {ws.xs[j], semi[j] * semi[j]};
             far_[k] = {ws.G[j], det[j]};
+            fx_[k] = static_cast<float>(ws.xs[j].x());
+            fy_[k] = static_cast<float>(ws.xs[j].y());
+            fz_[k] = static_cast<float>(ws.xs[j].z());
+            // The float prefilter passes whatever the double test d <= a_j passes: a_j widened
+            // by the float rounding of the coordinates (relative 2^-24 of max_abs each) and of
+            // the distance sum.
+            const double a = semi[j] + 1e-6 * (max_abs + semi[j]);
+            fa2_[k] = static_cast<float>(a * a * (1.0 + 1e-5));
         }
     }
 
@@ -99,6 +127,8 @@ class CellSorted {
         const int64_t y0 = coord(q.y() - r, 1), y1 = coord(q.y() + r, 1);
         const int64_t z0 = coord(q.z() - r, 2), z1 = coord(q.z() + r, 2);
         const double r2 = r * r;
+        // Beyond max_abs the prefilter's rounding bound does not hold: every candidate passes.
+        const bool prefilter = q.cwiseAbs().maxCoeff() <= max_abs_;
         double rho = 0.0;
         for (int64_t z = z0; z <= z1; ++z) {
             const double dz = gap(q.z(), z, 2);
@@ -113,16 +143,11 @@ class CellSorted {
                 const double half = std::sqrt(rest);
                 const uint64_t kb = row * dim_[0] + coord(q.x() - half, 0);
                 const uint64_t ke = row * dim_[0] + coord(q.x() + half, 0);
-                const auto first = keys_.begin() + b, last = keys_.begin() + e;
-                for (auto it = std::lower_bound(first, last, kb); it != last && *it <= ke; ++it) {
-                    const std::size_t k = static_cast<std::size_t>(it - keys_.begin());
-                    const Near& c = near_[k];
-                    const Eigen::Vector3d d = q - c.p;
-                    if (d.squaredNorm() > c.a2) continue;
-                    const Far& f = far_[k];
-                    const double q2 = (f.G * d).squaredNorm();
-                    if (q2 < 1.0) rho += f.det * kernel_profile(std::sqrt(q2));
-                }
+                const auto kb_it = std::lower_bound(keys_.begin() + b, keys_.begin() + e, kb);
+                const auto ke_it = std::upper_bound(kb_it, keys_.begin() + e, ke);
+                const auto k0 = static_cast<uint32_t>(kb_it - keys_.begin());
+                const auto k1 = static_cast<uint32_t>(ke_it - keys_.begin());
+                rho = prefilter ? scan<true>(k0, k1, q, rho) : scan<false>(k0, k1, q, rho);
             }
         }
         return rho;
@@ -139,6 +164,50 @@ class CellSorted {
         Eigen::Matrix3d G;
         double det;
     };
+
+    // Adds the contributions of members [k0, k1) to rho, in order: candidates that pass the
+    // float semi-axis prefilter (four at a time) take the exact double test, then the
+    // ellipsoid's. The prefilter only skips members the exact tests reject, so the sum is the
+    // one without it, bit for bit.
+    template <bool kPrefilter>
+    double scan(uint32_t k0, uint32_t k1, const Eigen::Vector3d& q, double rho) const {
+        auto exact = [&](uint32_t k) {
+            const Near& c = near_[k];
+            const Eigen::Vector3d d = q - c.p;
+            if (d.squaredNorm() > c.a2) return;
+            const Far& f = far_[k];
+            const double q2 = (f.G * d).squaredNorm();
+            if (q2 < 1.0) rho += f.det * kernel_profile(std::sqrt(q2));
+        };
+        uint32_t k = k0;
+        if (kPrefilter) {
+            const float qx = static_cast<float>(q.x()), qy = static_cast<float>(q.y()),
+                        qz = static_cast<float>(q.z());
+#if defined(__SSE2__) && !defined(FLUIDRAY_NO_SIMD)
+            const __m128 vx = _mm_set1_ps(qx), vy = _mm_set1_ps(qy), vz = _mm_set1_ps(qz);
+            for (; k + 4 <= k1; k += 4) {
+                const __m128 dx = _mm_sub_ps(_mm_loadu_ps(fx_.data() + k), vx);
+                const __m128 dy = _mm_sub_ps(_mm_loadu_ps(fy_.data() + k), vy);
+                const __m128 dz = _mm_sub_ps(_mm_loadu_ps(fz_.data() + k), vz);
+                const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
+                                             _mm_mul_ps(dz, dz));
+                auto mask = static_cast<unsigned>(
+                    _mm_movemask_ps(_mm_cmple_ps(d2, _mm_loadu_ps(fa2_.data() + k))));
+                while (mask) {
+                    exact(k + static_cast<uint32_t>(__builtin_ctz(mask)));
+                    mask &= mask - 1;
+                }
+            }
+#endif
+            for (; k < k1; ++k) {
+                const float dx = fx_[k] - qx, dy = fy_[k] - qy, dz = fz_[k] - qz;
+                if (dx * dx + dy * dy + dz * dz <= fa2_[k]) exact(k);
+            }
+        }
+        for (; k < k1; ++k)
+            exact(k);
+        return rho;
+    }
     // Distance from v to the slab of cell c along an axis (0 inside it).
     double gap(double v, int64_t c, int axis) const {
         const double a = lo_(axis) + static_cast<double>(c) * cell_, b = a + cell_;
@@ -154,12 +223,13 @@ class CellSorted {
     }
 
     Eigen::Vector3d lo_;
-    double radius_ = 0.0, cell_ = 1.0, inv_ = 1.0;
+    double radius_ = 0.0, cell_ = 1.0, inv_ = 1.0, max_abs_ = 0.0;
     int64_t dim_[3] = {1, 1, 1};
     std::vector<uint64_t> keys_;
     std::vector<uint32_t> row_start_;
     std::vector<Near> near_;
     std::vector<Far> far_;
+    std::vector<float> fx_, fy_, fz_, fa2_; // positions and widened squared semi-axes (float)
 };
 
 } // namespace
@@ -204,25 +274,44 @@ void compute_density_and_model(Workspace& ws, const PreprocessConfig& config, Su
         // a few long kernels of thin sheets (semi-axes up to ~2.5 h) or a wide spread of h do
         // not inflate the query of all the others. A level spans a factor 2 in semi-axis and
         // holds at least 2 % of the kernels (each level costs every query its rows); both
-        // measured best of {1.5, 2, 3} x {0, 2 %, 5 %} on the real frame.
-        std::vector<uint32_t> by_size(n);
-        for (std::size_t i = 0; i < n; ++i)
-            by_size[i] = static_cast<uint32_t>(i);
-        std::sort(by_size.begin(), by_size.end(), [&](uint32_t a, uint32_t b) {
-            return semi[a] > semi[b] || (semi[a] == semi[b] && a < b);
-        });
+        // measured best of {1.5, 2, 3} x {0, 2 %, 5 %} on the real frame. Built from the
+        // largest kernels down, each level in one pass over the kernels left (kept in
+        // ascending order) rather than by sorting all kernels by size, which was serial.
         const std::size_t min_members = n / 50;
+        double max_abs = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max_abs)
+        for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii)
+            max_abs = std::max(max_abs, ws.xs[static_cast<std::size_t>(ii)].cwiseAbs().maxCoeff());
+        std::vector<uint32_t> rest(n), members, others;
+        for (std::size_t i = 0; i < n; ++i)
+            rest[i] = static_cast<uint32_t>(i);
         std::vector<CellSorted> levels;
-        for (std::size_t k = 0; k < n;) {
-            const double top = semi[by_size[k]];
-            std::size_t e = k;
-            while (e < n && (semi[by_size[e]] > 0.5 * top || e - k < min_members))
-                ++e;
-            std::vector<uint32_t> members(by_size.begin() + static_cast<std::ptrdiff_t>(k),
-                                          by_size.begin() + static_cast<std::ptrdiff_t>(e));
-            std::sort(members.begin(), members.end());
-            levels.emplace_back(ws, det, semi, members, top);
-            k = e;
+        while (!rest.empty()) {
+            double top = 0.0;
+            for (uint32_t i : rest)
+                top = std::max(top, semi[i]);
+            members.clear();
+            others.clear();
+            for (uint32_t i : rest)
+                (semi[i] > 0.5 * top ? members : others).push_back(i);
+            if (members.size() < min_members) {
+                // The min_members largest: by semi-axis descending, ties by index.
+                std::vector<uint32_t> by_size = rest;
+                const std::size_t m = std::min(min_members, by_size.size());
+                const auto larger = [&](uint32_t a, uint32_t b) {
+                    return semi[a] > semi[b] || (semi[a] == semi[b] && a < b);
+                };
+                std::nth_element(by_size.begin(),
+                                 by_size.begin() + static_cast<std::ptrdiff_t>(m - 1),
+                                 by_size.end(), larger);
+                const uint32_t last = by_size[m - 1];
+                members.clear();
+                others.clear();
+                for (uint32_t i : rest)
+                    (i == last || larger(i, last) ? members : others).push_back(i);
+            }
+            levels.emplace_back(ws, det, semi, members, top, max_abs);
+            rest.swap(others);
         }
 #pragma omp parallel for schedule(dynamic, 256)
         for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
