@@ -1,7 +1,9 @@
 // Validation of a ParticleFrame: every problem is reported with the array and the index.
 #include "fluidray/frame.hpp"
 #include "fluidray/error.hpp"
+#include "core/row_entries.hpp"
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cfloat>
 #include <cmath>
@@ -91,27 +93,12 @@ uint64_t splitmix64(uint64_t z) {
     return z ^ (z >> 31);
 }
 
-// Calls fn(i, k, j) for every entry k (index j) of every owned row i, with typed reads: the
-// passes over all entries touch about 100 per particle.
-template <class Index, class Fn> void for_each_entry_as(const ParticleFrame& f, Fn& fn) {
-    const char* data = static_cast<const char*>(f.neighbour_indices.data);
-    const std::ptrdiff_t stride = f.neighbour_indices.element_stride();
-    for (std::size_t i = 0; i < f.count; ++i) {
-        const int64_t b = f.neighbour_offsets.get_int(i), e = f.neighbour_offsets.get_int(i + 1);
-        for (int64_t k = b; k < e; ++k)
-            fn(i, k, static_cast<int64_t>(*reinterpret_cast<const Index*>(data + k * stride)));
-    }
-}
-
+// Every entry of the rows (for_each_row_entry), once their index type is known to be one.
 template <class Fn> void for_each_entry(const ParticleFrame& f, Fn&& fn) {
-    switch (f.neighbour_indices.type) {
-    case ScalarType::Int32:
-        return for_each_entry_as<int32_t>(f, fn);
-    case ScalarType::Int64:
-        return for_each_entry_as<int64_t>(f, fn);
-    default:
+    if (f.neighbour_indices.type != ScalarType::Int32 &&
+        f.neighbour_indices.type != ScalarType::Int64)
         fail(array_label("neighbour_indices") + " must hold int32 or int64 indices");
-    }
+    detail::for_each_row_entry(f, fn);
 }
 
 // Every row: indices in range and none repeated (one pass over all entries, a stamp per
@@ -210,7 +197,7 @@ void add_other_direction(const ParticleFrame& f, std::vector<SampledRow>& rows) 
 
 // Completeness on a seeded sample of rows: every particle within neighbour_radius h_i of a
 // sampled particle i must be listed in its row (half lists: in its row or in the other's;
-// brute force over all particles, windowed by the x coordinate of the sorted sample), and for
+// every particle looked up in a table of the sampled rows' cells), and for
 // a full list, for up to 8 listed owned neighbours j of each sampled row, row j must list i
 // when i is within j's own radius (a cheap look at rows outside the sample).
 void check_rows_complete(const ParticleFrame& f, const ValidateOptions& o) {
@@ -240,21 +227,48 @@ void check_rows_complete(const ParticleFrame& f, const ValidateOptions& o) {
         rows.push_back(std::move(row));
     }
     if (f.neighbour_half) add_other_direction(f, rows);
-    std::sort(rows.begin(), rows.end(),
-              [](const SampledRow& a, const SampledRow& b) { return a.x.x() < b.x.x(); });
+    // Which sampled rows each particle may have to be in: a table of cells of size r_max, each
+    // sampled row entered in the 27 cells around its own, so a particle looks up its own cell
+    // only. Cell coordinates saturate far out (only more candidates, each tested exactly).
+    using Cell = std::array<int64_t, 3>;
+    const auto cell = [r_max](const Eigen::Vector3d& p) {
+        Cell c;
+        for (int a = 0; a < 3; ++a)
+            c[static_cast<std::size_t>(a)] =
+                static_cast<int64_t>(std::clamp(std::floor(p[a] / r_max), -1e6, 1e6));
+        return c;
+    };
+    const auto key = [](const Cell& c) {
+        uint64_t k = 0;
+        for (int64_t v : c)
+            k = k * 2000003ULL + static_cast<uint64_t>(v + 1000001);
+        return k;
+    };
+    std::vector<std::pair<uint64_t, uint32_t>> table; // (cell, sampled row), sorted
+    table.reserve(rows.size() * 27);
+    for (std::size_t s = 0; s < rows.size(); ++s) {
+        const Cell c = cell(rows[s].x);
+        for (int64_t dx = -1; dx <= 1; ++dx)
+            for (int64_t dy = -1; dy <= 1; ++dy)
+                for (int64_t dz = -1; dz <= 1; ++dz)
+                    table.push_back(
+                        {key({c[0] + dx, c[1] + dy, c[2] + dz}), static_cast<uint32_t>(s)});
+    }
+    std::sort(table.begin(), table.end());
 
     const std::size_t n = f.total();
     for (std::size_t j = 0; j < n; ++j) {
         const Eigen::Vector3d xj = f.position.vec3(j);
-        auto it = std::lower_bound(rows.begin(), rows.end(), xj.x() - r_max,
-                                   [](const SampledRow& row, double v) { return row.x.x() < v; });
-        for (; it != rows.end() && it->x.x() <= xj.x() + r_max; ++it) {
-            if (it->i == j) continue;
-            const double d2 = (xj - it->x).squaredNorm();
-            const double r = it->r - edge_slack(f, it->r, it->x, xj);
+        const uint64_t c = key(cell(xj));
+        for (auto it = std::lower_bound(table.begin(), table.end(), std::make_pair(c, uint32_t{0}));
+             it != table.end() && it->first == c; ++it) {
+            const SampledRow& row = rows[it->second];
+            if (row.i == j) continue;
+            const double d2 = (xj - row.x).squaredNorm();
+            const double r = row.r - edge_slack(f, row.r, row.x, xj);
             if (!(r > 0.0) || d2 > r * r) continue;
-            if (!std::binary_search(it->listed.begin(), it->listed.end(), static_cast<uint32_t>(j)))
-                fail_missing(f, o, it->i, j, std::sqrt(d2), rows.size());
+            if (!std::binary_search(row.listed.begin(), row.listed.end(), static_cast<uint32_t>(j)))
+                fail_missing(f, o, row.i, j, std::sqrt(d2), rows.size());
         }
     }
 

@@ -456,10 +456,9 @@ void check_ghost_values(const ParticleFrame& f, const std::vector<std::vector<He
 ParticleFrame HaloFrame::frame() const {
     ParticleFrame f = GatheredFrame::frame();
     f.ghost_count = halo;
-    if (!row_offset.empty()) {
-        static const int32_t none = 0;
-        f.neighbour_offsets = ArrayView::of(row_offset.data());
-        f.neighbour_indices = ArrayView::of(row_index.empty() ? &none : row_index.data());
+    if (!row_offsets.empty()) {
+        f.neighbour_offsets = row_offsets;
+        f.neighbour_indices = row_indices;
         f.neighbour_half = row_half;
         f.neighbour_self = row_self;
         f.neighbour_radius_h = row_radius_h;
@@ -561,57 +560,47 @@ HaloFrame build_halo(const ParticleFrame& local, const std::string& attribute,
                  shell[static_cast<std::size_t>(q)].end());
     }
 
-    // 4. The frame: owned, then per rank its particles we hold as ghosts and those it sent.
-    hf.recv_begin.assign(us, 0);
-    hf.recv_count.assign(us, 0);
-    for (int q = 0; q < size; ++q) {
-        hf.recv_begin[static_cast<std::size_t>(q)] = hf.halo;
-        hf.recv_count[static_cast<std::size_t>(q)] =
-            held[static_cast<std::size_t>(q)].size() +
-            got[static_cast<std::size_t>(q)].size() / static_cast<std::size_t>(rec);
-        hf.halo += hf.recv_count[static_cast<std::size_t>(q)];
-    }
+    // 4. The frame: owned, the solver's ghosts at their indices, then the copies sent; the
+    // slots of rank q: its particles we hold as ghosts (the order of send[q] on q), then those
+    // it sent.
+    const std::size_t held_total = use_ghosts ? local.ghost_count : 0;
+    std::size_t sent_total = 0;
+    for (int q = 0; q < size; ++q)
+        sent_total += got[static_cast<std::size_t>(q)].size() / static_cast<std::size_t>(rec);
+    hf.halo = held_total + sent_total;
     const std::size_t total = n + hf.halo;
     records.allocate(hf, total, attribute);
     std::vector<double> r(static_cast<std::size_t>(rec));
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < n + held_total; ++i) {
         records.pack(i, r.data());
         records.unpack(r.data(), i, hf);
     }
-    std::vector<int32_t> ghost_at; // the frame index of each of the solver's ghosts
-    if (use_ghosts) ghost_at.assign(local.ghost_count, -1);
+    hf.recv_begin.assign(us, 0);
+    hf.recv_count.assign(us, 0);
+    hf.recv_at.reserve(hf.halo);
+    std::size_t at = n + held_total; // the next sent copy
     for (int q = 0; q < size; ++q) {
-        std::size_t at = n + hf.recv_begin[static_cast<std::size_t>(q)];
-        for (const Held& h : held[static_cast<std::size_t>(q)]) {
-            records.pack(n + h.ghost, r.data());
-            records.unpack(r.data(), at, hf);
-            ghost_at[h.ghost] = static_cast<int32_t>(at++);
-        }
+        hf.recv_begin[static_cast<std::size_t>(q)] = hf.recv_at.size();
+        for (const Held& h : held[static_cast<std::size_t>(q)])
+            hf.recv_at.push_back(static_cast<uint32_t>(n + h.ghost));
         const auto& g = got[static_cast<std::size_t>(q)];
-        for (std::size_t k = 0; k < g.size(); k += static_cast<std::size_t>(rec))
-            records.unpack(&g[k], at++, hf);
+        for (std::size_t k = 0; k < g.size(); k += static_cast<std::size_t>(rec)) {
+            records.unpack(&g[k], at, hf);
+            hf.recv_at.push_back(static_cast<uint32_t>(at++));
+        }
+        hf.recv_count[static_cast<std::size_t>(q)] =
+            hf.recv_at.size() - hf.recv_begin[static_cast<std::size_t>(q)];
     }
 
-    // 5. The solver's rows of the owned particles, renumbered, when nothing sent is near them.
+    // 5. The solver's rows of the owned particles, in place, when nothing sent is near them.
     const bool rows = rows_reach >= 0.0 && use_ghosts && !local.neighbour_offsets.empty() &&
                       !local.neighbour_indices.empty() &&
                       info.ghost_width[static_cast<std::size_t>(rank)] >= rows_reach;
     if (rows) {
         if (total > static_cast<std::size_t>(std::numeric_limits<int32_t>::max()))
             fail("neighbour rows are used for at most 2^31 - 1 particles per rank");
-        hf.row_offset.assign(n + 1, 0);
-        const int64_t base = local.neighbour_offsets.get_int(0);
-        hf.row_index.reserve(static_cast<std::size_t>(local.neighbour_offsets.get_int(n) - base));
-        for (std::size_t i = 0; i < n; ++i) {
-            const int64_t b = local.neighbour_offsets.get_int(i),
-                          e = local.neighbour_offsets.get_int(i + 1);
-            for (int64_t k = b; k < e; ++k) {
-                const auto j = static_cast<std::size_t>(
-                    local.neighbour_indices.get_int(static_cast<std::size_t>(k)));
-                hf.row_index.push_back(j < n ? static_cast<int32_t>(j) : ghost_at[j - n]);
-            }
-            hf.row_offset[i + 1] = static_cast<int64_t>(hf.row_index.size());
-        }
+        hf.row_offsets = local.neighbour_offsets;
+        hf.row_indices = local.neighbour_indices;
         hf.row_half = local.neighbour_half;
         hf.row_self = local.neighbour_self;
         hf.row_radius_h = local.neighbour_radius_h;
@@ -645,7 +634,7 @@ void halo_update(const HaloFrame& hf, std::size_t bytes,
                         MPI_BYTE, comm.comm),
           "MPI_Alltoallv of halo values");
     for (std::size_t h = 0; h < hf.halo; ++h)
-        unpack(hf.count + h, &in[h * bytes]);
+        unpack(hf.recv_at[h], &in[h * bytes]);
 }
 
 } // namespace fluidray

@@ -15,21 +15,23 @@
 namespace fluidray {
 
 // This rank's owned particles (count, frame indices [0, count)) followed by its halo copies
-// (frame indices [count, count + halo)), in the arrays of GatheredFrame. The copies of rank q's
-// particles are contiguous: first the solver's ghosts it owns (when the halo is built from
-// them), ascending by owner index, then the particles q sent.
+// (frame indices [count, count + halo)), in the arrays of GatheredFrame: first the solver's
+// ghosts (when the halo is built from them) at their own indices, count + g for ghost g, so that
+// the solver's rows hold frame indices as they are; then the copies other ranks sent, rank by
+// rank. Values from rank q arrive in "slots" [recv_begin[q], recv_begin[q] + recv_count[q]):
+// first its particles we hold as ghosts, ascending by owner index, then the particles it sent;
+// recv_at maps a slot to its frame index.
 struct HaloFrame : GatheredFrame {
     std::size_t halo = 0;   // halo copies
     std::size_t ghosts = 0; // of them, the solver's ghosts (copied here, not exchanged)
-    // send[q]: owned frame indices whose copies rank q holds, in the order of q's copies;
-    // recv_begin[q]: where the copies from rank q start among this rank's halo (frame index
-    // count + recv_begin[q]).
+    // send[q]: owned frame indices whose copies rank q holds, in the order of q's slots.
     std::vector<std::vector<uint32_t>> send;
     std::vector<std::size_t> recv_begin, recv_count;
-    // The solver's neighbour rows of the owned particles in this frame's indices (empty: not
-    // used), with how they were built.
-    std::vector<int64_t> row_offset;
-    std::vector<int32_t> row_index;
+    std::vector<uint32_t> recv_at;
+    // The solver's neighbour rows of the owned particles, viewed where the frame handed to
+    // build_halo holds them (empty: not used; that frame must outlive this), with how they were
+    // built.
+    ArrayView row_offsets, row_indices;
     bool row_half = false, row_self = false;
     double row_radius_h = 0.0;
     double exchange_s = 0.0;     // wall-clock seconds spent building the halo
@@ -70,9 +72,10 @@ GlobalFrameInfo global_frame_info(const ParticleFrame& local, const std::string&
 // ghost_width is at least `width`. Without, the ghosts are ignored and
 // every copy is sent. `local` holds no periodic images (FrameWithoutImages; `names` gives the
 // solver's frame index of each ghost, for messages). The solver's rows of owned particles are
-// kept, in the halo frame's indices, when rows_reach >= 0, the ghosts are used and this rank's
+// kept when rows_reach >= 0, the ghosts are used and this rank's
 // ghost layer reaches rows_reach (length units): then every particle a row must hold is an
-// owned one or a ghost, never a copy that was sent. Throws Error on every rank alike.
+// owned one or a ghost, never a copy that was sent, and the rows are used in place (the halo
+// frame keeps the solver's ghost indices). Throws Error on every rank alike.
 HaloFrame build_halo(const ParticleFrame& local, const std::string& attribute,
                      const GlobalFrameInfo& info, double width, double rows_reach,
                      const Communicator& comm,
@@ -80,7 +83,7 @@ HaloFrame build_halo(const ParticleFrame& local, const std::string& attribute,
 
 // Collective. Refreshes the halo copies from their owners: for every owned frame index f that
 // rank q holds a copy of, pack(f, out) writes `bytes` bytes; on rank q, unpack(h, in) receives
-// them for its halo frame index h (owned + k). Bytes are sent as they are (same machine type).
+// them for its halo frame index h. Bytes are sent as they are (same machine type).
 void halo_update(const HaloFrame& halo, std::size_t bytes,
                  const std::function<void(std::size_t, unsigned char*)>& pack,
                  const std::function<void(std::size_t, const unsigned char*)>& unpack,

@@ -103,9 +103,9 @@ class MpiHooks final : public detail::PreprocessHooks {
         };
         std::vector<uint64_t> pairs;
         for (int q = 0; q < comm_.size; ++q) {
-            const std::size_t b = halo_.count + halo_.recv_begin[static_cast<std::size_t>(q)];
-            for (std::size_t f = b; f < b + halo_.recv_count[static_cast<std::size_t>(q)]; ++f) {
-                const uint32_t k = to_ws_[f];
+            const std::size_t b = halo_.recv_begin[static_cast<std::size_t>(q)];
+            for (std::size_t s = b; s < b + halo_.recv_count[static_cast<std::size_t>(q)]; ++s) {
+                const uint32_t k = to_ws_[halo_.recv_at[s]];
                 if (k >= ws.n_thick) continue;
                 if (owner_label[k] < 0)
                     fail("halo copy is in the thick boundary here but not on its owner");
@@ -285,7 +285,7 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
     ds.halo_s = halo.exchange_s;
     ds.halo_particles = halo.halo;
     ds.solver_ghosts = halo.ghosts;
-    ds.solver_rows = !halo.row_offset.empty();
+    ds.solver_rows = !halo.row_offsets.empty();
     const ParticleFrame frame = halo.frame();
 
     // Local h range for the scaling guard, made global.

@@ -1,5 +1,6 @@
 // SolverRows: half neighbour lists expanded into full rows (a CSR transpose plus the rows).
 #include "preprocess/rows.hpp"
+#include "core/row_entries.hpp"
 #include "fluidray/error.hpp"
 #include <atomic>
 #include <limits>
@@ -9,25 +10,11 @@ namespace fluidray::detail {
 
 namespace {
 
-// Calls fn(r, j) for every entry j != r of every owned row r, with typed reads.
-template <class Index, class Fn> void for_each_pair_as(const ParticleFrame& f, Fn& fn) {
-    const char* data = static_cast<const char*>(f.neighbour_indices.data);
-    const std::ptrdiff_t stride = f.neighbour_indices.element_stride();
-    for (std::size_t r = 0; r < f.count; ++r) {
-        const int64_t b = f.neighbour_offsets.get_int(r), e = f.neighbour_offsets.get_int(r + 1);
-        for (int64_t k = b; k < e; ++k) {
-            const auto j =
-                static_cast<std::size_t>(*reinterpret_cast<const Index*>(data + k * stride));
-            if (j != r) fn(r, j);
-        }
-    }
-}
-
+// Calls fn(r, j) for every entry j != r of every owned row r.
 template <class Fn> void for_each_pair(const ParticleFrame& f, Fn&& fn) {
-    if (f.neighbour_indices.type == ScalarType::Int64)
-        for_each_pair_as<int64_t>(f, fn);
-    else
-        for_each_pair_as<int32_t>(f, fn);
+    for_each_row_entry(f, [&](std::size_t r, int64_t, int64_t j) {
+        if (static_cast<std::size_t>(j) != r) fn(r, static_cast<std::size_t>(j));
+    });
 }
 
 // The first row (lowest index) listing a particle twice, named: a pair in both of its rows.
