@@ -250,6 +250,9 @@ void HashGrid::finish(const std::vector<Eigen::Vector3d>& points, const std::vec
         lo_[0] = lo_[1] = lo_[2] = 0;
         hi_[0] = hi_[1] = hi_[2] = -1;
     }
+    build_rows();
+    table_.clear();
+    if (!row_start_.empty()) return;
     // Open addressing with linear probing at load <= 1/2.
     std::size_t cap = 16;
     while (cap < 2 * nc)
@@ -262,6 +265,43 @@ void HashGrid::finish(const std::vector<Eigen::Vector3d>& points, const std::vec
         while (table_[s].end != 0)
             s = (s + 1) & mask_;
         table_[s] = Slot{k[0], k[1], k[2], cell_begin_[c], cell_begin_[c + 1]};
+    }
+}
+
+void HashGrid::build_rows() {
+    row_start_.clear();
+    const std::size_t nc = cells();
+    if (nc == 0) return;
+    double entries = 1.0;
+    for (int a = 0; a < 3; ++a) {
+        row_dim_[a] = hi_[a] - lo_[a] + 1;
+        entries *= static_cast<double>(row_dim_[a] + (a == 0));
+    }
+    // At most 8 entries (32 bytes) per point, the size of the points' own copies.
+    if (entries > 8.0 * static_cast<double>(order_.size()) + 4096.0) return;
+    const auto rows = static_cast<std::size_t>(row_dim_[1] * row_dim_[2]);
+    const auto stride = static_cast<std::size_t>(row_dim_[0] + 1);
+    // Each row's cells [first[r], first[r + 1]) in CSR order, which is (z, y, x).
+    std::vector<uint32_t> first(rows + 1, 0);
+    for (std::size_t c = 0; c < nc; ++c) {
+        const int64_t* k = &cell_key_[3 * c];
+        ++first[static_cast<std::size_t>((k[2] - lo_[2]) * row_dim_[1] + (k[1] - lo_[1])) + 1];
+    }
+    for (std::size_t r = 0; r < rows; ++r)
+        first[r + 1] += first[r];
+    row_start_.assign(rows * stride, 0);
+#pragma omp parallel for schedule(dynamic, 256)
+    for (int64_t rr = 0; rr < static_cast<int64_t>(rows); ++rr) {
+        const auto r = static_cast<std::size_t>(rr);
+        uint32_t c = first[r];
+        const uint32_t ce = first[r + 1];
+        if (c == ce) continue; // empty row: every range is empty
+        uint32_t* s = row_start_.data() + r * stride;
+        for (std::size_t a = 0; a < stride; ++a) {
+            while (c < ce && cell_key_[3 * c] < lo_[0] + static_cast<int64_t>(a))
+                ++c;
+            s[a] = cell_begin_[c];
+        }
     }
 }
 

@@ -57,6 +57,8 @@ class HashGrid {
     // (CSR order).
     void finish(const std::vector<Eigen::Vector3d>& points, const std::vector<int64_t>& keys,
                 bool gather);
+    // The dense row table (row_start_), when the occupied box is small enough.
+    void build_rows();
     // Cell range [begin, end) into order_ for cell (cx, cy, cz); false when absent.
     bool cell_range(int64_t cx, int64_t cy, int64_t cz, uint32_t& begin, uint32_t& end) const;
     static uint64_t hash(int64_t cx, int64_t cy, int64_t cz) {
@@ -95,6 +97,13 @@ class HashGrid {
     double max_abs_ = 0.0;                // largest |coordinate| of the points
     int64_t lo_[3] = {0, 0, 0}, hi_[3] = {-1, -1, -1}; // occupied cell bounds
     std::vector<int64_t> cell_key_;                    // 3 per cell (x, y, z), CSR order
+    // Dense form of the occupied box when it is small (a few entries per point): for row
+    // (y, z) and x offset a in [0, nx], the CSR position of the row's first point in a cell
+    // at x >= lo_x + a, so a row's points in cells [x0, x1] are [s[x0 - lo_x], s[x1 + 1 -
+    // lo_x]) without a hash probe per cell. Empty when the box is too large (the hash table
+    // serves then).
+    std::vector<uint32_t> row_start_;
+    int64_t row_dim_[3] = {0, 0, 0}; // occupied box in cells
 
     friend struct GridTestAccess;
 };
@@ -169,19 +178,27 @@ bool HashGrid::row(int64_t cy, int64_t cz, int64_t x0, int64_t x1, const Eigen::
     int64_t a1 = static_cast<int64_t>(std::floor((q.x() + rx) * inv_cell_));
     a0 = std::max(a0, x0);
     a1 = std::min(a1, x1);
+    if (a0 > a1) return false;
     // Cells of one row are contiguous in CSR order: one scan over them. (Trimming the end
     // cells to the chord by binary search measured slower than letting the float
     // prefilter reject those points.)
     uint32_t rb = 0, re = 0;
-    bool any = false;
-    for (int64_t cx = a0; cx <= a1; ++cx) {
-        uint32_t b, e;
-        if (!cell_range(cx, cy, cz, b, e)) continue;
-        if (!any) rb = b;
-        re = e;
-        any = true;
+    if (!row_start_.empty()) {
+        const uint32_t* s = row_start_.data() +
+                            static_cast<std::size_t>((cz - lo_[2]) * row_dim_[1] + (cy - lo_[1])) *
+                                static_cast<std::size_t>(row_dim_[0] + 1);
+        rb = s[a0 - lo_[0]];
+        re = s[a1 + 1 - lo_[0]];
+    } else {
+        bool any = false;
+        for (int64_t cx = a0; cx <= a1; ++cx) {
+            uint32_t b, e;
+            if (!cell_range(cx, cy, cz, b, e)) continue;
+            if (!any) rb = b;
+            re = e;
+            any = true;
+        }
     }
-    if (!any) return false;
     return rb < re && scan(rb, re, q, r2, f);
 }
 

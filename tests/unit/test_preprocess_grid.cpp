@@ -176,3 +176,21 @@ TEST_CASE("grid: centre-first visiting finds the same points, and stops when ask
         REQUIRE(seen == std::min<std::size_t>(3, got.size()));
     }
 }
+
+TEST_CASE("grid: the dense row table and the hash table visit the same points in one order",
+          "[preprocess][grid]") {
+    // A compact cloud's occupied box is small, so its grid uses the dense row table; one far
+    // point makes the box too large for it, and that grid probes the hash table instead.
+    for (uint64_t seed : {21u, 22u}) {
+        INFO("seed " << seed);
+        const Cloud c = make_cloud(seed, 3000, 0.0);
+        std::vector<Eigen::Vector3d> far = c.p;
+        far.push_back(Eigen::Vector3d::Constant(1e4));
+        const HashGrid dense(c.p, c.h_avg), hashed(far, c.h_avg);
+        for (std::size_t i = 0; i < c.p.size(); i += 3) {
+            const double r = (i % 2 ? 1.25 : 2.5) * c.h[i];
+            INFO("point " << i << " r " << r);
+            REQUIRE(walk(dense, c.p[i], r) == walk(hashed, c.p[i], r));
+        }
+    }
+}
