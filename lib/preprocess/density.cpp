@@ -179,33 +179,44 @@ class CellSorted {
             const double q2 = (f.G * d).squaredNorm();
             if (q2 < 1.0) rho += f.det * kernel_profile(std::sqrt(q2));
         };
-        uint32_t k = k0;
-        if (kPrefilter) {
-            const float qx = static_cast<float>(q.x()), qy = static_cast<float>(q.y()),
-                        qz = static_cast<float>(q.z());
+        if (!kPrefilter) {
+            for (uint32_t k = k0; k < k1; ++k)
+                exact(k);
+            return rho;
+        }
+        // Blocks of candidates: the prefilter's survivors (about one in five, unpredictably)
+        // are first written to a buffer without a branch, then tested in order.
+        const float qx = static_cast<float>(q.x()), qy = static_cast<float>(q.y()),
+                    qz = static_cast<float>(q.z());
+        constexpr uint32_t kBlock = 128;
+        uint32_t buf[kBlock];
+        for (uint32_t b = k0; b < k1; b += kBlock) {
+            const uint32_t e = std::min(k1, b + kBlock);
+            uint32_t n = 0, k = b;
 #if defined(__SSE2__) && !defined(FLUIDRAY_NO_SIMD)
             const __m128 vx = _mm_set1_ps(qx), vy = _mm_set1_ps(qy), vz = _mm_set1_ps(qz);
-            for (; k + 4 <= k1; k += 4) {
+            for (; k + 4 <= e; k += 4) {
                 const __m128 dx = _mm_sub_ps(_mm_loadu_ps(fx_.data() + k), vx);
                 const __m128 dy = _mm_sub_ps(_mm_loadu_ps(fy_.data() + k), vy);
                 const __m128 dz = _mm_sub_ps(_mm_loadu_ps(fz_.data() + k), vz);
                 const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
                                              _mm_mul_ps(dz, dz));
-                auto mask = static_cast<unsigned>(
+                const auto mask = static_cast<unsigned>(
                     _mm_movemask_ps(_mm_cmple_ps(d2, _mm_loadu_ps(fa2_.data() + k))));
-                while (mask) {
-                    exact(k + static_cast<uint32_t>(__builtin_ctz(mask)));
-                    mask &= mask - 1;
+                for (uint32_t l = 0; l < 4; ++l) {
+                    buf[n] = k + l;
+                    n += (mask >> l) & 1u;
                 }
             }
 #endif
-            for (; k < k1; ++k) {
+            for (; k < e; ++k) {
                 const float dx = fx_[k] - qx, dy = fy_[k] - qy, dz = fz_[k] - qz;
-                if (dx * dx + dy * dy + dz * dz <= fa2_[k]) exact(k);
+                buf[n] = k;
+                n += dx * dx + dy * dy + dz * dz <= fa2_[k];
             }
+            for (uint32_t t = 0; t < n; ++t)
+                exact(buf[t]);
         }
-        for (; k < k1; ++k)
-            exact(k);
         return rho;
     }
     // Distance from v to the slab of cell c along an axis (0 inside it).

@@ -126,26 +126,36 @@ inline bool HashGrid::scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, dou
         const double d2 = dx * dx + dy * dy + dz * dz;
         return d2 <= r2 && f(order_[k], d2, P[k]);
     };
-    uint32_t k = b;
+    // Blocks of candidates: the prefilter's survivors are first written to a buffer without
+    // a branch (about one candidate in five survives, unpredictably), then tested in order.
+    constexpr uint32_t kBlock = 128;
+    uint32_t buf[kBlock];
+    for (uint32_t k0 = b; k0 < e; k0 += kBlock) {
+        const uint32_t k1 = std::min(e, k0 + kBlock);
+        uint32_t n = 0, k = k0;
 #if defined(__SSE2__) && !defined(FLUIDRAY_NO_SIMD)
-    const __m128 vx = _mm_set1_ps(qx), vy = _mm_set1_ps(qy), vz = _mm_set1_ps(qz),
-                 vt = _mm_set1_ps(thr);
-    for (; k + 4 <= e; k += 4) {
-        const __m128 dx = _mm_sub_ps(_mm_loadu_ps(X + k), vx);
-        const __m128 dy = _mm_sub_ps(_mm_loadu_ps(Y + k), vy);
-        const __m128 dz = _mm_sub_ps(_mm_loadu_ps(Z + k), vz);
-        const __m128 d2 =
-            _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
-        unsigned mask = static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(d2, vt)));
-        while (mask) {
-            if (exact(k + static_cast<uint32_t>(__builtin_ctz(mask)))) return true;
-            mask &= mask - 1;
+        const __m128 vx = _mm_set1_ps(qx), vy = _mm_set1_ps(qy), vz = _mm_set1_ps(qz),
+                     vt = _mm_set1_ps(thr);
+        for (; k + 4 <= k1; k += 4) {
+            const __m128 dx = _mm_sub_ps(_mm_loadu_ps(X + k), vx);
+            const __m128 dy = _mm_sub_ps(_mm_loadu_ps(Y + k), vy);
+            const __m128 dz = _mm_sub_ps(_mm_loadu_ps(Z + k), vz);
+            const __m128 d2 =
+                _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+            const auto mask = static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(d2, vt)));
+            for (uint32_t l = 0; l < 4; ++l) {
+                buf[n] = k + l;
+                n += (mask >> l) & 1u;
+            }
         }
-    }
 #endif
-    for (; k < e; ++k) {
-        const float dx = X[k] - qx, dy = Y[k] - qy, dz = Z[k] - qz;
-        if (dx * dx + dy * dy + dz * dz <= thr && exact(k)) return true;
+        for (; k < k1; ++k) {
+            const float dx = X[k] - qx, dy = Y[k] - qy, dz = Z[k] - qz;
+            buf[n] = k;
+            n += dx * dx + dy * dy + dz * dz <= thr;
+        }
+        for (uint32_t t = 0; t < n; ++t)
+            if (exact(buf[t])) return true;
     }
     return false;
 }
