@@ -109,8 +109,8 @@ class HashGrid {
 };
 
 template <class F>
-inline bool HashGrid::scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q, double r2,
-                           F& f) const {
+[[gnu::always_inline]] inline bool HashGrid::scan(uint32_t b, uint32_t e, const Eigen::Vector3d& q,
+                                                  double r2, F& f) const {
     // Float prefilter with a threshold widened by the float rounding bound, then the exact
     // double test: same result as a double-only scan, several times fewer cycles.
     const double r = std::sqrt(r2);
@@ -173,8 +173,9 @@ bool HashGrid::for_each_within_until(const Eigen::Vector3d& q, double r, F&& f) 
 }
 
 template <class F>
-bool HashGrid::row(int64_t cy, int64_t cz, int64_t x0, int64_t x1, const Eigen::Vector3d& q,
-                   double r2, double sl, F& f) const {
+[[gnu::always_inline]] inline bool HashGrid::row(int64_t cy, int64_t cz, int64_t x0, int64_t x1,
+                                                 const Eigen::Vector3d& q, double r2, double sl,
+                                                 F& f) const {
     // Distance from q to the slab of this row; skips rows the ball does not reach.
     const double zl = static_cast<double>(cz) * cell_ - sl, zh = zl + cell_ + 2 * sl;
     const double dz = q.z() < zl ? zl - q.z() : (q.z() > zh ? q.z() - zh : 0.0);
@@ -213,7 +214,8 @@ bool HashGrid::row(int64_t cy, int64_t cz, int64_t x0, int64_t x1, const Eigen::
 }
 
 template <class F>
-bool HashGrid::walk(const Eigen::Vector3d& q, double r, bool centre_first, F& f) const {
+[[gnu::always_inline]] inline bool HashGrid::walk(const Eigen::Vector3d& q, double r,
+                                                  bool centre_first, F& f) const {
     if (order_.empty() || !(r >= 0.0)) return false;
     const double r2 = r * r;
     // Rounding allowance of this query (see slack_), growing with |q| and r.

@@ -2,6 +2,7 @@
 // eq. 6–10): weighted PCA of the smoothed neighbourhood, clamped, scaled by ks(h).
 #include "fluidray/error.hpp"
 #include "preprocess/eigen.hpp"
+#include "preprocess/sqrt.hpp"
 #include "preprocess/workspace.hpp"
 #include <Eigen/Dense>
 #include <atomic>
@@ -118,61 +119,69 @@ void compute_kernels(Workspace& ws, const ScalingCurve& ks, const PreprocessConf
         return j < ws.component.size() ? ws.component[j] : -1;
     };
 
-#pragma omp parallel for schedule(dynamic, 256)
-    for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
-        const std::size_t i = static_cast<std::size_t>(ii);
-        const double h = ws.h[i];
-        const Eigen::Vector3d vi = have_v ? ws.v[i] : Eigen::Vector3d::Zero();
-        if (ws.isolated(i)) {
-            ws.G[i] = isolated_kernel(vi, h, config);
-            continue;
-        }
-        // Weighted mean and covariance (eq. 6–7) over the cached neighbours within h_i of the
-        // smoothed position, same component or inner, with i itself (w_ii = 1) as in the
-        // smoothing; offsets relative to x̄_i and in units of h_i.
-        const Eigen::Vector3d xi = ws.xs[i];
-        const double inv_h = 1.0 / h;
-        const int32_t ci = ws.component[i];
-        WeightedCovariance acc;
-        acc.add(Eigen::Vector3d::Zero(), 1.0);
-        int used = 0;
-        for (uint32_t k = ws.nb_offset[i]; k < ws.nb_offset[i + 1]; ++k) {
-            const uint32_t j = ws.nb_index[k];
-            if (j >= total) {
-                bad_index.store(static_cast<int64_t>(k));
+#pragma omp parallel
+    {
+        // The neighbours that count, collected first and summed after in a loop of their own.
+        std::vector<std::pair<Eigen::Vector3d, double>> terms;
+        terms.reserve(256);
+#pragma omp for schedule(dynamic, 256)
+        for (int64_t ii = 0; ii < static_cast<int64_t>(n); ++ii) {
+            const std::size_t i = static_cast<std::size_t>(ii);
+            const double h = ws.h[i];
+            const Eigen::Vector3d vi = have_v ? ws.v[i] : Eigen::Vector3d::Zero();
+            if (ws.isolated(i)) {
+                ws.G[i] = isolated_kernel(vi, h, config);
                 continue;
             }
-            if (j == i) continue;
-            const int32_t cj = comp_of(j);
-            if (cj != ci && cj != -1) continue;
-            const Eigen::Vector3d u = (ws.xs[j] - xi) * inv_h;
-            const double q2 = u.squaredNorm() / r2;
-            if (!(q2 <= 1.0)) continue;
-            const double w = covariance_weight(q2);
-            if (!(w > 0.0)) continue;
-            acc.add(u, w);
-            ++used;
-        }
+            // Weighted mean and covariance (eq. 6–7) over the cached neighbours within h_i of the
+            // smoothed position, same component or inner, with i itself (w_ii = 1) as in the
+            // smoothing; offsets relative to x̄_i and in units of h_i.
+            const Eigen::Vector3d xi = ws.xs[i];
+            const double inv_h = 1.0 / h;
+            const int32_t ci = ws.component[i];
+            const uint32_t k0 = ws.nb_offset[i], k1 = ws.nb_offset[i + 1];
+            terms.resize(k1 - k0);
+            std::size_t used = 0;
+            for (uint32_t k = k0; k < k1; ++k) {
+                const uint32_t j = ws.nb_index[k];
+                if (j >= total) {
+                    bad_index.store(static_cast<int64_t>(k));
+                    continue;
+                }
+                const int32_t cj = comp_of(j);
+                const Eigen::Vector3d u = (ws.xs[j] - xi) * inv_h;
+                const double q2 = u.squaredNorm() / r2;
+                // Kept without a branch: about half the cached neighbours (within 1.25 h_i of x_i)
+                // lie beyond h_i of x̄_i, unpredictably. The weight is covariance_weight(q2).
+                terms[used] = {u, 1.0 - q2 * sqrt_nonneg(q2)};
+                used += j != i && (cj == ci || cj == -1) && q2 < 1.0;
+            }
+            WeightedCovariance acc;
+            acc.add(Eigen::Vector3d::Zero(), 1.0);
+            for (std::size_t t = 0; t < used; ++t)
+                acc.add(terms[t].first, terms[t].second);
 
-        // Principal axes (eq. 8), clamped to the ratio k_r, scaled by ks(h_i) (eq. 9).
-        bool ok = used > 0;
-        Eigen::Vector3d sigma;
-        Eigen::Matrix3d R;
-        if (ok) ok = symmetric_eigen(acc.covariance(), config.eigen_solver, sigma, R);
-        if (ok) ok = sigma(0) > degenerate_sigma;
-        if (ok) {
-            const double floor = sigma(0) / kr;
-            const double s = ks(h);
-            const Eigen::Vector3d inv(1.0 / (s * sigma(0)), 1.0 / (s * std::max(sigma(1), floor)),
-                                      1.0 / (s * std::max(sigma(2), floor)));
-            Eigen::Matrix3d G = (R * inv.asDiagonal() * R.transpose()) * inv_h;
-            G = 0.5 * (G + G.transpose());
-            ok = positive_definite_finite(G);
-            if (ok) ws.G[i] = G;
-        }
-        if (!ok) {
-            ws.G[i] = isolated_kernel(vi, h, config);
-            ws.degenerate[i] = 1;
+            // Principal axes (eq. 8), clamped to the ratio k_r, scaled by ks(h_i) (eq. 9).
+            bool ok = used > 0;
+            Eigen::Vector3d sigma;
+            Eigen::Matrix3d R;
+            if (ok) ok = symmetric_eigen(acc.covariance(), config.eigen_solver, sigma, R);
+            if (ok) ok = sigma(0) > degenerate_sigma;
+            if (ok) {
+                const double floor = sigma(0) / kr;
+                const double s = ks(h);
+                const Eigen::Vector3d inv(1.0 / (s * sigma(0)),
+                                          1.0 / (s * std::max(sigma(1), floor)),
+                                          1.0 / (s * std::max(sigma(2), floor)));
+                Eigen::Matrix3d G = (R * inv.asDiagonal() * R.transpose()) * inv_h;
+                G = 0.5 * (G + G.transpose());
+                ok = positive_definite_finite(G);
+                if (ok) ws.G[i] = G;
+            }
+            if (!ok) {
+                ws.G[i] = isolated_kernel(vi, h, config);
+                ws.degenerate[i] = 1;
+            }
         }
     }
 
