@@ -8,34 +8,26 @@
 // The measurements run in worker processes (this program with --worker, and the baseline's),
 // each holding the models, so that two builds of the renderer are timed in the same run, A B A B.
 #include "render/camera.hpp"
-#include "render_common.hpp"
+#include "render_worker.hpp"
 #include <CLI/CLI.hpp>
-#include <cstdio>
 #include <embree3/rtcore.h>
-#include <fstream>
 #include <limits>
-#include <map>
 #include <memory>
 #include <sstream>
-#include <sys/wait.h>
 
 namespace {
 
-constexpr const char* kSharedFrame = "dambreak_splishsplash_t2.00.vtk";
-
-std::string shared_frame_path() {
-    return (std::filesystem::path(__FILE__).parent_path() / ".." / ".." / "shared" / "data" /
-            kSharedFrame)
-        .lexically_normal()
-        .string();
-}
+using bench::best_of;
+using bench::colour_json;
+using bench::error_json;
+using bench::parse_size;
+using bench::read_raw;
 
 // ---- worker: holds the models and the scenes, answers one JSON line per command -----------
 
 // One scene's particles (for the floor) and model (for ours).
 struct Loaded {
-    fluidray::ParticleData data;
-    double constant_h = 0.0;
+    bench::SceneInput input;
     fluidray::SurfaceModel model;
     std::unique_ptr<fluidray::Scene> ours, low; // BuildQuality High (the default) and Low
     RTCScene floor = nullptr;
@@ -49,7 +41,7 @@ RTCDevice floor_device() {
 // The floor's scene: one Embree sphere of radius 0.5 h per particle, in model coordinates
 // (as ours), default build quality.
 RTCScene build_floor(const Loaded& L) {
-    const fluidray::ParticleFrame fr = L.data.frame(L.constant_h);
+    const fluidray::ParticleFrame fr = L.input.frame();
     const std::size_t n = fr.count;
     RTCDevice dev = floor_device();
     RTCScene s = rtcNewScene(dev);
@@ -58,7 +50,7 @@ RTCScene build_floor(const Loaded& L) {
                                                            RTC_FORMAT_FLOAT4, 16, n));
     for (std::size_t i = 0; i < n; ++i) {
         for (int a = 0; a < 3; ++a)
-            v[4 * i + a] = float(L.data.position[3 * i + a] - L.model.origin[a]);
+            v[4 * i + a] = float(L.input.data.position[3 * i + a] - L.model.origin[a]);
         v[4 * i + 3] = float(0.5 * fr.h(i));
     }
     rtcCommitGeometry(g);
@@ -66,23 +58,6 @@ RTCScene build_floor(const Loaded& L) {
     rtcReleaseGeometry(g);
     rtcCommitScene(s);
     return s;
-}
-
-// zoom 1: the auto camera. zoom < 1: its direction, aimed at the fluid's centre of mass (the
-// bounds' centre can be mid-air over the spray) with the eye at `zoom` of its distance.
-fluidray::Camera view_camera(const fluidray::SurfaceModel& m, double zoom, int w, int h) {
-    fluidray::Camera cam = bench::auto_camera(m, double(w) / h);
-    if (zoom == 1.0) return cam;
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (const auto& c : m.centre)
-        sum += c.cast<double>();
-    for (const auto& c : m.inner_centre)
-        sum += c.cast<double>();
-    const double n = double(m.thick_count() + m.inner_count());
-    const Eigen::Vector3d target = m.origin + sum / std::max(n, 1.0);
-    cam.eye = target + zoom * (cam.eye - cam.target);
-    cam.target = target;
-    return cam;
 }
 
 // First hit of the floor's spheres through every pixel: the tiles, schedule and ray generation
@@ -129,29 +104,13 @@ fluidray::Image render_floor(const Loaded& L, const fluidray::Camera& cam, int W
     return img;
 }
 
-// Depth (float) to `path`, RGBA8 to `path`.rgba.
-void write_raw(const std::string& path, const fluidray::Image& img) {
-    std::ofstream f(path, std::ios::binary);
-    f.write(reinterpret_cast<const char*>(img.depth.data()),
-            std::streamsize(img.depth.size() * sizeof(float)));
-    std::ofstream c(path + ".rgba", std::ios::binary);
-    c.write(reinterpret_cast<const char*>(img.rgba.data()), std::streamsize(img.rgba.size()));
-}
-
 nlohmann::json load_scene(std::map<std::string, Loaded>& scenes, const std::string& name,
                           std::size_t particles) {
     Loaded& L = scenes[name];
     const double w0 = bench::wall_s();
-    fluidray::PreprocessConfig pc;
-    if (name == "splishsplash") {
-        L.data = fluidray::read_particles(shared_frame_path());
-        L.constant_h = 5 * 0.008; // --particle-radius 0.008 (README of the shared data)
-    } else {
-        L.data = fluidray::generate_dam_break(particles, 1);
-        pc.attribute = "speed";
-    }
-    L.model = fluidray::preprocess(L.data.frame(L.constant_h), pc);
-    return {{"particles", L.data.count()},
+    L.input = bench::scene_input(name, particles);
+    L.model = fluidray::preprocess(L.input.frame(), L.input.config);
+    return {{"particles", L.input.data.count()},
             {"thick", L.model.thick_count()},
             {"inner", L.model.inner_count()},
             {"h_avg", L.model.h_avg},
@@ -165,201 +124,73 @@ nlohmann::json load_scene(std::map<std::string, Loaded>& scenes, const std::stri
 //   render <scene> <zoom> <W> <H> ours|low|adaptive|floor|reference [raw image path]
 int worker() {
     std::map<std::string, Loaded> scenes;
-    for (std::string line; std::getline(std::cin, line);) {
-        std::istringstream in(line);
-        std::string cmd, name, what;
-        in >> cmd >> name;
-        nlohmann::json r;
-        try {
-            if (cmd == "load") {
-                std::size_t particles = 0;
-                in >> particles;
-                r = load_scene(scenes, name, particles);
-            } else if (cmd == "build") {
-                in >> what;
-                Loaded& L = scenes.at(name);
-                const bench::Sample s = bench::timed([&] {
-                    if (what == "ours" || what == "low") {
-                        auto& scene = what == "ours" ? L.ours : L.low;
-                        scene.reset(); // the old BVH out of memory before the new one
-                        scene = std::make_unique<fluidray::Scene>(
-                            L.model, std::vector<fluidray::TriangleMesh>{},
-                            what == "ours" ? fluidray::BuildQuality::High
-                                           : fluidray::BuildQuality::Low);
-                    } else {
-                        if (L.floor) rtcReleaseScene(L.floor);
-                        L.floor = build_floor(L);
-                    }
-                });
-                r = {{"wall_s", s.wall}, {"cpu_s", s.cpu}};
-            } else if (cmd == "render") {
-                double zoom = 1;
-                int W = 0, H = 0;
-                std::string depth_path;
-                in >> zoom >> W >> H >> what >> depth_path;
-                const Loaded& L = scenes.at(name);
-                const fluidray::Camera cam = view_camera(L.model, zoom, W, H);
-                fluidray::Image img;
-                fluidray::RenderStats st;
-                const bench::Sample s = bench::timed([&] {
-                    if (what == "floor") {
-                        img = render_floor(L, cam, W, H);
-                    } else {
-                        fluidray::RenderConfig cfg;
-                        cfg.width = W;
-                        cfg.height = H;
-                        cfg.reference = what == "reference";
-                        cfg.adaptive = what == "adaptive";
-                        img = fluidray::render(what == "low" ? *L.low : *L.ours, cam, cfg, &st);
-                    }
-                });
-                if (!depth_path.empty()) write_raw(depth_path, img);
-                r = {{"wall_s", s.wall}, {"cpu_s", s.cpu}, {"coverage", bench::coverage(img)}};
-                if (what != "floor") {
-                    r["kernels_per_ray"] = st.kernels_per_ray_mean;
-                    r["samples_per_ray"] = st.samples_per_ray_mean;
-                    r["full_pass_rays"] = st.full_pass_rays;
-                    r["rays_fraction"] = double(st.rays) / (double(W) * H);
+    return bench::serve([&](const std::string& cmd, const std::string& name,
+                            std::istringstream& in) {
+        std::string what;
+        nlohmann::json r; // null: an unknown command
+        if (cmd == "load") {
+            std::size_t particles = 0;
+            in >> particles;
+            r = load_scene(scenes, name, particles);
+        } else if (cmd == "build") {
+            in >> what;
+            Loaded& L = scenes.at(name);
+            const bench::Sample s = bench::timed([&] {
+                if (what == "ours" || what == "low") {
+                    auto& scene = what == "ours" ? L.ours : L.low;
+                    scene.reset(); // the old BVH out of memory before the new one
+                    scene = std::make_unique<fluidray::Scene>(
+                        L.model, std::vector<fluidray::TriangleMesh>{},
+                        what == "ours" ? fluidray::BuildQuality::High
+                                       : fluidray::BuildQuality::Low);
+                } else {
+                    if (L.floor) rtcReleaseScene(L.floor);
+                    L.floor = build_floor(L);
                 }
-            } else {
-                r = {{"error", "unknown command '" + cmd + "'"}};
+            });
+            r = {{"wall_s", s.wall}, {"cpu_s", s.cpu}};
+        } else if (cmd == "render") {
+            double zoom = 1;
+            int W = 0, H = 0;
+            std::string depth_path;
+            in >> zoom >> W >> H >> what >> depth_path;
+            const Loaded& L = scenes.at(name);
+            const fluidray::Camera cam = bench::view_camera(L.model, zoom, W, H);
+            fluidray::Image img;
+            fluidray::RenderStats st;
+            const bench::Sample s = bench::timed([&] {
+                if (what == "floor") {
+                    img = render_floor(L, cam, W, H);
+                } else {
+                    fluidray::RenderConfig cfg;
+                    cfg.width = W;
+                    cfg.height = H;
+                    cfg.reference = what == "reference";
+                    cfg.adaptive = what == "adaptive";
+                    img = fluidray::render(what == "low" ? *L.low : *L.ours, cam, cfg, &st);
+                }
+            });
+            if (!depth_path.empty()) bench::write_raw(depth_path, img);
+            r = {{"wall_s", s.wall}, {"cpu_s", s.cpu}, {"coverage", bench::coverage(img)}};
+            if (what != "floor") {
+                r["kernels_per_ray"] = st.kernels_per_ray_mean;
+                r["samples_per_ray"] = st.samples_per_ray_mean;
+                r["full_pass_rays"] = st.full_pass_rays;
+                r["rays_fraction"] = double(st.rays) / (double(W) * H);
             }
-        } catch (const std::exception& e) {
-            r = {{"error", e.what()}};
         }
-        std::cout << r.dump() << std::endl;
-    }
-    return 0;
+        return r;
+    });
 }
 
 // ---- driver: starts the workers, interleaves their measurements, writes the JSON ----------
-
-// A worker process reached through two pipes.
-class Worker {
-  public:
-    explicit Worker(const std::string& exe) {
-        int to[2], from[2];
-        if (pipe(to) != 0 || pipe(from) != 0) throw std::runtime_error("pipe failed");
-        pid_ = fork();
-        if (pid_ < 0) throw std::runtime_error("fork failed");
-        if (pid_ == 0) {
-            dup2(to[0], 0);
-            dup2(from[1], 1);
-            close(to[1]);
-            close(from[0]);
-            execl(exe.c_str(), exe.c_str(), "--worker", static_cast<char*>(nullptr));
-            std::perror(exe.c_str());
-            _exit(127);
-        }
-        close(to[0]);
-        close(from[1]);
-        in_ = fdopen(to[1], "w");
-        out_ = fdopen(from[0], "r");
-    }
-    ~Worker() {
-        std::fclose(in_); // end of input: the worker's loop ends
-        std::fclose(out_);
-        int status = 0;
-        waitpid(pid_, &status, 0);
-    }
-    Worker(const Worker&) = delete;
-    Worker& operator=(const Worker&) = delete;
-
-    nlohmann::json ask(const std::string& command) {
-        std::fprintf(in_, "%s\n", command.c_str());
-        std::fflush(in_);
-        std::string line;
-        for (int c; (c = std::fgetc(out_)) != EOF && c != '\n';)
-            line += char(c);
-        if (line.empty()) throw std::runtime_error("worker died on '" + command + "'");
-        nlohmann::json j = nlohmann::json::parse(line);
-        if (j.contains("error"))
-            throw std::runtime_error("'" + command + "': " + j["error"].get<std::string>());
-        return j;
-    }
-
-  private:
-    pid_t pid_ = -1;
-    FILE* in_ = nullptr;
-    FILE* out_ = nullptr;
-};
-
-// What write_raw wrote; colours only when there are (an older baseline writes depth only).
-fluidray::Image read_raw(const std::string& path, int W, int H) {
-    fluidray::Image img;
-    img.width = W;
-    img.height = H;
-    img.depth.resize(std::size_t(W) * H);
-    std::ifstream f(path, std::ios::binary), c(path + ".rgba", std::ios::binary);
-    f.read(reinterpret_cast<char*>(img.depth.data()),
-           std::streamsize(img.depth.size() * sizeof(float)));
-    if (!f) throw std::runtime_error("cannot read " + path);
-    if (c) {
-        img.rgba.resize(4 * img.depth.size());
-        c.read(reinterpret_cast<char*>(img.rgba.data()), std::streamsize(img.rgba.size()));
-    }
-    return img;
-}
-
-// Colour of `a` against `b`: mean |difference| per channel (of 255) and the share of pixels
-// with a channel more than 8/255 off.
-nlohmann::json colour_json(const fluidray::Image& a, const fluidray::Image& b) {
-    double sum = 0;
-    std::size_t off = 0;
-    for (std::size_t i = 0; i < a.depth.size(); ++i) {
-        int worst = 0;
-        for (int k = 0; k < 3; ++k) {
-            const int d = std::abs(int(a.rgba[4 * i + k]) - int(b.rgba[4 * i + k]));
-            sum += d;
-            worst = std::max(worst, d);
-        }
-        off += worst > 8 ? 1 : 0;
-    }
-    const double n = double(a.depth.size());
-    return {{"mean_abs", sum / (3 * n)}, {"off_8_fraction", double(off) / n}};
-}
-
-nlohmann::json error_json(const fluidray::DepthError& e) {
-    return {{"median", e.median},
-            {"p99", e.p99},
-            {"max", e.max},
-            {"mismatch_fraction", e.mismatch_fraction},
-            {"both_hit", e.both_hit}};
-}
-
-// Fastest wall and CPU of the replies, and all of them.
-nlohmann::json best_of(const std::vector<nlohmann::json>& rs) {
-    double w = 1e300, c = 1e300;
-    nlohmann::json walls = nlohmann::json::array(), cpus = nlohmann::json::array();
-    for (const auto& r : rs) {
-        w = std::min(w, r["wall_s"].get<double>());
-        c = std::min(c, r["cpu_s"].get<double>());
-        walls.push_back(r["wall_s"]);
-        cpus.push_back(r["cpu_s"]);
-    }
-    nlohmann::json j = rs.back();
-    j["wall_s"] = w;
-    j["cpu_s"] = c;
-    j["runs_wall_s"] = walls;
-    j["runs_cpu_s"] = cpus;
-    return j;
-}
-
-std::pair<int, int> parse_size(const std::string& s) {
-    int w = 0, h = 0;
-    if (std::sscanf(s.c_str(), "%dx%d", &w, &h) != 2 || w <= 0 || h <= 0)
-        throw std::runtime_error("size '" + s + "' is not WxH");
-    return {w, h};
-}
 
 int run(int argc, char** argv) {
     CLI::App app{"bench_render_floor: opaque render against Embree's native spheres"};
     bool as_worker = false;
     std::vector<std::string> scenes{"splishsplash", "dam_break"}, sizes{"960x540", "3840x2160"};
     std::size_t particles = 586000;
-    // Close view: eye at this fraction of the auto camera's distance, chosen per scene so that
-    // 40-50 % of the pixels show fluid (coverage is measured and stored).
-    std::map<std::string, double> close_zoom{{"splishsplash", 0.4}, {"dam_break", 0.2}};
+    std::map<std::string, double> close_zoom = bench::default_close_zoom();
     int repeat = 3;
     std::string baseline, error_size = "960x540";
     std::string out = bench::results_path("render_floor.json");
@@ -380,14 +211,11 @@ int run(int argc, char** argv) {
     if (as_worker) return worker();
 
     bench::Session session;
-    const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
-    Worker cur(self);
-    std::unique_ptr<Worker> base;
-    if (!baseline.empty()) base = std::make_unique<Worker>(baseline);
-    const std::string tmp =
-        (std::filesystem::temp_directory_path() / ("render_floor." + std::to_string(getpid())))
-            .string();
-    std::filesystem::create_directories(tmp);
+    bench::Worker cur(bench::self_exe());
+    std::unique_ptr<bench::Worker> base;
+    if (!baseline.empty()) base = std::make_unique<bench::Worker>(baseline);
+    const bench::TempDir temp("render_floor");
+    const std::string& tmp = temp.path();
 
     nlohmann::json j;
     j["benchmark"] = "render_floor";
@@ -481,7 +309,6 @@ int run(int argc, char** argv) {
         }
         j["scenes"].push_back(S);
     }
-    std::filesystem::remove_all(tmp);
     j["note"] = "CPU s = process CPU time of the worker during the call (est. idle 2-core wall = "
                 "CPU / 2); fastest of `repeat` interleaved rounds; the floor is first hit only";
     j["machine"] = session.machine();

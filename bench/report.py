@@ -70,7 +70,8 @@ def load_pair(m):
 # --- machine table ---------------------------------------------------------------------------
 
 ORDER = ["render_error.json", "render_scale.json", "render_complexity.json",
-         "render_complexity_5m.json", "render_floor.json", "render_profile.json", "preprocess.json", "eigen.json", "io_read.json",
+         "render_complexity_5m.json", "render_floor.json", "render_profile.json",
+         "render_targets.json", "preprocess.json", "eigen.json", "io_read.json",
          "server_encode.json", "server_latency.json", "live_reduced.json", "live.json",
          "ghosts.json"]
 
@@ -425,6 +426,215 @@ def floor_section(j, prof):
     return {"floor_setup": setup, "floor_table": table_, "floor_error_table": etable,
             "floor_build_table": btable, "floor_adaptive_table": atable,
             "floor_profile_table": ptable, "floor_reading": reading}
+
+
+# --- issue 10's targets (bench_render_targets, with render_floor.json and preprocess.json) -----
+
+MODE_NAMES = {"opaque": "opaque", "shadows": "shadows", "ao": "AO + shadows",
+              "transparent": "transparent"}
+
+
+def against(value, limit):
+    return NA if value is None else "met" if value <= limit else "not met"
+
+
+def targets_section(j, floor, pre):
+    keys = ["targets_setup", "targets_table", "targets_modes_table", "targets_error_table",
+            "targets_timestep_table", "targets_memory_table", "targets_reading"]
+    if j is None:
+        return {k: missing("render_targets.json") if k == "targets_table" else "" for k in keys}
+    scenes = {S["scene"]: S for S in j["scenes"]}
+    fscenes = {S["scene"]: S for S in (floor or {}).get("scenes", [])}
+
+    def mode_render(sc, mode, size):
+        return next((R for R in scenes.get(sc, {}).get("modes", [])
+                     if R["mode"] == mode and R["size"] == size), None)
+
+    def floor_render(sc, view, size):
+        return next((R for R in fscenes.get(sc, {}).get("renders", [])
+                     if R["view"] == view and R["size"] == size), None)
+
+    # One row per figure of the issue's table and scene, judged on the idle 2-core estimate
+    # (the issue's absolute figures are for two idle cores) and on the CPU ratio to the floor.
+    def timing(sample, threads=2):
+        return (f"{f(sample['cpu_s'] / threads, 3)} s (CPU {f(sample['cpu_s'], 3)} s, "
+                f"wall {f(sample['wall_s'], 3)} s loaded)")
+
+    rows = []
+    for sc in ["dam_break", "splishsplash"]:
+        name = SCENE_NAMES.get(sc, sc)
+        for view, size, limit in [("auto", "960x540", 0.10), ("close", "960x540", 0.10),
+                                  ("close", "3840x2160", 1.5)]:
+            R = floor_render(sc, view, size)
+            if R is None:
+                continue
+            idle, ratio = R["ours"]["cpu_s"] / 2, R["ours_over_floor_cpu"]
+            rows.append([f"opaque {size.replace('x', '×')}, {view} view", name,
+                         f"≤ {g(limit)} s, ≤ 3× floor",
+                         f"{timing(R['ours'])}; {g(ratio)}× floor",
+                         f"{against(idle, limit)} / {against(ratio, 3)}"])
+        for mode, size, limit in [("shadows", "960x540", 0.2), ("ao", "3840x2160", 10),
+                                  ("transparent", "3840x2160", 4)]:
+            R = mode_render(sc, mode, size)
+            if R is None:
+                continue
+            idle = R["ours"]["cpu_s"] / 2
+            rows.append([f"{MODE_NAMES[mode]} {size.replace('x', '×')}, close view", name,
+                         f"≤ {g(limit)} s", timing(R["ours"]), against(idle, limit)])
+        if sc in fscenes:
+            B = fscenes[sc]["build"]
+            M = fscenes[sc]["model"]
+            rows.append([f"scene build, {n(M['thick'] + M['inner'])} kernels + spheres", name,
+                         "≤ 2× floor's BVH build",
+                         f"{timing(B['ours'])}; {g(B['ours_over_floor_cpu'])}× floor",
+                         against(B["ours_over_floor_cpu"], 2)])
+        T = scenes.get(sc, {}).get("timestep", {}).get("ours")
+        if sc == "dam_break" and pre is not None:
+            idle = pre["cpu_s"] / pre["threads"]
+            rows.append([f"preprocess ({n(pre['particles'])} particles, `preprocess.json`)", name,
+                         "≤ 1.0 s", timing({"cpu_s": pre["cpu_s"], "wall_s": pre["total_s"]},
+                                           pre["threads"]), against(idle, 1.0)])
+        if T is not None:
+            P = T["preprocess"]
+            # The issue sets these for the 586 k dam break; the other scene's are shown beside.
+            own = sc == "dam_break"
+            goal = (lambda t: t) if own else (lambda t: f"({t} at 586 k)")
+            rows.append([f"preprocess ({n(T['particles'])} particles, the timestep's)", name,
+                         goal("≤ 1.0 s"), timing(P, T["threads"]),
+                         against(P["cpu_s"] / T["threads"], 1.0) if own else NA])
+            rows.append(["new timestep to first 960×540 image", name, goal("≤ 1.2 s"),
+                         timing(T["total"]),
+                         f"{against(T['total']['cpu_s'] / 2, 1.2)} (wall loaded: "
+                         f"{against(T['total']['wall_s'], 1.2)})" if own else NA])
+        mem = scenes.get(sc, {}).get("memory")
+        if mem is not None:
+            per = mem["per_particle"]
+            rows.append(["peak memory per particle (preprocess + scene)", name,
+                         "report, then halve",
+                         f"{f(per['peak_bytes'], 0)} B (preprocess peak "
+                         f"{f(per['preprocess_peak_bytes'], 0)} B, scene build peak "
+                         f"{f(per['scene_peak_bytes'], 0)} B)", "reported"])
+    ttable = table(["figure", "scene", "target", "measured (times: est. idle 2-core s = CPU / "
+                    "threads)", "against the target"], rows)
+
+    mrows, erows = [], []
+    for S in j["scenes"]:
+        name = SCENE_NAMES.get(S["scene"], S["scene"])
+        for R in S["modes"]:
+            o = R["ours"]
+            mrows.append([name, MODE_NAMES.get(R["mode"], R["mode"]), R["size"].replace("x", "×"),
+                          len(o["runs_cpu_s"]), f(o["wall_s"], 3), f(o["cpu_s"], 3),
+                          f(o["cpu_s"] / 2, 3), g(R.get("over_opaque_cpu")),
+                          f(o["kernels_per_ray"], 1), f(o["secondary_per_pixel"], 1),
+                          pct(o["coverage"])])
+            if "error" in R:
+                er, c = R["error"], R["colour"]
+                erows.append([name, MODE_NAMES.get(R["mode"], R["mode"]),
+                              R["size"].replace("x", "×"), e(er["median"]), e(er["p99"]),
+                              pct(er["mismatch_fraction"], 3), f(c["mean_abs"]),
+                              pct(c["off_8_fraction"], 2), f(R["reference"]["cpu_s"], 1)])
+    mtable = table(["scene", "mode", "size", "rounds", "wall s (loaded)", "CPU s",
+                    "est. idle 2-core s", "× opaque (CPU)", "kernels/ray",
+                    "secondary rays/pixel", "fluid pixels"], mrows)
+    etable = table(["scene", "mode", "size", "depth median", "p99", "mismatch",
+                    "colour: mean abs. difference (of 255)", "pixels > 8/255 off",
+                    "reference CPU s"], erows)
+
+    trows = []
+    for S in j["scenes"]:
+        name = SCENE_NAMES.get(S["scene"], S["scene"])
+        for label, what in [("ours", "High (default)"), ("low", "Low"), ("baseline", "before")]:
+            T = S["timestep"].get(label)
+            if T is None:
+                continue
+            cells = [f"{f(T[k]['wall_s'], 3)} / {f(T[k]['cpu_s'], 3)}"
+                     for k in ["preprocess", "scene", "render", "total"]]
+            trows.append([name, n(T["particles"]), what] + cells
+                         + [f(T["total"]["cpu_s"] / 2, 3), len(T["runs"])])
+    tstable = table(["scene", "particles", "build quality", "preprocess wall / CPU s",
+                     "scene build", "render", "end to end", "est. idle 2-core s", "rounds"],
+                    trows)
+
+    memrows = []
+    for S in j["scenes"]:
+        M = S.get("memory")
+        if M is None:
+            continue
+        p = S["timestep"]["ours"]["particles"]
+
+        def b(x):
+            return f(x / p, 0)
+
+        memrows.append([SCENE_NAMES.get(S["scene"], S["scene"]), n(p), b(M["frame_bytes"]),
+                        b(M["preprocess_peak_bytes"]), b(M["preprocess_workspace_peak_bytes"]),
+                        b(M["model"]["total"]), b(M["scene_peak_bytes"]),
+                        b(M["after_scene_bytes"]), b(M["scene_model_copy_bytes"]),
+                        b(M["scene_records"]["total"]),
+                        f"{b(M['embree_bytes'])} / {b(M['embree_peak_bytes'])}"])
+    memtable = table(["scene", "particles", "the frame (solver's arrays)",
+                      "preprocess peak", "of it workspace (peak − model)", "model",
+                      "scene build peak (model held)", "held after the scene",
+                      "Scene's copy of the model", "Scene's records", "Embree held / peak"],
+                     memrows)
+
+    reading = ""
+    D = scenes.get("dam_break")
+    if D is not None and "memory" in D:
+        M = D["memory"]
+        p = D["timestep"]["ours"]["particles"]
+        rest = (M["after_scene_bytes"] - M["model"]["total"] - M["scene_model_copy_bytes"]
+                - M["scene_records"]["total"] - M["embree_bytes"])
+        reading = (
+            f"Memory, dam break: the peak is preprocessing's, "
+            f"{f(M['preprocess_peak_bytes'] / p, 0)} B per particle above the frame, of which "
+            f"the workspace is {f(M['preprocess_workspace_peak_bytes'] / p, 0)} B and the model "
+            f"it ends with {f(M['model']['total'] / p, 0)} B; the scene build peaks lower, at "
+            f"{f(M['scene_peak_bytes'] / p, 0)} B with the model held (as the in-situ engine "
+            f"holds it). After the build the process holds the model "
+            f"({f(M['model']['total'] / p, 0)} B), the Scene's copy of it "
+            f"({f(M['scene_model_copy_bytes'] / p, 0)} B), the Scene's records "
+            f"({f(M['scene_records']['total'] / p, 0)} B: 64-byte kernel records, their bounds, "
+            f"inner spheres), Embree's BVHs ({f(M['embree_bytes'] / p, 0)} B, "
+            f"{f(M['embree_peak_bytes'] / p, 0)} B at the build's peak) and "
+            f"{f(rest / p, 0)} B of freed memory the heap keeps and thread-local buffers.")
+    modes_reading = []
+    for S in j["scenes"]:
+        by = {(R["mode"], R["size"]): R for R in S["modes"]}
+        ao, tr = by.get(("ao", "960x540")), by.get(("transparent", "960x540"))
+        op = by.get(("opaque", "960x540"))
+        if not (ao and tr and op):
+            continue
+        modes_reading.append(
+            f"{SCENE_NAMES.get(S['scene'], S['scene'])}: AO + shadows {g(ao['over_opaque_cpu'])}× "
+            f"opaque ({f(ao['ours']['secondary_per_pixel'], 1)} secondary rays per pixel), "
+            f"transparent {g(tr['over_opaque_cpu'])}× ({f(tr['ours']['kernels_per_ray'], 0)} "
+            f"kernels per primary ray against {f(op['ours']['kernels_per_ray'], 0)}), its colours "
+            f"{pct(tr['colour']['off_8_fraction'], 1)} of the pixels more than 8/255 off the "
+            f"reference's")
+    if modes_reading:
+        reading = ("The modes at 960×540: " + "; ".join(modes_reading) + ". " + reading)
+    threads = j["scenes"][0]["timestep"]["ours"]["threads"]
+    setup = (f"`bench_render_targets`"
+             + (f", measured on {j['measured']}" if j.get("measured") else "")
+             + ": the scenes and views of `bench_render_floor` (close view: same eye fractions). "
+             f"Renders: default `RenderConfig` in each mode, fastest of {j['repeat']} rounds, "
+             f"one round when the first took more than {g(j['once_above_cpu_s'])} CPU s. Error: "
+             f"each mode's default image against the reference renderer in the same mode at "
+             f"960×540 (depth in h_avg over the pixels both hit, mismatch = pixels hit by only "
+             f"one; the depth is the primary hit's, the same ray in every mode, so its error is "
+             f"the opaque one; the colours show what each mode's secondary rays and shading "
+             f"add). Timestep: a fresh process per round and variant, the particles in memory "
+             f"(read or generated, not timed), then `preprocess()` ({threads} threads), `Scene` "
+             f"and an opaque 960×540 render of the auto view, end to end; the "
+             f"round with the least end-to-end wall time is shown. Memory: one more fresh "
+             f"process, resident memory (VmRSS, VmHWM from /proc/self/status) above the frame "
+             f"in memory; before each stage the heap is trimmed (`malloc_trim`) and VmHWM reset "
+             f"(`/proc/self/clear_refs`), so each peak is that stage's; the holders are counted "
+             f"from the arrays' capacities and Embree's memory monitor. Bytes per particle = "
+             f"bytes / the frame's particles.")
+    return {"targets_setup": setup, "targets_table": ttable, "targets_modes_table": mtable,
+            "targets_error_table": etable, "targets_timestep_table": tstable,
+            "targets_memory_table": memtable, "targets_reading": reading}
 
 
 # --- preprocessing, eigen, io ----------------------------------------------------------------
@@ -880,6 +1090,8 @@ def render():
     values.update(complexity_section(cplx, c5))
     values.update(target_section(scale, err, cplx, c5))
     values.update(floor_section(data.get("render_floor.json"), data.get("render_profile.json")))
+    values.update(targets_section(data.get("render_targets.json"), data.get("render_floor.json"),
+                                  data["preprocess.json"]))
     values.update(pre_section(data["preprocess.json"]))
     values.update(eigen_section(data["eigen.json"]))
     values.update(io_section(data["io_read.json"]))
