@@ -119,6 +119,23 @@ class CellSorted {
             const double a = semi[j] + 1e-6 * (max_abs + semi[j]);
             fa2_[k] = static_cast<float>(a * a * (1.0 + 1e-5));
         }
+        // Where the box holds at most 8 cells per member: the first member of every cell, so
+        // that a row's x-range is two loads instead of two binary searches (which took most
+        // of the gather: a row holds thousands of members).
+        const double cells = double(dim_[0]) * double(rows);
+        if (cells <= 8.0 * static_cast<double>(n) + 4096.0) {
+            cell_start_.assign(static_cast<std::size_t>(cells) + 1, static_cast<uint32_t>(n));
+#pragma omp parallel for schedule(dynamic, 64)
+            for (int64_t r = 0; r < rows; ++r) {
+                uint32_t k = row_start_[r];
+                const uint64_t c0 = static_cast<uint64_t>(r) * static_cast<uint64_t>(dim_[0]);
+                for (uint64_t c = c0; c < c0 + static_cast<uint64_t>(dim_[0]); ++c) {
+                    while (k < row_start_[r + 1] && keys_[k] < c)
+                        ++k;
+                    cell_start_[c] = k;
+                }
+            }
+        }
     }
 
     // Sum of det(G_j) P(||G_j (q - x_j)||) over the members whose support contains q.
@@ -143,10 +160,16 @@ class CellSorted {
                 const double half = std::sqrt(rest);
                 const uint64_t kb = row * dim_[0] + coord(q.x() - half, 0);
                 const uint64_t ke = row * dim_[0] + coord(q.x() + half, 0);
-                const auto kb_it = std::lower_bound(keys_.begin() + b, keys_.begin() + e, kb);
-                const auto ke_it = std::upper_bound(kb_it, keys_.begin() + e, ke);
-                const auto k0 = static_cast<uint32_t>(kb_it - keys_.begin());
-                const auto k1 = static_cast<uint32_t>(ke_it - keys_.begin());
+                uint32_t k0, k1;
+                if (!cell_start_.empty()) {
+                    k0 = cell_start_[kb];
+                    k1 = cell_start_[ke + 1];
+                } else {
+                    const auto kb_it = std::lower_bound(keys_.begin() + b, keys_.begin() + e, kb);
+                    const auto ke_it = std::upper_bound(kb_it, keys_.begin() + e, ke);
+                    k0 = static_cast<uint32_t>(kb_it - keys_.begin());
+                    k1 = static_cast<uint32_t>(ke_it - keys_.begin());
+                }
                 rho = prefilter ? scan<true>(k0, k1, q, rho) : scan<false>(k0, k1, q, rho);
             }
         }
@@ -238,6 +261,7 @@ class CellSorted {
     int64_t dim_[3] = {1, 1, 1};
     std::vector<uint64_t> keys_;
     std::vector<uint32_t> row_start_;
+    std::vector<uint32_t> cell_start_; // first member at or after each cell (dense boxes only)
     std::vector<Near> near_;
     std::vector<Far> far_;
     std::vector<float> fx_, fy_, fz_, fa2_; // positions and widened squared semi-axes (float)
