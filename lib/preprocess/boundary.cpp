@@ -53,12 +53,18 @@ void classify_pass(Workspace& ws, const NeighbourSearch& search, const Preproces
                 }
                 continue;
             }
+            // The particles within r_b h_i kept without a branch (about half of those within
+            // h_i, unpredictably): each is written, and counted when within r_b h_i.
+            std::size_t kept = 0;
             search.for_each_within(i, rq * hi, [&](uint32_t j, double d2) {
-                if (d2 <= rb2) near.push_back(j);
+                if (kept == near.size()) near.resize(2 * kept + 64);
+                near[kept] = j;
+                kept += d2 <= rb2;
                 if (j == i || d2 > h2) return;
                 ++count;
                 if (kCentreOfMass) sum += ws.x[j] - xi, spread += d2;
             });
+            near.resize(kept);
             ws.neighbours_h[i] = count;
             int32_t k = ws.kind[i];
             if (count < iso_n || count == 0) {
