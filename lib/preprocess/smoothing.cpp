@@ -24,8 +24,7 @@ void smooth_positions(Workspace& ws, const NeighbourSearch& search,
     };
     std::vector<BlockSrc> block(nblocks);
     const int threads = omp_get_max_threads();
-    std::vector<std::vector<uint32_t, UninitAllocator<uint32_t>>> buf(
-        static_cast<std::size_t>(threads));
+    std::vector<std::vector<uint32_t>> buf(static_cast<std::size_t>(threads));
     std::vector<uint32_t> count(nt);
     const auto iso_n = static_cast<uint32_t>(std::max(0, config.isolated_neighbours));
     const double rs_units = config.r_smooth;

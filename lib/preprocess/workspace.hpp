@@ -6,22 +6,16 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstdint>
-#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
 
 namespace fluidray::detail {
 
 // Leaves new elements default-initialised (uninitialised for scalars): for a large array that
 // threads fill right after it is sized, so that its pages are not zeroed by one thread first.
-// Arrays of 16 MiB and more are also asked for transparent huge pages (Linux), which cuts the
-// page faults of first touch 512-fold.
 template <class T> struct UninitAllocator : std::allocator<T> {
     template <class U> struct rebind { using other = UninitAllocator<U>; };
     UninitAllocator() = default;
@@ -30,25 +24,6 @@ template <class T> struct UninitAllocator : std::allocator<T> {
     template <class U, class... A> void construct(U* p, A&&... a) {
         ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
     }
-#ifdef __linux__
-    static constexpr std::size_t kHugePage = std::size_t(2) << 20;
-    static constexpr std::size_t kHugeFrom = std::size_t(16) << 20;
-    T* allocate(std::size_t n) {
-        const std::size_t bytes = n * sizeof(T);
-        if (bytes < kHugeFrom) return std::allocator<T>::allocate(n);
-        const std::size_t size = (bytes + kHugePage - 1) / kHugePage * kHugePage;
-        void* p = std::aligned_alloc(kHugePage, size);
-        if (p == nullptr) throw std::bad_alloc();
-        madvise(p, size, MADV_HUGEPAGE); // advice only: ignored where unsupported
-        return static_cast<T*>(p);
-    }
-    void deallocate(T* p, std::size_t n) noexcept {
-        if (n * sizeof(T) < kHugeFrom)
-            std::allocator<T>::deallocate(p, n);
-        else
-            std::free(p);
-    }
-#endif
 };
 
 // Particles after regrouping: thick boundary first [0, n_thick), inner particles after.
