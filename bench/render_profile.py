@@ -21,6 +21,8 @@ import sys
 import tempfile
 import time
 
+from machine import cpu_model, load_average  # bench/machine.py
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 OUT = os.path.join(HERE, "results", "render_profile.json")
 
@@ -31,19 +33,6 @@ NOT_RENDER = re.compile(r"HashGrid|compute_density|smooth_positions|compute_kern
                         r"preprocess|vtk|read_|Workspace|scaling|__introsort|morton|"
                         r"validate|cuckoo|CellSorted|Scene::Impl|ellipsoid_bounds|"
                         r"bounds_all|check_finite|__insertion_sort")
-
-
-def load_average():
-    with open("/proc/loadavg") as fh:
-        return [float(x) for x in fh.read().split()[:3]]
-
-
-def cpu_model():
-    with open("/proc/cpuinfo") as fh:
-        for line in fh:
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return "unknown"
 
 
 def category(dso, sym):
