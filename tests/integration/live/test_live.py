@@ -345,6 +345,9 @@ def test_solver_commands(solvers):
     (gravity,) = [p for p in peer.request("list")["solver_parameters"] if p["name"] == "gravity"]
     assert (gravity["min"], gravity["max"], gravity["value"]) == (0, 20, 9.81)
 
+    # A frame first: the re-render needs a model, and none is made before a client watches; a
+    # pause before the first frame after joining (seen under load in CI) leaves nothing to render.
+    peer.frame()
     assert peer.request("solver", command="pause")["error"] == 0
     paused_at = int(solver.wait_for(r"^solver command \d+ at step (\d+): pause$").group(1))
     # Paused: the view is still steered (the cached model is rendered again), the step stays.
