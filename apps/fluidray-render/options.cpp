@@ -97,7 +97,7 @@ bool parse_render_args(int argc, char** argv, RenderJob& job) {
     app.add_option("--range", range,
                    "value range a,b of the colour map (default: the attribute's min,max)");
     app.add_flag("--reference", job.render.reference,
-                 "reference quality: every kernel, no culling/skipping, step 0.005 h_avg, 40 "
+                 "reference quality: every kernel, no culling, step 0.005 h_avg, 40 "
                  "bisections in double (slow; for error measurement)");
     app.add_option("--out", job.out, "RGBA8 image, PNG");
     app.add_option("--depth-out", job.depth_out,

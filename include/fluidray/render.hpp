@@ -60,7 +60,7 @@ struct RenderConfig {
     double offset_culling = 0.5;     // offset culling distance, units of h_avg; <= 0 off
     bool interval_skipping = true;   // skip merged inner-sphere intervals
     bool occlusion_fast_path = true; // secondary rays: spheres first, no bisection
-    bool reference = false; // all kernels, no culling/skipping, step 0.005, 40 bisections, double
+    bool reference = false; // all kernels, no culling, step 0.005, 40 bisections, double
     // For live views (opaque, shadows, AO; ignored in transparent and reference mode): trace
     // the pixels with even x and y, and the others only where those neighbours disagree (a
     // hit/miss edge, another surface, depth spread > 0.5 h_avg, normals > 25 degrees apart, a

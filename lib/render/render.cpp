@@ -172,11 +172,10 @@ Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig
     ip.bisection = config.bisection_iterations;
     ip.interval_skipping = config.interval_skipping;
     ip.precise = false;
-    if (config.reference) {
+    if (config.reference) { // the accuracy knobs only: inner intervals define the surface
         ip.step = 0.005 * h;
         ip.offset = 0.0;
         ip.bisection = 40;
-        ip.interval_skipping = false;
         ip.precise = true;
     }
     detail::ShadeParams sp;
