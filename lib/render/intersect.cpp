@@ -411,6 +411,11 @@ template <typename Real> struct Core {
             if (r == Pass1::Hit) return true;
             if (r == Pass1::NoKernels) return false;
         }
+        return full_occluded(tnear, tfar, t_resume, qc);
+    }
+
+    // occluded's full pass from t_resume (-inf: from the first entry).
+    bool full_occluded(Real tnear, Real tfar, Real t_resume, QueryCounters& qc) {
         ++qc.full_passes;
         bool occ = false;
         auto on_cross = [&](Real, Real, Real, Real, bool entering, uint32_t) {
@@ -475,28 +480,52 @@ Tracer::Tracer(const Scene::Impl& scene, const IntersectParams& params)
     }
 }
 
-void Tracer::first_hits(const Eigen::Vector3d& org, const Eigen::Vector3d* dir, const bool* valid,
+void Tracer::first_hits(const Eigen::Vector3d* org, const Eigen::Vector3d* dir, const bool* valid,
                         const double* tfar, bool want_normal, bool want_attribute,
                         SurfaceHit* hit, QueryCounters* qc) {
+    packet_windows(false, org, dir, valid, tfar, want_normal, want_attribute, hit, qc);
+}
+
+void Tracer::surfaces_occluded(const Eigen::Vector3d* org, const Eigen::Vector3d* dir,
+                               const bool* valid, const double* tfar, bool* occluded,
+                               QueryCounters* qc) {
+    SurfaceHit hit[kPacket];
+    packet_windows(true, org, dir, valid, tfar, false, false, hit, qc);
+    for (int l = 0; l < kPacket; ++l)
+        occluded[l] = valid[l] && hit[l].hit;
+}
+
+void Tracer::packet_windows(bool occlusion, const Eigen::Vector3d* org, const Eigen::Vector3d* dir,
+                            const bool* valid, const double* tfar, bool want_normal,
+                            bool want_attribute, SurfaceHit* hit, QueryCounters* qc) {
     bool active[kPacket];
+    int any_valid = -1;
     for (int l = 0; l < kPacket; ++l) {
         hit[l] = SurfaceHit();
         active[l] = valid[l];
+        if (valid[l] && any_valid < 0) any_valid = l;
     }
+    if (any_valid < 0) return;
     if (p_.precise || !(p_.offset > 0) || !s_.ellipsoids) { // no culled windows: ray by ray
-        for (int l = 0; l < kPacket; ++l)
-            if (valid[l]) hit[l] = first_hit(org, dir[l], 0.0, tfar[l], want_normal,
-                                             want_attribute, qc[l]);
+        for (int l = 0; l < kPacket; ++l) {
+            if (!valid[l]) continue;
+            if (occlusion)
+                hit[l].hit = surface_occluded(org[l], dir[l], 0.0, tfar[l], qc[l]);
+            else
+                hit[l] = first_hit(org[l], dir[l], 0.0, tfar[l], want_normal, want_attribute, qc[l]);
+        }
         return;
     }
     // Culled windows of all lanes at once (one rtcIntersect8 per round); a lane leaves when it
     // finds its crossing or runs out of kernels, and takes the full pass alone when its
-    // windows run out, as first_hit does.
+    // windows run out, as first_hit and surface_occluded do. Occlusion needs the crossing
+    // alone: no bisection, normals or attributes.
+    const int iters = occlusion ? 0 : p_.bisection;
     float t_start[kPacket], t_far[kPacket];
     bool full[kPacket] = {};
     for (int l = 0; l < kPacket; ++l) {
         t_start[l] = 0.0f;
-        t_far[l] = clamp_far(tfar[l]);
+        t_far[l] = clamp_far(tfar[valid[l] ? l : any_valid]);
     }
     rc_.mode = GatherMode::Culling;
     rc_.offset = p_.offset;
@@ -507,13 +536,13 @@ void Tracer::first_hits(const Eigen::Vector3d& org, const Eigen::Vector3d* dir, 
         for (int l = 0; l < kPacket; ++l) {
             vmask[l] = active[l] ? -1 : 0;
             any |= active[l];
-            const Eigen::Vector3d& d = valid[l] ? dir[l] : dir[0];
-            rh.ray.org_x[l] = float(org.x());
-            rh.ray.org_y[l] = float(org.y());
-            rh.ray.org_z[l] = float(org.z());
-            rh.ray.dir_x[l] = float(d.x());
-            rh.ray.dir_y[l] = float(d.y());
-            rh.ray.dir_z[l] = float(d.z());
+            const int k = valid[l] ? l : any_valid; // inactive lanes: any valid ray, masked
+            rh.ray.org_x[l] = float(org[k].x());
+            rh.ray.org_y[l] = float(org[k].y());
+            rh.ray.org_z[l] = float(org[k].z());
+            rh.ray.dir_x[l] = float(dir[k].x());
+            rh.ray.dir_y[l] = float(dir[k].y());
+            rh.ray.dir_z[l] = float(dir[k].z());
             rh.ray.tnear[l] = t_start[l];
             rh.ray.tfar[l] = t_far[l];
             rh.ray.time[l] = 0.0f;
@@ -530,11 +559,11 @@ void Tracer::first_hits(const Eigen::Vector3d& org, const Eigen::Vector3d* dir, 
         rc_.ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
         for (int l = 0; l < kPacket; ++l) {
             if (!active[l]) continue;
-            set_ray(org, dir[l]);
+            set_ray(org[l], dir[l]);
             Core<float> c(s_, p_, rc_, *lanes_[l]);
             float tr = t_start[l];
-            const auto r = c.culled_window(rh.ray.tfar[l], p_.bisection, want_normal,
-                                           want_attribute, hit[l], tr, qc[l]);
+            const auto r = c.culled_window(rh.ray.tfar[l], iters, want_normal, want_attribute,
+                                           hit[l], tr, qc[l]);
             if (r != Core<float>::Pass1::NotFound) {
                 active[l] = false;
             } else if (!(tr > t_start[l])) { // a window shorter than one step: no progress
@@ -547,9 +576,12 @@ void Tracer::first_hits(const Eigen::Vector3d& org, const Eigen::Vector3d* dir, 
     }
     for (int l = 0; l < kPacket; ++l) {
         if (!full[l] && !active[l]) continue;
-        set_ray(org, dir[l]);
+        set_ray(org[l], dir[l]);
         Core<float> c(s_, p_, rc_, *f_);
-        c.full_first_hit(0.0f, t_far[l], t_start[l], want_normal, want_attribute, hit[l], qc[l]);
+        if (occlusion)
+            hit[l].hit = c.full_occluded(0.0f, t_far[l], t_start[l], qc[l]);
+        else
+            c.full_first_hit(0.0f, t_far[l], t_start[l], want_normal, want_attribute, hit[l], qc[l]);
     }
 }
 

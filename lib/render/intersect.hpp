@@ -59,13 +59,19 @@ class Tracer {
     SurfaceHit first_hit(const Eigen::Vector3d& org, const Eigen::Vector3d& dir, double tnear,
                          double tfar, bool want_normal, bool want_attribute, QueryCounters& qc);
 
-    // first_hit of a packet of rays from `org` in [0, tfar[l]], one per lane with valid[l]
-    // (the others are ignored): the culled windows of all lanes go through one rtcIntersect8
-    // per round, so coherent rays share the traversal and each record load. Lane l's result
-    // is first_hit's for that ray, bit for bit; its counters go to qc[l].
-    void first_hits(const Eigen::Vector3d& org, const Eigen::Vector3d* dir, const bool* valid,
+    // first_hit of a packet of rays org[l] + t dir[l], t in [0, tfar[l]], one per lane with
+    // valid[l] (the others are ignored): the culled windows of all lanes go through one
+    // rtcIntersect8 per round, so coherent rays share the traversal and each record load.
+    // Lane l's result is first_hit's for that ray, bit for bit; its counters go to qc[l].
+    void first_hits(const Eigen::Vector3d* org, const Eigen::Vector3d* dir, const bool* valid,
                     const double* tfar, bool want_normal, bool want_attribute, SurfaceHit* hit,
                     QueryCounters* qc);
+
+    // surface_occluded of a packet of rays, as first_hits is first_hit's: occluded[l] is
+    // surface_occluded's answer for lane l's ray, bit for bit.
+    void surfaces_occluded(const Eigen::Vector3d* org, const Eigen::Vector3d* dir,
+                           const bool* valid, const double* tfar, bool* occluded,
+                           QueryCounters* qc);
 
     // Cheap occlusion by the surface: culled windows then full pass, no bisection, no normals,
     // no attributes, no intervals (call spheres_occluded first).
@@ -88,6 +94,10 @@ class Tracer {
                             double tfar);
 
   private:
+    // The packet loop of first_hits (occlusion = false) and surfaces_occluded (true).
+    void packet_windows(bool occlusion, const Eigen::Vector3d* org, const Eigen::Vector3d* dir,
+                        const bool* valid, const double* tfar, bool want_normal,
+                        bool want_attribute, SurfaceHit* hit, QueryCounters* qc);
     void set_ray(const Eigen::Vector3d& org, const Eigen::Vector3d& dir);
     const Scene::Impl& s_;
     IntersectParams p_;

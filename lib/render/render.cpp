@@ -245,11 +245,17 @@ Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig
                                   : detail::TriangleHit();
                 tfar[l] = tri[l].t;
             }
-            tracer.first_hits(org, dir, valid, tfar, true, sp.colour_map, hit, qc);
+            Eigen::Vector3d orgs[P];
+            uint64_t pixel[P];
+            for (int l = 0; l < P; ++l) {
+                orgs[l] = org;
+                pixel[l] = valid[l] ? uint64_t(ys[l]) * uint64_t(W) + uint64_t(xs[l]) : 0;
+            }
+            tracer.first_hits(orgs, dir, valid, tfar, true, sp.colour_map, hit, qc);
+            detail::PixelResult res[P];
+            detail::shade_surfaces(sp, tracer, S, count, org, dir, pixel, tri, hit, pc, res);
             for (int l = 0; l < count; ++l) {
-                detail::PixelResult r =
-                    detail::shade_surface(sp, tracer, S, org, dir[l],
-                                          std::size_t(ys[l]) * W + xs[l], tri[l], hit[l], pc);
+                detail::PixelResult& r = res[l];
                 r.kernels = qc[l].kernels;
                 pc.primary.kernels += qc[l].kernels;
                 pc.primary.samples += qc[l].samples;

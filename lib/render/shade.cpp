@@ -25,19 +25,41 @@ struct Rng {
     double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
 };
 
-// Is anything (spheres, triangles, surface) in [0, tfar] along org + t dir?
-bool occluded(const ShadeParams& sp, Tracer& tr, const Eigen::Vector3d& org,
-              const Eigen::Vector3d& dir, double tfar, PixelCounters& pc) {
-    ++pc.secondary_rays;
-    QueryCounters qc;
-    if (sp.fast_occlusion) {
+// Is anything (spheres, triangles, surface) in [0, tfar] along org[l] + t dir[l]? For the
+// lanes l < count with want[l]: a packet of secondary rays (shadow rays to one light, one AO
+// sample per pixel), the surface tested for all lanes at once (Tracer::surfaces_occluded, ray
+// by ray what surface_occluded answers), the spheres and triangles ray by ray before it.
+void occluded(const ShadeParams& sp, Tracer& tr, int count, const bool* want,
+              const Eigen::Vector3d* org, const Eigen::Vector3d* dir, double tfar, bool* occ,
+              PixelCounters& pc) {
+    bool todo[kPacket] = {};
+    double far[kPacket];
+    bool any = false;
+    for (int l = 0; l < kPacket; ++l) {
+        occ[l] = false;
+        far[l] = tfar;
+        if (l >= count || !want[l]) continue;
+        ++pc.secondary_rays;
+        if (!sp.fast_occlusion) {
+            QueryCounters qc;
+            occ[l] = tr.triangles_occluded(org[l], dir[l], 0.0, tfar) ||
+                     tr.first_hit(org[l], dir[l], 0.0, tfar, false, false, qc).hit;
+            continue;
+        }
         // Inner spheres first: any hit ends the query, and they sit inside the fluid.
-        if (tr.spheres_occluded(org, dir, 0.0, tfar)) return true;
-        if (tr.triangles_occluded(org, dir, 0.0, tfar)) return true;
-        return tr.surface_occluded(org, dir, 0.0, tfar, qc);
+        if (tr.spheres_occluded(org[l], dir[l], 0.0, tfar) ||
+            tr.triangles_occluded(org[l], dir[l], 0.0, tfar)) {
+            occ[l] = true;
+            continue;
+        }
+        todo[l] = any = true;
     }
-    if (tr.triangles_occluded(org, dir, 0.0, tfar)) return true;
-    return tr.first_hit(org, dir, 0.0, tfar, false, false, qc).hit;
+    if (!any) return;
+    QueryCounters qc[kPacket];
+    bool surf[kPacket];
+    tr.surfaces_occluded(org, dir, todo, far, surf, qc);
+    for (int l = 0; l < kPacket; ++l)
+        if (todo[l]) occ[l] = surf[l];
 }
 
 void basis(const Eigen::Vector3d& n, Eigen::Vector3d& t, Eigen::Vector3d& b) {
@@ -49,52 +71,92 @@ void basis(const Eigen::Vector3d& n, Eigen::Vector3d& t, Eigen::Vector3d& b) {
     b = Eigen::Vector3d(bb, sign + n.y() * n.y() * a, -n.y());
 }
 
-// Fraction of cosine-weighted hemisphere directions not occluded within ao_distance;
-// stratified over a sqrt(N) x sqrt(N) grid when N is a square.
-double ambient_occlusion(const ShadeParams& sp, Tracer& tr, const Eigen::Vector3d& p,
-                         const Eigen::Vector3d& n, Rng& rng, PixelCounters& pc) {
-    if (sp.ao_samples <= 0) return 1.0;
-    Eigen::Vector3d t, b;
-    basis(n, t, b);
-    const int m = static_cast<int>(std::lround(std::sqrt(double(sp.ao_samples))));
-    const bool grid = m * m == sp.ao_samples;
-    const Eigen::Vector3d org = p + sp.ray_offset * n;
-    int open = 0;
-    for (int k = 0; k < sp.ao_samples; ++k) {
-        double u1 = rng.uniform(), u2 = rng.uniform();
-        if (grid) {
-            u1 = (k % m + u1) / m;
-            u2 = (k / m + u2) / m;
-        }
-        const double r = std::sqrt(u1), phi = 2.0 * M_PI * u2;
-        const Eigen::Vector3d d =
-            (r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.0, 1.0 - u1)) * n)
-                .normalized();
-        if (!occluded(sp, tr, org, d, sp.ao_distance, pc)) ++open;
+// A surface point to light: p with outward normal n, seen along dir, of colour base; its
+// pixel's generator draws the AO directions.
+struct LitPoint {
+    Eigen::Vector3d p, n, dir;
+    Eigen::Vector3f base;
+    Rng* rng;
+};
+
+// Lit colours of the points q[l], l < count (a packet's, or one): headlight shading in the
+// opaque and transparent modes; hard shadows from the light, and with AO the fraction of
+// ao_samples cosine-weighted hemisphere directions not occluded within ao_distance (stratified
+// over a sqrt(N) x sqrt(N) grid when N is a square), each round of secondary rays one packet.
+// Lane l's colour is the one its point gets alone.
+void light(const ShadeParams& sp, Tracer& tr, int count, LitPoint* q, Eigen::Vector3f* colour,
+           PixelCounters& pc) {
+    for (int l = 0; l < count; ++l) {
+        const Eigen::Vector3d v = -q[l].dir;
+        if (q[l].n.dot(v) < 0) q[l].n = -q[l].n; // seen from behind (a ray that started inside): light the side we see
     }
-    return double(open) / sp.ao_samples;
+    if (sp.mode == RenderMode::Opaque || sp.mode == RenderMode::Transparent) {
+        for (int l = 0; l < count; ++l) {
+            const double diff = std::max(0.0, q[l].n.dot(-q[l].dir)); // headlight
+            const double spec = std::pow(diff, 40.0);
+            colour[l] = q[l].base * float(0.2 + 0.8 * diff) + Eigen::Vector3f::Constant(float(0.15 * spec));
+        }
+        return;
+    }
+    const Eigen::Vector3d& to_light = sp.to_light;
+    Eigen::Vector3d org[kPacket], dir[kPacket];
+    bool want[kPacket] = {}, occ[kPacket];
+    for (int l = 0; l < count; ++l) {
+        org[l] = q[l].p + sp.ray_offset * q[l].n;
+        dir[l] = to_light;
+        want[l] = q[l].n.dot(to_light) > 0;
+    }
+    occluded(sp, tr, count, want, org, dir, kInf, occ, pc);
+    double vis[kPacket];
+    for (int l = 0; l < count; ++l)
+        vis[l] = want[l] && !occ[l] ? 1.0 : 0.0;
+    int open[kPacket] = {};
+    const bool ao = sp.mode == RenderMode::AO && sp.ao_samples > 0;
+    if (ao) {
+        Eigen::Vector3d t[kPacket], b[kPacket];
+        for (int l = 0; l < count; ++l) {
+            basis(q[l].n, t[l], b[l]);
+            want[l] = true;
+        }
+        const int m = static_cast<int>(std::lround(std::sqrt(double(sp.ao_samples))));
+        const bool grid = m * m == sp.ao_samples;
+        for (int k = 0; k < sp.ao_samples; ++k) {
+            for (int l = 0; l < count; ++l) {
+                double u1 = q[l].rng->uniform(), u2 = q[l].rng->uniform();
+                if (grid) {
+                    u1 = (k % m + u1) / m;
+                    u2 = (k / m + u2) / m;
+                }
+                const double r = std::sqrt(u1), phi = 2.0 * M_PI * u2;
+                dir[l] = (r * std::cos(phi) * t[l] + r * std::sin(phi) * b[l] +
+                          std::sqrt(std::max(0.0, 1.0 - u1)) * q[l].n)
+                             .normalized();
+            }
+            occluded(sp, tr, count, want, org, dir, sp.ao_distance, occ, pc);
+            for (int l = 0; l < count; ++l)
+                open[l] += occ[l] ? 0 : 1;
+        }
+    }
+    for (int l = 0; l < count; ++l) {
+        const Eigen::Vector3d& n = q[l].n;
+        const double ndl = n.dot(to_light);
+        const double spec =
+            vis[l] * std::pow(std::max(0.0, n.dot((to_light - q[l].dir).normalized())), 40.0);
+        const double ambient = ao ? 0.45 * double(open[l]) / sp.ao_samples
+                                  : sp.mode == RenderMode::AO ? 0.45 : 0.3;
+        colour[l] = q[l].base * float(ambient + 0.7 * std::max(0.0, ndl) * vis[l]) +
+                    Eigen::Vector3f::Constant(float(0.25 * spec));
+    }
 }
 
-// Lit colour of an opaque surface point p with outward normal n seen along dir.
+// One point alone.
 Eigen::Vector3f light(const ShadeParams& sp, Tracer& tr, const Eigen::Vector3d& p,
-                      Eigen::Vector3d n, const Eigen::Vector3d& dir, const Eigen::Vector3f& base,
-                      Rng& rng, PixelCounters& pc) {
-    const Eigen::Vector3d v = -dir;
-    if (n.dot(v) < 0) n = -n; // seen from behind (a ray that started inside): light the side we see
-    if (sp.mode == RenderMode::Opaque || sp.mode == RenderMode::Transparent) {
-        const double diff = std::max(0.0, n.dot(v)); // headlight
-        const double spec = std::pow(diff, 40.0);
-        return base * float(0.2 + 0.8 * diff) + Eigen::Vector3f::Constant(float(0.15 * spec));
-    }
-    const Eigen::Vector3d& l = sp.to_light;
-    const double ndl = n.dot(l);
-    double vis = 0.0;
-    if (ndl > 0) vis = occluded(sp, tr, p + sp.ray_offset * n, l, kInf, pc) ? 0.0 : 1.0;
-    const double spec = vis * std::pow(std::max(0.0, n.dot((l + v).normalized())), 40.0);
-    double ambient = 0.3;
-    if (sp.mode == RenderMode::AO) ambient = 0.45 * ambient_occlusion(sp, tr, p, n, rng, pc);
-    return base * float(ambient + 0.7 * std::max(0.0, ndl) * vis) +
-           Eigen::Vector3f::Constant(float(0.25 * spec));
+                      const Eigen::Vector3d& n, const Eigen::Vector3d& dir,
+                      const Eigen::Vector3f& base, Rng& rng, PixelCounters& pc) {
+    LitPoint q{p, n, dir, base, &rng};
+    Eigen::Vector3f c;
+    light(sp, tr, 1, &q, &c, pc);
+    return c;
 }
 
 Eigen::Vector3f environment(const ShadeParams& sp, const Eigen::Vector3d& r) {
@@ -121,28 +183,40 @@ TriangleHit primary_triangle(Tracer& tr, const Eigen::Vector3d& org, const Eigen
     return t;
 }
 
-PixelResult shade_surface(const ShadeParams& sp, Tracer& tr, const Scene::Impl& scene,
-                          const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
-                          uint64_t pixel_id, const TriangleHit& tri, const SurfaceHit& hit,
-                          PixelCounters& pc) {
-    PixelResult out;
-    out.colour = sp.background;
-    out.depth = std::numeric_limits<float>::infinity();
-    Rng rng{sp.seed * 0x2545F4914F6CDD1Dull + pixel_id};
-    if (hit.hit) {
-        out.surface = 0;
-        out.depth = float(hit.t);
-        out.normal = hit.normal.cast<float>();
-        out.colour = light(sp, tr, org + hit.t * dir, hit.normal, dir,
-                           surface_base(sp, hit.attribute), rng, pc);
-    } else if (std::isfinite(tri.t)) {
-        out.surface = 1 + int(tri.geom);
-        out.depth = float(tri.t);
-        out.normal = tri.normal.cast<float>();
-        out.colour = light(sp, tr, org + tri.t * dir, tri.normal, dir, triangle_colour(scene, tri),
-                           rng, pc);
+void shade_surfaces(const ShadeParams& sp, Tracer& tr, const Scene::Impl& scene, int count,
+                    const Eigen::Vector3d& org, const Eigen::Vector3d* dir,
+                    const uint64_t* pixel_id, const TriangleHit* tri, const SurfaceHit* hit,
+                    PixelCounters& pc, PixelResult* out) {
+    Rng rng[kPacket];
+    LitPoint q[kPacket];
+    int lane[kPacket], n = 0; // q[i] lights lane[i]
+    for (int l = 0; l < count; ++l) {
+        PixelResult& o = out[l];
+        o = PixelResult();
+        o.colour = sp.background;
+        o.depth = std::numeric_limits<float>::infinity();
+        rng[l] = Rng{sp.seed * 0x2545F4914F6CDD1Dull + pixel_id[l]};
+        if (hit[l].hit) {
+            o.surface = 0;
+            o.depth = float(hit[l].t);
+            o.normal = hit[l].normal.cast<float>();
+            q[n] = {org + hit[l].t * dir[l], hit[l].normal, dir[l],
+                    surface_base(sp, hit[l].attribute), &rng[l]};
+        } else if (std::isfinite(tri[l].t)) {
+            o.surface = 1 + int(tri[l].geom);
+            o.depth = float(tri[l].t);
+            o.normal = tri[l].normal.cast<float>();
+            q[n] = {org + tri[l].t * dir[l], tri[l].normal, dir[l], triangle_colour(scene, tri[l]),
+                    &rng[l]};
+        } else {
+            continue;
+        }
+        lane[n++] = l;
     }
-    return out;
+    Eigen::Vector3f colour[kPacket];
+    light(sp, tr, n, q, colour, pc);
+    for (int i = 0; i < n; ++i)
+        out[lane[i]].colour = colour[i];
 }
 
 PixelResult shade_pixel(const ShadeParams& sp, Tracer& tr, const Scene::Impl& scene,
@@ -154,7 +228,7 @@ PixelResult shade_pixel(const ShadeParams& sp, Tracer& tr, const Scene::Impl& sc
     PixelResult out;
     if (sp.mode != RenderMode::Transparent) {
         const SurfaceHit hit = tr.first_hit(org, dir, 0.0, tri.t, true, sp.colour_map, qc);
-        out = shade_surface(sp, tr, scene, org, dir, pixel_id, tri, hit, pc);
+        shade_surfaces(sp, tr, scene, 1, org, &dir, &pixel_id, &tri, &hit, pc, &out);
     } else {
         // One straight (refraction-free) ray carries every crossing: gathered once, walked
         // entry -> exit -> entry ... with the continuation starting just past each crossing.

@@ -52,13 +52,15 @@ struct TriangleHit {
 };
 TriangleHit primary_triangle(Tracer& tracer, const Eigen::Vector3d& org, const Eigen::Vector3d& dir);
 
-// Shades pixel `pixel_id` in the opaque, shadow and AO modes, given what its primary ray met:
-// the triangle `tri` and the surface `hit` (Tracer::first_hit in [0, tri.t], with the normal,
-// and the attribute when colour mapping). Counts only the secondary rays.
-PixelResult shade_surface(const ShadeParams& sp, Tracer& tracer, const Scene::Impl& scene,
-                          const Eigen::Vector3d& org, const Eigen::Vector3d& dir,
-                          uint64_t pixel_id, const TriangleHit& tri, const SurfaceHit& hit,
-                          PixelCounters& pc);
+// Shades the pixels pixel_id[l], l < count <= kPacket (a packet's primary rays from org along
+// dir[l]), in the opaque, shadow and AO modes, given what each primary ray met: the triangle
+// tri[l] and the surface hit[l] (Tracer::first_hit in [0, tri.t], with the normal, and the
+// attribute when colour mapping). Their secondary rays go in packets; each pixel's result is
+// the one it gets alone. Counts only the secondary rays.
+void shade_surfaces(const ShadeParams& sp, Tracer& tracer, const Scene::Impl& scene, int count,
+                    const Eigen::Vector3d& org, const Eigen::Vector3d* dir,
+                    const uint64_t* pixel_id, const TriangleHit* tri, const SurfaceHit* hit,
+                    PixelCounters& pc, PixelResult* out);
 
 // Shades the primary ray org + t dir (model coordinates, unit dir) of pixel `pixel_id`.
 PixelResult shade_pixel(const ShadeParams& sp, Tracer& tracer, const Scene::Impl& scene,

@@ -383,7 +383,10 @@ TEST_CASE("packets of primary rays give first_hit's result ray by ray", "[render
             valid[l] = lane_on(rng);
             tfar[l] = l == 5 ? 1.5 * (cam.target - cam.eye).norm() : 1e30; // one short ray
         }
-        packets.first_hits(org, dir, valid, tfar, true, true, hit, qc);
+        Vector3d orgs[detail::kPacket];
+        for (int l = 0; l < detail::kPacket; ++l)
+            orgs[l] = org;
+        packets.first_hits(orgs, dir, valid, tfar, true, true, hit, qc);
         for (int l = 0; l < detail::kPacket; ++l) {
             if (!valid[l]) continue;
             detail::QueryCounters q;
@@ -398,15 +401,61 @@ TEST_CASE("packets of primary rays give first_hit's result ray by ray", "[render
     INFO("rays " << rays << " hits " << hits << " differing " << differing);
     CHECK(hits > rays / 8); // measured 602 of 2573
     CHECK(differing == 0);  // bit for bit
+
+    // Secondary rays: from the surface points just found (each lane its own origin, offset
+    // along the normal as shading does), towards a light and in a cone of AO-like directions;
+    // surfaces_occluded answers as surface_occluded does, ray by ray.
+    std::vector<std::pair<Vector3d, Vector3d>> surface; // point, normal
+    for (int k = 0; k < 3000 && surface.size() < 400; ++k) {
+        const Vector3d d = (fwd + Vector3d(u(rng), u(rng), u(rng))).normalized();
+        detail::QueryCounters q;
+        const detail::SurfaceHit s = single.first_hit(org, d, 0.0, 1e30, true, false, q);
+        if (s.hit) surface.emplace_back(org + s.t * d, s.normal);
+    }
+    REQUIRE(surface.size() >= 200);
+    int shadow_rays = 0, occluded = 0, occ_differing = 0;
+    const Vector3d to_light = Vector3d(0.3, 1.0, 0.2).normalized();
+    for (std::size_t i = 0; i + detail::kPacket <= surface.size(); i += detail::kPacket) {
+        for (int cone = 0; cone < 2; ++cone) {
+            Vector3d o[detail::kPacket], dir[detail::kPacket];
+            bool valid[detail::kPacket], occ[detail::kPacket];
+            double tfar[detail::kPacket];
+            detail::QueryCounters qc[detail::kPacket];
+            for (int l = 0; l < detail::kPacket; ++l) {
+                const auto& [x, n] = surface[i + l];
+                o[l] = x + 0.1 * m.h_avg * n;
+                dir[l] = cone ? (n + Vector3d(u(rng), u(rng), u(rng))).normalized() : to_light;
+                valid[l] = lane_on(rng);
+                tfar[l] = cone ? 8.0 * m.h_avg : 1e30;
+            }
+            packets.surfaces_occluded(o, dir, valid, tfar, occ, qc);
+            for (int l = 0; l < detail::kPacket; ++l) {
+                if (!valid[l]) continue;
+                detail::QueryCounters q;
+                const bool s = single.surface_occluded(o[l], dir[l], 0.0, tfar[l], q);
+                ++shadow_rays;
+                occluded += s ? 1 : 0;
+                occ_differing += s != occ[l] ? 1 : 0;
+            }
+        }
+    }
+    INFO("secondary rays " << shadow_rays << " occluded " << occluded << " differing "
+                           << occ_differing);
+    CHECK(occluded >= 15); // measured 37 of 638: both answers occur
+    CHECK(occluded < shadow_rays / 4);
+    CHECK(occ_differing == 0);
     // Whole images: tile size 1 makes every packet a single lane.
-    RenderConfig a = small_config(RenderMode::Shadows), b = a;
-    a.colour_map = b.colour_map = true;
-    a.normals = b.normals = true;
-    b.tile_size = 1;
-    const Image ia = render(scene, cam, a), ib = render(scene, cam, b);
-    CHECK(ia.rgba == ib.rgba);
-    CHECK(std::memcmp(ia.depth.data(), ib.depth.data(), ia.depth.size() * sizeof(float)) == 0);
-    CHECK(ia.normal == ib.normal);
+    for (RenderMode mode : {RenderMode::Shadows, RenderMode::AO}) {
+        RenderConfig a = small_config(mode), b = a;
+        a.colour_map = b.colour_map = true;
+        a.normals = b.normals = true;
+        a.ao_samples = b.ao_samples = 4;
+        b.tile_size = 1;
+        const Image ia = render(scene, cam, a), ib = render(scene, cam, b);
+        CHECK(ia.rgba == ib.rgba);
+        CHECK(std::memcmp(ia.depth.data(), ib.depth.data(), ia.depth.size() * sizeof(float)) == 0);
+        CHECK(ia.normal == ib.normal);
+    }
 }
 
 TEST_CASE("every build quality gives the same image", "[render][optim]") {
