@@ -1,8 +1,8 @@
 // render_targets.cpp — the figures of issue 10's table that bench_render_floor does not take,
 // on the shared SPlisHSPlasH frame and the generated dam break:
-//   modes     shadows, AO + shadows and transparent renders of the close view (960x540 and
-//             4K), opaque beside them, and at 960x540 each mode's error against the reference
-//             renderer in the same mode;
+//   modes     every mode (opaque, shadows, AO + shadows, transparent) in the auto and the
+//             close view at 960x540 and 4K, and at 960x540 each one's error against the
+//             reference renderer in the same mode;
 //   timestep  a fresh particle frame to its first 960x540 opaque image (auto view):
 //             preprocess, Scene build and render timed end to end in one fresh process;
 //   memory    resident memory at the peaks of preprocessing and of the Scene build, in a fresh
@@ -240,52 +240,54 @@ int worker() {
 
 // ---- driver ---------------------------------------------------------------------------------
 
-// The close-view renders: every mode at 960x540 (with its error), the 4K ones the issue sets
-// targets for.
-const std::vector<std::pair<fluidray::RenderMode, std::string>> kRenders = {
-    {fluidray::RenderMode::Opaque, "960x540"},   {fluidray::RenderMode::Shadows, "960x540"},
-    {fluidray::RenderMode::AO, "960x540"},       {fluidray::RenderMode::Transparent, "960x540"},
-    {fluidray::RenderMode::AO, "3840x2160"},     {fluidray::RenderMode::Transparent, "3840x2160"},
-};
+// The renders: every mode in the auto and the close view at 960x540 (with its error) and 4K.
+const std::vector<fluidray::RenderMode> kModes = {fluidray::RenderMode::Opaque,
+                                                  fluidray::RenderMode::Shadows,
+                                                  fluidray::RenderMode::AO,
+                                                  fluidray::RenderMode::Transparent};
+const std::vector<std::string> kSizes = {"960x540", "3840x2160"};
 
 nlohmann::json modes(bench::Worker& cur, bench::Worker* base, const std::string& sc, double zoom,
                      int repeat, double once_above, const std::string& error_size, double h_avg,
                      const std::string& tmp) {
     nlohmann::json out = nlohmann::json::array();
-    double opaque_cpu = 0;
-    for (const auto& [mode, size] : kRenders) {
-        const auto [W, H] = bench::parse_size(size);
-        const std::string cam = sc + " " + std::to_string(zoom) + " " + std::to_string(W) + " " +
-                                std::to_string(H) + " " + fluidray::mode_name(mode);
-        const bool with_error = size == error_size && mode != fluidray::RenderMode::Opaque;
-        const std::string def = tmp + "/default.f32", ref = tmp + "/reference.f32";
-        std::vector<nlohmann::json> ro, rb;
-        for (int r = 0; r < repeat; ++r) {
-            // The image is kept for the error (writing it is not timed).
-            ro.push_back(cur.ask("render " + cam + " default" + (with_error ? " " + def : "")));
-            if (base) rb.push_back(base->ask("render " + cam + " default"));
-            if (ro[0]["cpu_s"].get<double>() > once_above) break;
+    for (const auto& [view, z] : {std::pair<std::string, double>{"auto", 1.0}, {"close", zoom}})
+        for (const std::string& size : kSizes) {
+            double opaque_cpu = 0;
+            for (const fluidray::RenderMode mode : kModes) {
+                const auto [W, H] = bench::parse_size(size);
+                const std::string cam = sc + " " + std::to_string(z) + " " + std::to_string(W) +
+                                        " " + std::to_string(H) + " " + fluidray::mode_name(mode);
+                const bool with_error = size == error_size;
+                const std::string def = tmp + "/default.f32", ref = tmp + "/reference.f32";
+                std::vector<nlohmann::json> ro, rb;
+                for (int r = 0; r < repeat; ++r) {
+                    // The image is kept for the error (writing it is not timed).
+                    ro.push_back(cur.ask("render " + cam + " default" + (with_error ? " " + def : "")));
+                    if (base) rb.push_back(base->ask("render " + cam + " default"));
+                    if (ro[0]["cpu_s"].get<double>() > once_above) break;
+                }
+                nlohmann::json R = {{"mode", fluidray::mode_name(mode)}, {"size", size},
+                                    {"view", view}, {"zoom", z}};
+                R["ours"] = best_of(ro);
+                if (mode == fluidray::RenderMode::Opaque) opaque_cpu = R["ours"]["cpu_s"];
+                R["over_opaque_cpu"] = bench::ratio(R["ours"]["cpu_s"], opaque_cpu);
+                if (base) {
+                    R["baseline"] = best_of(rb);
+                    R["speedup_cpu"] = bench::ratio(R["baseline"]["cpu_s"], R["ours"]["cpu_s"]);
+                }
+                if (with_error) {
+                    R["reference"] = cur.ask("render " + cam + " reference " + ref);
+                    const fluidray::Image a = bench::read_raw(def, W, H),
+                                          b = bench::read_raw(ref, W, H);
+                    R["error"] = bench::error_json(fluidray::compare_depth(a, b, h_avg));
+                    R["colour"] = bench::colour_json(a, b);
+                }
+                std::cerr << sc << " " << view << " " << R["mode"] << " " << size << ": "
+                          << R["ours"]["cpu_s"] << " CPU-s\n";
+                out.push_back(R);
+            }
         }
-        nlohmann::json R = {{"mode", fluidray::mode_name(mode)}, {"size", size}, {"view", "close"},
-                            {"zoom", zoom}};
-        R["ours"] = best_of(ro);
-        if (mode == fluidray::RenderMode::Opaque) opaque_cpu = R["ours"]["cpu_s"];
-        if (size == error_size)
-            R["over_opaque_cpu"] = bench::ratio(R["ours"]["cpu_s"], opaque_cpu);
-        if (base) {
-            R["baseline"] = best_of(rb);
-            R["speedup_cpu"] = bench::ratio(R["baseline"]["cpu_s"], R["ours"]["cpu_s"]);
-        }
-        if (with_error) {
-            R["reference"] = cur.ask("render " + cam + " reference " + ref);
-            const fluidray::Image a = bench::read_raw(def, W, H), b = bench::read_raw(ref, W, H);
-            R["error"] = bench::error_json(fluidray::compare_depth(a, b, h_avg));
-            R["colour"] = bench::colour_json(a, b);
-        }
-        std::cerr << sc << " " << R["mode"] << " " << size << ": " << R["ours"]["cpu_s"]
-                  << " CPU-s\n";
-        out.push_back(R);
-    }
     return out;
 }
 

@@ -446,9 +446,10 @@ def targets_section(j, floor, pre):
     scenes = {S["scene"]: S for S in j["scenes"]}
     fscenes = {S["scene"]: S for S in (floor or {}).get("scenes", [])}
 
-    def mode_render(sc, mode, size):
+    def mode_render(sc, mode, size, view="close"):
         return next((R for R in scenes.get(sc, {}).get("modes", [])
-                     if R["mode"] == mode and R["size"] == size), None)
+                     if R["mode"] == mode and R["size"] == size
+                     and R.get("view", "close") == view), None)
 
     def floor_render(sc, view, size):
         return next((R for R in fscenes.get(sc, {}).get("renders", [])
@@ -521,22 +522,24 @@ def targets_section(j, floor, pre):
     for S in j["scenes"]:
         name = SCENE_NAMES.get(S["scene"], S["scene"])
         for R in S["modes"]:
-            o = R["ours"]
-            mrows.append([name, MODE_NAMES.get(R["mode"], R["mode"]), R["size"].replace("x", "×"),
-                          len(o["runs_cpu_s"]), f(o["wall_s"], 3), f(o["cpu_s"], 3),
-                          f(o["cpu_s"] / 2, 3), g(R.get("over_opaque_cpu")),
+            o, b = R["ours"], R.get("baseline")
+            view = R.get("view", "close")
+            mrows.append([name, view, MODE_NAMES.get(R["mode"], R["mode"]),
+                          R["size"].replace("x", "×"), len(o["runs_cpu_s"]), f(o["wall_s"], 3),
+                          f(o["cpu_s"], 3), f(o["cpu_s"] / 2, 3), g(R.get("over_opaque_cpu")),
+                          f(b["cpu_s"], 3) if b else NA, g(R.get("speedup_cpu")),
                           f(o["kernels_per_ray"], 1), f(o["secondary_per_pixel"], 1),
                           pct(o["coverage"])])
             if "error" in R:
                 er, c = R["error"], R["colour"]
-                erows.append([name, MODE_NAMES.get(R["mode"], R["mode"]),
+                erows.append([name, view, MODE_NAMES.get(R["mode"], R["mode"]),
                               R["size"].replace("x", "×"), e(er["median"]), e(er["p99"]),
                               pct(er["mismatch_fraction"], 3), f(c["mean_abs"]),
                               pct(c["off_8_fraction"], 2), f(R["reference"]["cpu_s"], 1)])
-    mtable = table(["scene", "mode", "size", "rounds", "wall s (loaded)", "CPU s",
-                    "est. idle 2-core s", "× opaque (CPU)", "kernels/ray",
-                    "secondary rays/pixel", "fluid pixels"], mrows)
-    etable = table(["scene", "mode", "size", "depth median", "p99", "mismatch",
+    mtable = table(["scene", "view", "mode", "size", "rounds", "wall s (loaded)", "CPU s",
+                    "est. idle 2-core s", "× opaque (CPU)", "before CPU s", "speed-up",
+                    "kernels/ray", "secondary rays/pixel", "fluid pixels"], mrows)
+    etable = table(["scene", "view", "mode", "size", "depth median", "p99", "mismatch",
                     "colour: mean abs. difference (of 255)", "pixels > 8/255 off",
                     "reference CPU s"], erows)
 
@@ -599,7 +602,7 @@ def targets_section(j, floor, pre):
             f"{f(rest / p, 0)} B of freed memory the heap keeps and thread-local buffers.")
     modes_reading = []
     for S in j["scenes"]:
-        by = {(R["mode"], R["size"]): R for R in S["modes"]}
+        by = {(R["mode"], R["size"]): R for R in S["modes"] if R.get("view", "close") == "close"}
         ao, tr = by.get(("ao", "960x540")), by.get(("transparent", "960x540"))
         op = by.get(("opaque", "960x540"))
         if not (ao and tr and op):
@@ -610,15 +613,24 @@ def targets_section(j, floor, pre):
             f"transparent {g(tr['over_opaque_cpu'])}× ({f(tr['ours']['kernels_per_ray'], 0)} "
             f"kernels per primary ray against {f(op['ours']['kernels_per_ray'], 0)}), its colours "
             f"{pct(tr['colour']['off_8_fraction'], 1)} of the pixels more than 8/255 off the "
-            f"reference's")
+            f"reference's" + (f"; speed-up over {j['baseline']}: shadows "
+                              f"{g(by[('shadows', '960x540')].get('speedup_cpu'))}×, AO + shadows "
+                              f"{g(ao.get('speedup_cpu'))}× (4K "
+                              f"{g(by.get(('ao', '3840x2160'), {}).get('speedup_cpu'))}×), "
+                              f"transparent {g(tr.get('speedup_cpu'))}×"
+                              if j.get("baseline") and ("shadows", "960x540") in by else ""))
     if modes_reading:
-        reading = ("The modes at 960×540: " + "; ".join(modes_reading) + ". " + reading)
+        reading = ("The modes at 960×540, close view: " + "; ".join(modes_reading) + ". "
+                   + reading)
     threads = j["scenes"][0]["timestep"]["ours"]["threads"]
     setup = (f"`bench_render_targets`"
              + (f", measured on {j['measured']}" if j.get("measured") else "")
              + ": the scenes and views of `bench_render_floor` (close view: same eye fractions). "
              f"Renders: default `RenderConfig` in each mode, fastest of {j['repeat']} rounds, "
-             f"one round when the first took more than {g(j['once_above_cpu_s'])} CPU s. Error: "
+             f"one round when the first took more than {g(j['once_above_cpu_s'])} CPU s"
+             + (f"; \"before\" = {j['baseline']}, a second worker process beside today's, "
+                f"interleaved (A B A B)" if j.get("baseline") else "")
+             + ". Error: "
              f"each mode's default image against the reference renderer in the same mode at "
              f"960×540 (depth in h_avg over the pixels both hit, mismatch = pixels hit by only "
              f"one; the depth is the primary hit's, the same ray in every mode, so its error is "
