@@ -152,3 +152,18 @@ set_tests_properties(cli_error_stats_write_fails_late PROPERTIES ENVIRONMENT FSI
 cli_error(depth_write_fails_late 1 "--depth-out&depth.exr&cannot write" ${_d}/block.vtk --h 0.04
           --width 200 --height 200 ${_outs} --quiet)
 set_tests_properties(cli_error_depth_write_fails_late PROPERTIES ENVIRONMENT FSIZE_LIMIT_KB=30)
+
+# fluidray-generate --scene: a paper scene at a small count renders with about the asked count
+# and a thick boundary; an unknown scene is refused and writes nothing.
+if(TARGET fluidray-generate)
+  add_test(NAME cli_generate_scene COMMAND bash -c "set -e; rm -rf \"$2\"; mkdir -p \"$2\"
+\"$0\" --scene doubledambreak --particles 20000 --seed 3 --out \"$2/ddb.vtk\"
+\"$1\" \"$2/ddb.vtk\" --width 96 --height 54 --mode shadows --color-by speed \
+    --out \"$2/ddb.png\" --stats \"$2/stats.json\" --quiet
+python3 -c 'import json, sys; s = json.load(open(sys.argv[1])); n = s[\"particles\"]; \
+t = s[\"thick_particles\"]; print(n, t); sys.exit(not (18000 <= n <= 22000 and 0 < t < n))' \"$2/stats.json\"
+if \"$0\" --scene sponza --out \"$2/bad.vtk\"; then exit 1; fi
+test ! -e \"$2/bad.vtk\""
+           $<TARGET_FILE:fluidray-generate> ${_bin} ${_o}/generate_scene)
+  set_tests_properties(cli_generate_scene PROPERTIES LABELS cli TIMEOUT 120)
+endif()
