@@ -71,7 +71,7 @@ def load_pair(m):
 
 ORDER = ["render_error.json", "render_scale.json", "render_complexity.json",
          "render_complexity_5m.json", "render_floor.json", "render_profile.json",
-         "render_targets.json", "preprocess.json", "eigen.json", "io_read.json",
+         "render_targets.json", "preprocess.json", "eigen.json", "io_read.json", "stress.json",
          "server_encode.json", "server_latency.json", "live_reduced.json", "live.json",
          "ghosts.json"]
 
@@ -746,6 +746,74 @@ def io_section(j):
         f"(fastest of {j['repeat']}, warm page cache): {f(j['mb_per_s'], 0)} MB/s.")}
 
 
+def stress_section(j):
+    """The stability grid (bench_stress): one row per extreme frame."""
+    if j is None:
+        return {"stress_table": missing("stress.json"), "stress_reading": ""}
+    rows = []
+    for c in j["cases"]:
+        k, r = c.get("kernels", {}), c.get("render", {})
+        err = r.get("error", {})
+        if c["outcome"] != "ok" and "thick" not in c:
+            rows.append([f"`{c['name']}`", n(c.get("particles")), NA, NA, NA, NA, NA, NA, NA,
+                         f"**{c['outcome']}**: {c.get('error', '')}"])
+            continue
+        sound = "yes" if k.get("sound") and k.get("bounds_finite") else "**no**"
+        ratio = k.get("max_axis_ratio")
+        rows.append([f"`{c['name']}`", n(c["particles"]),
+                     f"{n(c['thick'])} / {n(c['inner'])}",
+                     f"{n(c['isolated'])} / {n(c['degenerate_kernels'])}", sound,
+                     NA if ratio is None else f"{g(ratio)} ({n(k['at_clamp'])} at k_r)",
+                     g(k.get("max_semi_axis_h")),
+                     f(c["preprocess_s"], 3),
+                     (f"{e(err['median'])} / {e(err['p99'])} / {pct(err['mismatch_fraction'], 2)}"
+                      + ("" if r["size"] == j["size"] else f" ({r['size']})") if err else NA),
+                     c["outcome"] if c["outcome"] == "ok" else
+                     f"**{c['outcome']}**: {c.get('error', '')}"])
+    tbl = table(["case", "particles", "thick / inner", "isolated / degenerate",
+                 "kernels sound", "max axis ratio", "longest semi-axis / h", "preprocess s",
+                 "error median / p99 / mismatch", "outcome"], rows)
+    what = "; ".join(f"`{c['name']}`: {c['what']}" for c in j["cases"] if "what" in c)
+    reading = [f"Cases: {what}. Error: the default render against the reference renderer, "
+               f"auto view, {j['size']} (a smaller size where the case's row says), in units "
+               f"of h_avg; k_r = {g(j['k_r'])}; each case in a child process of its own with a "
+               f"{j['limit_s']:.0f} s limit."]
+    lattice = next((c["scaling_coeffs"][0] for c in j["cases"]
+                    if c.get("scaling_fit") == "lattice" and c.get("scaling_coeffs")), None)
+    for c in j["cases"]:
+        big = c.get("kernels", {}).get("max_semi_axis_h")
+        if big is not None and big > 10:
+            r = c.get("render", {})
+            shown = (f"; the default render shows {pct(r['coverage'], 1)} of the pixels as "
+                     f"surface" if "coverage" in r else "")
+            reading.append(
+                f"`{c['name']}`: every kernel passes the checks, but the largest is "
+                f"{g(big)} h long (particle {c['kernels']['largest_kernel']['particle']}): the "
+                f"kernel scaling fit took the {c['scaling_fit']} path with k_s = "
+                f"{e(c['scaling_coeffs'][0])}"
+                + (f" (the lattice fallback is {g(lattice)})" if lattice else "")
+                + f"{shown}. Outcome: {c['outcome']}"
+                + (f" ({c['error']})" if c["outcome"] != "ok" else "") + ".")
+    moved = next((c for c in j["cases"] if "against_unmoved" in c), None)
+    if moved:
+        a = moved["against_unmoved"]
+        reading.append(
+            f"`{moved['name']}` against the same frame unmoved, seen by the same camera moved "
+            f"back: {pct(a['identical_depth_fraction'], 2)} of the pixels have the same depth "
+            f"bit for bit, depth p99 {e(a['depth']['p99'])} and max {e(a['depth']['max'])} "
+            f"h_avg, mismatch {pct(a['depth']['mismatch_fraction'], 2)}; G differs by at most "
+            f"{e(a['g_max_relative_difference'])} (relative)"
+            + (f", {n(a['g_differing_over_1e-6'])} of {n(moved['thick'])} kernels by more "
+               f"than 1e-6" if "g_differing_over_1e-6" in a else "")
+            + (f"; the constant k_s of the moved frame over the unmoved one's − 1: "
+               f"{e(moved['scaling_coeffs'][0] / a['scaling_coeffs_unmoved'][0] - 1)} (the "
+               f"scaling sample is drawn by a hash of the position, so moving the frame picks "
+               f"other inner particles)"
+               if len(a.get("scaling_coeffs_unmoved", [])) == 1
+               and len(moved.get("scaling_coeffs", [])) == 1 else "") + ".")
+    return {"stress_table": tbl, "stress_reading": "\n\n".join(reading)}
+
+
 def server_section(j):
     if j is None:
         return {"server_encode": missing("server_encode.json")}
@@ -1107,6 +1175,7 @@ def render():
     values.update(pre_section(data["preprocess.json"]))
     values.update(eigen_section(data["eigen.json"]))
     values.update(io_section(data["io_read.json"]))
+    values.update(stress_section(data.get("stress.json")))
     values.update(server_section(data.get("server_encode.json")))
     values.update(latency_section(data.get("server_latency.json")))
     values.update(live_reduced_section(data.get("live_reduced.json")))
