@@ -13,6 +13,10 @@ namespace fluidray::detail {
 
 namespace {
 
+// Smallest over largest eigenvalue of a sampled covariance below which it is taken as flat
+// (axes more than 100:1): an inner particle's neighbourhood is never that thin.
+constexpr double kFullRankRatio = 1e-4;
+
 bool usable(double k) {
     return k > 0.0 && std::isfinite(k);
 }
@@ -77,8 +81,16 @@ std::vector<double> sample_scaling_factors(const Workspace& ws, const std::vecto
             if (!(q2 <= 1.0)) continue;
             acc.add(u, covariance_weight(q2));
         }
-        const double det = acc.covariance().determinant();
-        ksv[ss] = det > 0.0 ? std::pow(det, -1.0 / 3.0) : 0.0;
+        // Only a neighbourhood that fills all three directions measures k_s: of a flat or
+        // linear one (an "inner" particle of a one-layer sheet, of a line) det(C) is rounding
+        // noise, and its k_s of 1e6 and more stretched every kernel to 1e5 h and beyond.
+        const Eigen::Matrix3d C = acc.covariance();
+        Eigen::Vector3d sigma;
+        Eigen::Matrix3d R;
+        const bool full_rank = symmetric_eigen(C, EigenSolver::Iterative, sigma, R) &&
+                               sigma(2) > kFullRankRatio * sigma(0);
+        const double det = C.determinant();
+        ksv[ss] = full_rank && det > 0.0 ? std::pow(det, -1.0 / 3.0) : 0.0;
     }
     if (bad_index.load() >= 0)
         throw Error(Stage::Scaling,

@@ -3,6 +3,7 @@
 #include "fluidray/error.hpp"
 #include "fluidray/preprocess.hpp"
 #include "kernels_fixture.hpp"
+#include <Eigen/Geometry>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
@@ -102,6 +103,35 @@ TEST_CASE("stability: one particle, two coincident, collinear, coplanar",
         const SurfaceModel m = preprocess(f.frame);
         REQUIRE(m.thick_count() > 0);
         require_sound(m);
+    }
+}
+
+TEST_CASE("stability: a tilted one-layer sheet and a tilted line keep kernels of size h",
+          "[preprocess][stability]") {
+    // bench_stress found these: the interior of a flat or linear frame is classified inner,
+    // its covariance's determinant is rounding noise (exactly 0 only when axis-aligned), and
+    // k_s = det^(-1/3) came out 2.6e6 (sheet) and 1.1e7 (line): kernels 5e5 h and 3e6 h long,
+    // a render that never finished.
+    const Eigen::Matrix3d rot =
+        Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<double> jit(-0.02, 0.02); // +-5 % of the 0.4 spacing
+    std::vector<Eigen::Vector3d> sheet, line;
+    for (int y = 0; y < 60; ++y)
+        for (int x = 0; x < 60; ++x)
+            sheet.push_back(rot * Eigen::Vector3d(0.4 * x + jit(rng), 0.4 * y + jit(rng), 0.0));
+    for (int k = 0; k < 400; ++k)
+        line.push_back(rot * Eigen::Vector3d(0.05 * k, 0.0, 0.0));
+    for (const auto* p : {&sheet, &line}) {
+        Frame f(*p, 1.0);
+        const SurfaceModel m = preprocess(f.frame);
+        require_sound(m);
+        double longest = 0.0;
+        for (std::size_t i = 0; i < m.thick_count(); ++i)
+            longest = std::max(longest, semi_axes(m.G[i].cast<double>())(0));
+        INFO((p == &sheet ? "sheet" : "line") << ": longest semi-axis " << longest << " h, k_s "
+                                              << m.stats.scaling_coeffs[0]);
+        CHECK(longest <= (p == &sheet ? 1.5 : 2.0)); // measured 1.30 (sheet), 1.57 (line)
     }
 }
 
