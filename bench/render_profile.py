@@ -1,14 +1,18 @@
 #!/usr/bin/python3
-"""Profile of the opaque render (perf record) by where the time goes, for one or more builds of
-bench_render_floor, into bench/results/render_profile.json.
+"""Profile of a render (perf record) by where the time goes, for one or more builds of
+bench_render_floor (opaque) or bench_render_targets (any mode), into
+bench/results/render_profile.json.
 
-Each binary runs as a bench_render_floor worker on one thread: load the scene, build it, render
-the view `--renders` times; perf records only the renders (started disabled, switched on and
-off through its control FIFO). Categories: Embree's traversal (libembree3), the
-ellipsoid callback, the windows' sampling and bisection (Core<float>), the full pass, shading
-and the rest. Usage:
+Each binary runs as a worker on one thread: load the scene, build it, render the view
+`--renders` times; perf records only the renders (started disabled, switched on and off through
+its control FIFO). Categories: Embree's traversal (libembree3), the ellipsoid callback, the
+windows' sampling and bisection (Core<float>, the packet loop), the full pass, shading and the
+rest. A view is scene:zoom (opaque, bench_render_floor) or scene:zoom:mode (bench_render_targets).
+Usage:
   bench/render_profile.py --build before=/tmp/old/bench_render_floor \\
                           --build after=build-x/bin/bench_render_floor
+  bench/render_profile.py --build after=build-x/bin/bench_render_targets \\
+      --views dam_break:0.2:ao,dam_break:0.2:transparent --out bench/results/render_profile_modes.json
 Standard library only; needs perf.
 """
 import argparse
@@ -44,10 +48,12 @@ def category(dso, sym):
         return "ellipsoid callback"
     if "sphere_intersect_cb" in sym or "sphere_occluded" in sym:
         return "sphere callback"
-    if "culled" in sym or "first_hits" in sym:
+    if "culled" in sym or "first_hits" in sym or "packet_windows" in sym:
         return "culled windows: sampling, bisection, normals"
     if "walk" in sym or "full_pass" in sym or "first_hit" in sym:
         return "first_hit (single ray, full pass)"
+    if "crossings" in sym:
+        return "full pass: sorted walk of every crossing (transparent)"
     if "memmove" in sym:
         return "sorted event insertion (memmove)"
     if "kernel" in dso or "kallsyms" in dso:
@@ -57,7 +63,7 @@ def category(dso, sym):
     return "other (ray set-up, tiles, image)"
 
 
-def profile(binary, scene, zoom, width, height, renders):
+def profile(binary, scene, zoom, width, height, renders, mode=None):
     """perf samples of the renders only: recording starts disabled and is switched on through
     perf's control FIFO once the worker has loaded and built the scene."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -85,10 +91,13 @@ def profile(binary, scene, zoom, width, height, renders):
             ack_r.readline()
 
         ask(f"load {scene} 586000")
-        ask(f"build {scene} ours")
+        if mode is None:  # bench_render_floor: the scene is built apart, the render is ours
+            ask(f"build {scene} ours")
+            command = f"render {scene} {zoom} {width} {height} ours"
+        else:  # bench_render_targets: load builds the scene; the render names its mode
+            command = f"render {scene} {zoom} {width} {height} {mode} default"
         control("enable")
-        cpu = sum(ask(f"render {scene} {zoom} {width} {height} ours")["cpu_s"]
-                  for _ in range(renders))
+        cpu = sum(ask(command)["cpu_s"] for _ in range(renders))
         control("disable")
         perf.stdin.close()
         perf.wait()
@@ -131,12 +140,15 @@ def main():
     started = datetime.datetime.utcnow().strftime("%Y-%m-%dT%H:%M:%SZ")
     runs = []
     for view in a.views.split(","):
-        scene, zoom = view.split(":")
+        scene, zoom, *mode = view.split(":")
+        mode = mode[0] if mode else None
         for b in a.build:
             label, path = b.split("=", 1)
-            print(f"render_profile: {label} {scene} zoom {zoom}", file=sys.stderr)
+            print(f"render_profile: {label} {scene} zoom {zoom} {mode or 'opaque'}",
+                  file=sys.stderr)
             runs.append({"build": label, "scene": scene, "zoom": float(zoom), "size": a.size,
-                         **profile(path, scene, zoom, w, h, a.renders)})
+                         "mode": mode or "opaque",
+                         **profile(path, scene, zoom, w, h, a.renders, mode)})
     children = os.times()
     machine = {"nproc": os.cpu_count(), "omp_threads": 1, "cpu_model": cpu_model(),
                "load_average_start": load_start, "load_average_end": load_average(),

@@ -71,7 +71,8 @@ def load_pair(m):
 
 ORDER = ["render_error.json", "render_scale.json", "render_complexity.json",
          "render_complexity_5m.json", "render_floor.json", "render_profile.json",
-         "render_targets.json", "preprocess.json", "eigen.json", "io_read.json", "stress.json",
+         "render_targets.json", "render_tolerance.json", "preprocess.json", "eigen.json",
+         "io_read.json", "stress.json",
          "server_encode.json", "server_latency.json", "live_reduced.json", "live.json",
          "ghosts.json"]
 
@@ -746,6 +747,46 @@ def io_section(j):
         f"(fastest of {j['repeat']}, warm page cache): {f(j['mb_per_s'], 0)} MB/s.")}
 
 
+def tolerance_section(j):
+    """The error-bounded mode (bench_render_tolerance): per frame, view and tolerance, the
+    settings it chose, its time beside the default's and the error it achieved."""
+    if j is None:
+        return {"tolerance_table": missing("render_tolerance.json"), "tolerance_reading": ""}
+    rows, met, total = [], 0, 0
+    for S in j["scenes"]:
+        name = SCENE_NAMES.get(S["scene"], S["scene"])
+        for V in S["views"]:
+            d = V["default"]
+            rows.append([name, V["view"], "default", f"{d['settings']['bisection_iterations']}"
+                         + (", double" if d["settings"]["precise"] else ""),
+                         f(d["cpu_s"], 3), "1", e(d["error"]["median"]), e(d["error"]["p99"]),
+                         pct(d["error"]["mismatch_fraction"], 3), NA])
+            for P in V["points"]:
+                total += 1
+                met += 1 if P["met"] else 0
+                s = P["settings"]
+                rows.append([name, V["view"], e(P["tolerance"]),
+                             f"{s['bisection_iterations']}" + (", double" if s["precise"] else ""),
+                             f(P["cpu_s"], 3), g(P["over_default_cpu"]), e(P["error"]["median"]),
+                             e(P["error"]["p99"]), pct(P["error"]["mismatch_fraction"], 3),
+                             "yes" if P["met"] else "**no**"])
+    tbl = table(["scene", "view", "tolerance T (h_avg)", "bisections (step 0.1, culling 0.5)",
+                 "CPU s", "× default", "depth median", "p99", "mismatch", "p99 ≤ T"], rows)
+    pts = [P for S in j["scenes"] for V in S["views"] for P in V["points"]]
+    flo = [P["over_default_cpu"] for P in pts if not P["settings"]["precise"]]
+    dbl = [P["over_default_cpu"] for P in pts if P["settings"]["precise"]]
+    reading = (f"Size {j['size'].replace('x', '×')}, fastest of {j['repeat']} renders, the "
+               f"reference rendered once per view. The p99 met the tolerance in {met} of "
+               f"{total} cases. The mismatch (pixels only one image hits: thin spray the step "
+               f"misses) is not bounded by T and is reported beside it."
+               + (f" A loose tolerance buys little: in float the time is "
+                  f"{g(min(flo))}–{g(max(flo))}× the default's, because a render's time goes "
+                  f"into gathering kernels and not into the bisection (\"Time against error\" "
+                  f"above); below float's floor, double precision ray by ray costs "
+                  f"{g(min(dbl))}–{g(max(dbl))}×." if flo and dbl else ""))
+    return {"tolerance_table": tbl, "tolerance_reading": reading}
+
+
 def stress_section(j):
     """The stability grid (bench_stress): one row per extreme frame."""
     if j is None:
@@ -1176,6 +1217,7 @@ def render():
     values.update(eigen_section(data["eigen.json"]))
     values.update(io_section(data["io_read.json"]))
     values.update(stress_section(data.get("stress.json")))
+    values.update(tolerance_section(data.get("render_tolerance.json")))
     values.update(server_section(data.get("server_encode.json")))
     values.update(latency_section(data.get("server_latency.json")))
     values.update(live_reduced_section(data.get("live_reduced.json")))

@@ -99,6 +99,10 @@ bool parse_render_args(int argc, char** argv, RenderJob& job) {
     app.add_flag("--reference", job.render.reference,
                  "reference quality: every kernel, no culling, step 0.005 h_avg, 40 "
                  "bisections in double (slow; for error measurement)");
+    app.add_option("--tolerance", job.render.tolerance,
+                   "depth error bound in units of h_avg (p99 against --reference): picks the "
+                   "cheapest step, bisections, culling and precision that meet it, reported "
+                   "in --stats (default: off, the settings below)");
     app.add_option("--out", job.out, "RGBA8 image, PNG");
     app.add_option("--depth-out", job.depth_out,
                    "float depth image, EXR (ray distance, +inf for misses)");
@@ -243,6 +247,8 @@ bool parse_render_args(int argc, char** argv, RenderJob& job) {
     job.preprocess.attribute = job.color_by;
     positive("--iso", job.preprocess.iso);
     positive("--step", job.render.step);
+    if (!(job.render.tolerance >= 0.0) || !std::isfinite(job.render.tolerance))
+        throw UsageError("--tolerance must be a finite number >= 0 (0 = off)");
     if (job.render.bisection_iterations < 0 || job.render.bisection_iterations > 64)
         throw UsageError("--bisections must be 0 to 64");
     if (job.render.ao_samples < 0 || job.render.ao_samples > 4096)

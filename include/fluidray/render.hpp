@@ -61,6 +61,12 @@ struct RenderConfig {
     bool interval_skipping = true;   // skip merged inner-sphere intervals
     bool occlusion_fast_path = true; // secondary rays: spheres first, no bisection
     bool reference = false; // all kernels, no culling, step 0.005, 40 bisections, double
+    // Error-bounded mode: > 0 bounds the depth error against the reference (its 99th
+    // percentile over the pixels both hit, units of h_avg); the renderer then picks the step,
+    // bisection_iterations, offset_culling and precision that meet it at least cost (they
+    // override the fields above; RenderStats::settings says which). The rule and its
+    // measurements are in docs/RENDER.md. 0 = off.
+    double tolerance = 0.0;
     // For live views (opaque, shadows, AO; ignored in transparent and reference mode): trace
     // the pixels with even x and y, and the others only where those neighbours disagree (a
     // hit/miss edge, another surface, depth spread > 0.5 h_avg, normals > 25 degrees apart, a
@@ -94,8 +100,17 @@ struct Image {
                                         // (saturating; empty unless RenderConfig::kernel_counts)
 };
 
+// The intersection settings a render used (RenderConfig's, or those its tolerance chose).
+struct IntersectionSettings {
+    double step = 0.1;           // units of h_avg
+    int bisection_iterations = 8;
+    double offset_culling = 0.5; // units of h_avg; <= 0 off
+    bool precise = false;        // double precision
+};
+
 // Counters of one render.
 struct RenderStats {
+    IntersectionSettings settings;
     double render_s = 0.0;
     uint64_t rays = 0;             // primary rays
     uint64_t secondary_rays = 0;   // shadow, AO and transparent continuation rays
@@ -105,6 +120,10 @@ struct RenderStats {
     double kernels_per_ray_mean = 0.0;
     double samples_per_ray_mean = 0.0;
 };
+
+// The settings RenderConfig::tolerance picks: the cheapest whose estimated depth error (p99,
+// units of h_avg) is within half the tolerance, for hits at most far_h h_avg from the eye.
+IntersectionSettings settings_for_tolerance(double tolerance, double far_h);
 
 // A rectangle of pixels [x0, x1) x [y0, y1).
 struct PixelRegion {

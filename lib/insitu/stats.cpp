@@ -35,6 +35,10 @@ void render_fields(nlohmann::ordered_json& j, const FrameStats& s) {
     const RenderStats& r = s.render;
     j["scene_s"] = s.scene_s;
     j["render_s"] = r.render_s;
+    j["intersection"] = {{"step", r.settings.step},
+                         {"bisection_iterations", r.settings.bisection_iterations},
+                         {"offset_culling", r.settings.offset_culling},
+                         {"precise", r.settings.precise}};
     j["rays"] = r.rays;
     j["secondary_rays"] = r.secondary_rays;
     j["kernels_gathered"] = r.kernels_gathered;

@@ -19,6 +19,34 @@ const char* mode_name(RenderMode m) noexcept {
     return name_of(m); // the one table, include/fluidray/names.hpp
 }
 
+IntersectionSettings settings_for_tolerance(double tolerance, double far_h) {
+    // Two errors add up (bench_render_error, bench_render_tolerance; docs/RENDER.md): the
+    // bracket's interpolation, which each value-weighted bisection step shrinks, and float's
+    // rounding of the ray parameter, a few units in the last place of the farthest hit. The
+    // step stays 0.1 h_avg and culling 0.5 h_avg, the fastest there are (a coarser step
+    // gathers more kernels per window and costs more); only the bisections and the precision
+    // move. The cheapest candidate whose error estimate is within half the tolerance wins.
+    struct Candidate {
+        int bisection;
+        bool precise;
+        double interpolation; // p99 at step 0.1 h_avg, h_avg
+    };
+    static const Candidate kCandidates[] = {
+        {0, false, 1.6e-2}, {2, false, 1.7e-3}, {4, false, 1e-5},
+        {4, true, 1e-5},    {8, true, 1e-9},
+    };
+    const double rounding_float = 8.0 * std::ldexp(1.0, -24) * far_h;
+    IntersectionSettings s;
+    s.step = 0.1;
+    s.offset_culling = 0.5;
+    for (const Candidate& c : kCandidates) {
+        s.bisection_iterations = c.bisection;
+        s.precise = c.precise;
+        if (c.interpolation + (c.precise ? 0.0 : rounding_float) <= 0.5 * tolerance) break;
+    }
+    return s; // below every estimate: the most precise candidate
+}
+
 namespace {
 
 void validate_config(const RenderConfig& c) {
@@ -30,6 +58,8 @@ void validate_config(const RenderConfig& c) {
     if (c.bisection_iterations < 0 || c.bisection_iterations > 200)
         fail("bisection_iterations must be in [0, 200]");
     if (!std::isfinite(c.offset_culling)) fail("offset_culling must be finite");
+    if (!(c.tolerance >= 0.0) || !std::isfinite(c.tolerance))
+        fail("tolerance must be finite and >= 0 (0 = off)");
     if (c.ao_samples < 0 || c.ao_samples > 4096) fail("ao_samples must be in [0, 4096]");
     if (!(c.ao_distance > 0.0) || !std::isfinite(c.ao_distance))
         fail("ao_distance must be finite and > 0");
@@ -177,6 +207,20 @@ Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig
         ip.offset = 0.0;
         ip.bisection = 40;
         ip.precise = true;
+    } else if (config.tolerance > 0.0) {
+        // The farthest a hit can lie from the eye: float's rounding grows with it.
+        const AABB b = M.bounds_all();
+        double far = 0.0;
+        for (int c = 0; c < 8; ++c) {
+            const Eigen::Vector3d corner(c & 1 ? b.hi.x() : b.lo.x(), c & 2 ? b.hi.y() : b.lo.y(),
+                                         c & 4 ? b.hi.z() : b.lo.z());
+            far = std::max(far, (corner - (camera.eye - M.origin)).norm());
+        }
+        const IntersectionSettings t = settings_for_tolerance(config.tolerance, far / h);
+        ip.step = t.step * h;
+        ip.offset = t.offset_culling * h;
+        ip.bisection = t.bisection_iterations;
+        ip.precise = t.precise;
     }
     detail::ShadeParams sp;
     sp.mode = config.mode;
@@ -361,6 +405,7 @@ Image render_pixels(const Scene& scene, const Camera& camera, const RenderConfig
         secondary += pc.secondary_rays;
     }
     if (stats) {
+        stats->settings = {ip.step / h, ip.bisection, ip.offset / h, ip.precise};
         stats->render_s =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
         stats->rays = rays_n;

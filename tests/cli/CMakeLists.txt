@@ -54,6 +54,8 @@ cli_render(ao_obj 96 64 600 ${_d}/block.vtk --particle-radius 0.008 --mode ao --
            --obj ${_d}/quad.obj ${_outs} --quiet)
 cli_render(transparent 96 64 covered:600 ${_d}/block.vtk --particle-radius 0.008 # 1260
            --mode transparent --colormap greyscale --color-by density --out @OUT@/image.png --quiet)
+cli_render(tolerance 96 64 600 ${_d}/block.vtk --particle-radius 0.008 --tolerance 1e-3 # 1284
+           ${_outs} --quiet)
 add_test(NAME cli_compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/expect_compare.sh ${_bin} ${_o}/compare
          ${_d}/block.vtk --particle-radius 0.008 --width 64 --height 36)
 set_tests_properties(cli_compare PROPERTIES LABELS cli TIMEOUT 600)
@@ -113,6 +115,7 @@ cli_error(empty_csv 1 "empty frame&no particles" ${_d}/empty.csv ${_outs})
 cli_error(empty_ply 1 "empty frame&no particles" ${_g}/empty.ply --h 0.04 ${_outs})
 cli_error(unknown_color_by 1 "unknown --color-by 'nope'&velocity, id, density" ${_d}/block.vtk --h 0.04 --color-by nope ${_outs})
 cli_error(bad_mode 2 "--mode must be&'foo'" ${_d}/block.vtk --h 0.04 --mode foo ${_outs})
+cli_error(bad_tolerance 2 "--tolerance must be a finite number >= 0" ${_d}/block.vtk --h 0.04 --tolerance -1 ${_outs})
 cli_error(bad_width 2 "--width and --height must be 1 to 32768&0x1080" ${_d}/block.vtk --h 0.04 --width 0 ${_outs})
 cli_error(bad_height 2 "--height = abc" ${_d}/block.vtk --h 0.04 --height abc ${_outs})
 cli_error(bad_eye 2 "--eye expects x,y,z&'1,2'" ${_d}/block.vtk --h 0.04 --eye 1,2 ${_outs})

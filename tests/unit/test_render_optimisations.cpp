@@ -1,6 +1,7 @@
 // test_render_optimisations.cpp — each optimisation against the plain path it replaces, on
 // seeded random scenes (clusters of random ellipsoids with inner spheres): offset culling,
 // interval skipping, the occlusion fast path; and default vs reference accuracy.
+#include "fluidray/error.hpp"
 #include "fluidray/generate.hpp"
 #include "fluidray/preprocess.hpp"
 #include "fluidray/render.hpp"
@@ -513,4 +514,51 @@ TEST_CASE("adaptive sampling fills flat regions from traced neighbours", "[rende
     RenderConfig tf = small_config(RenderMode::Transparent), ta = tf;
     ta.adaptive = true;
     CHECK(render(scene, cam, tf).rgba == render(scene, cam, ta).rgba);
+}
+
+TEST_CASE("the error-bounded mode picks settings that meet the tolerance", "[render][accuracy]") {
+    // The rule: fewer bisections for a looser tolerance, double precision when float's rounding
+    // at the farthest hit would not fit, the most precise candidate below every estimate.
+    int last_cost = -1;
+    for (double T : {1.0, 0.1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-7}) {
+        const IntersectionSettings s = settings_for_tolerance(T, 100.0);
+        const int cost = s.bisection_iterations + (s.precise ? 100 : 0);
+        INFO("tolerance " << T << ": " << s.bisection_iterations << " bisections, precise "
+                          << s.precise);
+        CHECK(cost >= last_cost);
+        CHECK(s.step == 0.1);
+        CHECK(s.offset_culling == 0.5);
+        last_cost = cost;
+    }
+    CHECK(settings_for_tolerance(1.0, 100.0).bisection_iterations == 0);
+    CHECK(!settings_for_tolerance(1e-3, 100.0).precise);
+    CHECK(settings_for_tolerance(1e-3, 1e6).precise); // a far eye: float's rounding is too coarse
+    CHECK(settings_for_tolerance(1e-12, 100.0).precise);
+
+    // Renders meet it against the reference, and the stats name the settings used.
+    const ParticleData data = generate_dam_break(20000, 3);
+    const SurfaceModel m = preprocess(data.frame(), PreprocessConfig{});
+    Scene scene(m);
+    Camera cam = frame_model(m, 4.0 / 3.0);
+    cam.eye = cam.target + 0.5 * (cam.eye - cam.target);
+    RenderConfig ref = small_config();
+    ref.reference = true;
+    const Image b = render(scene, cam, ref);
+    for (double T : {3e-2, 3e-3, 1e-4, 1e-6}) {
+        RenderConfig cfg = small_config();
+        cfg.tolerance = T;
+        RenderStats st;
+        const Image a = render(scene, cam, cfg, &st);
+        const DepthError e = compare_depth(a, b, m.h_avg);
+        INFO("tolerance " << T << ": p99 " << e.p99 << " median " << e.median << " mismatch "
+                          << e.mismatch_fraction << " bisections "
+                          << st.settings.bisection_iterations << " precise "
+                          << st.settings.precise);
+        CHECK(e.both_hit > 1000);
+        CHECK(e.p99 <= T);
+        CHECK(st.settings.step == 0.1);
+    }
+    RenderConfig bad = small_config();
+    bad.tolerance = -1.0;
+    CHECK_THROWS_AS(render(scene, cam, bad), Error);
 }
