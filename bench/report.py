@@ -71,7 +71,8 @@ def load_pair(m):
 
 ORDER = ["render_error.json", "render_scale.json", "render_complexity.json",
          "render_complexity_5m.json", "render_floor.json", "render_profile.json",
-         "render_targets.json", "render_tolerance.json", "preprocess.json", "eigen.json",
+         "render_targets.json", "render_profile_modes.json", "render_tolerance.json",
+         "preprocess.json", "eigen.json",
          "io_read.json", "stress.json",
          "server_encode.json", "server_latency.json", "live_reduced.json", "live.json",
          "ghosts.json"]
@@ -128,8 +129,8 @@ def error_section(j):
     repeat = j.get("repeat", 3)
     setup = (f"{j['width']}×{j['height']}, close view (auto camera, eye at {g(zoom)} of its "
              f"distance); error = |depth − reference depth| / h_avg over pixels both hit; "
-             f"reference = all kernels, no culling, no interval skipping, step 0.005 h_avg, 40 "
-             f"bisections, double ({f(j['reference_cpu_s'])} s CPU here). Time = fastest of "
+             f"reference = all kernels, no culling, step 0.005 h_avg, 40 bisections, double, "
+             f"the inner intervals kept ({f(j['reference_cpu_s'])} s CPU here). Time = fastest of "
              f"{repeat} renders, CPU seconds.")
     pts = sorted(j["points"], key=lambda p: (not p["offset_culling"], p["step"], p["bisection"]))
     rows = [["on" if p["offset_culling"] else "off", g(p["step"]), p["bisection"],
@@ -437,6 +438,25 @@ MODE_NAMES = {"opaque": "opaque", "shadows": "shadows", "ao": "AO + shadows",
 
 def against(value, limit):
     return NA if value is None else "met" if value <= limit else "not met"
+
+
+def modes_profile_table(prof):
+    """Shares of a render's samples per mode (bench/render_profile.py through the
+    bench_render_targets worker, render_profile_modes.json)."""
+    if prof is None:
+        return missing("render_profile_modes.json")
+    cats = []
+    for r in prof["runs"]:
+        for c in r["shares_percent"]:
+            if c not in cats:
+                cats.append(c)
+    head = ["share of the render"] + [
+        f"{MODE_NAMES.get(r['mode'], r['mode'])}, {SCENE_NAMES.get(r['scene'], r['scene'])} "
+        f"{'auto' if r['zoom'] == 1 else 'close'} {r['size'].replace('x', '×')} "
+        f"({f(r['render_cpu_s'], 3)} CPU s)" for r in prof["runs"]]
+    rows = [[c] + [f(r["shares_percent"][c], 1) + " %" if c in r["shares_percent"] else NA
+                   for r in prof["runs"]] for c in cats]
+    return table(head, rows)
 
 
 def targets_section(j, floor, pre):
@@ -1218,6 +1238,7 @@ def render():
     values.update(io_section(data["io_read.json"]))
     values.update(stress_section(data.get("stress.json")))
     values.update(tolerance_section(data.get("render_tolerance.json")))
+    values["targets_profile_table"] = modes_profile_table(data.get("render_profile_modes.json"))
     values.update(server_section(data.get("server_encode.json")))
     values.update(latency_section(data.get("server_latency.json")))
     values.update(live_reduced_section(data.get("live_reduced.json")))
