@@ -325,6 +325,21 @@ def target_section(scale, err, cplx, j5):
 SCENE_NAMES = {"splishsplash": "SPlisHSPlasH frame", "dam_break": "dam break"}
 
 
+def profile_table(prof, name, column):
+    """bench/render_profile.py's shares: a row per category, a column per run (named by
+    column(run))."""
+    if prof is None:
+        return missing(name)
+    cats = []
+    for r in prof["runs"]:
+        for c in r["shares_percent"]:
+            if c not in cats:
+                cats.append(c)
+    rows = [[c] + [f(r["shares_percent"][c], 1) + " %" if c in r["shares_percent"] else NA
+                   for r in prof["runs"]] for c in cats]
+    return table(["share of the render"] + [column(r) for r in prof["runs"]], rows)
+
+
 def floor_section(j, prof):
     keys = ["floor_setup", "floor_table", "floor_error_table", "floor_build_table",
             "floor_adaptive_table", "floor_profile_table", "floor_reading"]
@@ -399,21 +414,9 @@ def floor_section(j, prof):
     btable = table(["scene", "kernels + spheres", "High CPU s", "Low CPU s", "floor CPU s",
                     "High / floor", "Low / floor", "before CPU s", "Low's render time / High's"],
                    brows)
-    if prof is None:
-        ptable = missing("render_profile.json")
-    else:
-        cats = []
-        for r in prof["runs"]:
-            for c in r["shares_percent"]:
-                if c not in cats:
-                    cats.append(c)
-        head = ["share of the render"] + [
-            f"{r['build']}, {SCENE_NAMES.get(r['scene'], r['scene'])} "
-            f"{'auto' if r['zoom'] == 1 else 'close'} ({f(r['render_cpu_s'], 3)} CPU s)"
-            for r in prof["runs"]]
-        prow = [[c] + [f(r["shares_percent"][c], 1) + " %" if c in r["shares_percent"] else NA
-                       for r in prof["runs"]] for c in cats]
-        ptable = table(head, prow)
+    ptable = profile_table(prof, "render_profile.json", lambda r: (
+        f"{r['build']}, {SCENE_NAMES.get(r['scene'], r['scene'])} "
+        f"{'auto' if r['zoom'] == 1 else 'close'} ({f(r['render_cpu_s'], 3)} CPU s)"))
     goals = []
     for S in scenes:
         name = SCENE_NAMES.get(S["scene"], S["scene"])
@@ -443,20 +446,10 @@ def against(value, limit):
 def modes_profile_table(prof):
     """Shares of a render's samples per mode (bench/render_profile.py through the
     bench_render_targets worker, render_profile_modes.json)."""
-    if prof is None:
-        return missing("render_profile_modes.json")
-    cats = []
-    for r in prof["runs"]:
-        for c in r["shares_percent"]:
-            if c not in cats:
-                cats.append(c)
-    head = ["share of the render"] + [
+    return profile_table(prof, "render_profile_modes.json", lambda r: (
         f"{MODE_NAMES.get(r['mode'], r['mode'])}, {SCENE_NAMES.get(r['scene'], r['scene'])} "
         f"{'auto' if r['zoom'] == 1 else 'close'} {r['size'].replace('x', '×')} "
-        f"({f(r['render_cpu_s'], 3)} CPU s)" for r in prof["runs"]]
-    rows = [[c] + [f(r["shares_percent"][c], 1) + " %" if c in r["shares_percent"] else NA
-                   for r in prof["runs"]] for c in cats]
-    return table(head, rows)
+        f"({f(r['render_cpu_s'], 3)} CPU s)"))
 
 
 def targets_section(j, floor, pre):
