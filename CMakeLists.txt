@@ -1,11 +1,11 @@
 # fluidray — in-situ direct ray tracing of particle-based fluid surfaces.
 cmake_minimum_required(VERSION 3.20)
-project(fluidray VERSION 0.4.0 LANGUAGES C CXX)
+project(fluidray VERSION 0.5.0 LANGUAGES C CXX)
 
 # API version: the C++/C interface as seen in the headers; ABI version: the shared
 # library's binary interface (its SONAME). Bump them separately.
 set(FLUIDRAY_API_VERSION_MAJOR 0)
-set(FLUIDRAY_API_VERSION_MINOR 4)
+set(FLUIDRAY_API_VERSION_MINOR 5)
 set(FLUIDRAY_API_VERSION_PATCH 0)
 set(FLUIDRAY_ABI_VERSION 2)
 

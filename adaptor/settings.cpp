@@ -252,6 +252,10 @@ Settings settings_from_config(const fluidray_config& c) {
         v.camera = checked_camera(c.eye, c.target, c.up, c.fov_deg, "config->");
     else
         v.camera.fov_deg = c.fov_deg;
+    if (!(c.tolerance >= 0.0) || !std::isfinite(c.tolerance))
+        fail("config->tolerance is " + num_text(c.tolerance) +
+             "; it must be finite and >= 0 (0 = the default settings)");
+    s.tolerance = c.tolerance;
     out.serve = checked_serve(c);
     out.async = checked_flag(c.async, "config->async");
     return out;

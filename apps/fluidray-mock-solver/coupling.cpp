@@ -90,6 +90,7 @@ Coupling::Coupling(const CouplingOptions& o, MPI_Comm comm) : impl_(std::make_un
         c.serve_allow_list_file = o.allow_list_file.c_str();
     }
     c.async = o.async ? 1 : 0;
+    c.tolerance = o.tolerance;
     const fluidray_status s = fluidray_context_create(&c, &impl_->ctx);
     if (s != FLUIDRAY_SUCCESS) {
         std::fprintf(

@@ -28,6 +28,7 @@ struct CouplingOptions {
     std::string secret_key_file; // CURVE: the server's secret key; "" = no CURVE
     std::string allow_list_file; // CURVE: client public keys and their roles
     bool async = false;          // fluidray_execute copies and returns, frames in the background
+    double tolerance = 0.0;      // config.tolerance (the error-bounded mode; 0 = off)
     bool periodic_z = false;     // the fluid wraps around in z: no back wall among the triangles
     // The solver's ghosts and lists as handed over (docs/ABI.md, "Ghosts and neighbour lists").
     bool ghost_ids = true;      // each ghost's owner rank and index (false: fluidray's own halo)

@@ -228,6 +228,8 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
         ->check(CLI::ExistingFile);
     app.add_flag("--async", vis.async,
                  "fluidray_execute copies the arrays and returns; frames are built meanwhile");
+    app.add_option("--tolerance", vis.tolerance,
+                   "config.tolerance: depth error bound in h_avg (0 = the default settings)");
     app.add_option("--step-delay", opt.step_delay_s,
                    "sleep this many seconds per step (not counted in the step timings)")
         ->check(CLI::Range(0.0, 10.0));

@@ -80,6 +80,8 @@ module fluidray
     type(c_ptr) :: serve_secret_key_file, serve_allow_list_file
     real(c_double) :: serve_heartbeat_s, serve_timeout_s
     integer(c_int32_t) :: async, reduced_scale
+    ! API 0.5: the error-bounded mode (0 = the default settings).
+    real(c_double) :: tolerance
   end type
 
   ! fluidray_frame: call fluidray_frame_init first (it sets struct_size).

@@ -140,6 +140,11 @@ typedef struct fluidray_config {
                                    is built in the background (docs/ABI.md); default 0 */
     int32_t reduced_scale;      /* server re-renders after a view change: first a frame with each
                                    side divided by this, 1..8 (1 = none); default 0 = 2 */
+    /* Since API 0.5: the error-bounded mode. */
+    double tolerance; /* > 0: bound on the depth error against the reference mode (its 99th
+                         percentile, units of h_avg); the renderer picks the cheapest settings
+                         that meet it (docs/RENDER.md) and stats.jsonl's "intersection" says
+                         which; finite, >= 0; default 0 = the default settings */
 } fluidray_config;
 
 /* One timestep of particles as the solver holds them: owned particles first, then ghosts. */

@@ -52,6 +52,7 @@ struct EngineSettings {
     std::vector<TriangleMesh> meshes; // static geometry (world units)
     uint64_t meshes_revision = 0;     // bumped on every change of meshes: the scene is rebuilt
     double iso = 0.2;                 // iso value of the surface field (PreprocessConfig::iso)
+    double tolerance = 0.0;           // RenderConfig::tolerance (0 = the default settings)
 
     bool writes_images() const { return !out_dir.empty() && write_images; }
     bool writes_stats() const { return !out_dir.empty() && write_stats; }

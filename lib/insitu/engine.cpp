@@ -69,8 +69,10 @@ Camera camera_for(const ViewSettings& view, const SurfaceModel& model) {
     return camera;
 }
 
-RenderConfig render_config(const ViewSettings& view, const SurfaceModel& model, int threads) {
+RenderConfig render_config(const ViewSettings& view, const SurfaceModel& model, int threads,
+                           double tolerance) {
     RenderConfig rc;
+    rc.tolerance = tolerance;
     rc.width = view.width;
     rc.height = view.height;
     rc.mode = view.mode;
@@ -182,6 +184,7 @@ struct InSituEngine::Impl {
     EngineCounters counters;
     int reduced_scale = 2;
     int render_threads = 1; // of the last frame, for re-renders
+    double render_tolerance = 0.0;
 
     // Async worker: one job at a time.
     std::thread worker;
@@ -351,7 +354,7 @@ void InSituEngine::Impl::render(std::shared_ptr<const Snapshot> snap, const View
         if (!snapshot || snapshot->generation <= next->generation) snapshot = next;
     });
     const SurfaceModel& model = *snap->model;
-    const RenderConfig rc = render_config(view, model, comm.threads(s.threads));
+    const RenderConfig rc = render_config(view, model, comm.threads(s.threads), s.tolerance);
     const Camera camera = camera_for(view, model);
     DistributedRenderStats rs;
     Image img;
@@ -365,6 +368,7 @@ void InSituEngine::Impl::render(std::shared_ptr<const Snapshot> snap, const View
         ++counters.frames_rendered;
         counters.render_s = rs.render.render_s;
         render_threads = rc.threads;
+        render_tolerance = rc.tolerance;
     }
     stats.model = &model;
     stats.render = rs.render;
@@ -478,9 +482,11 @@ void InSituEngine::Impl::rerender_loop(LiveView* view_source) {
         const std::shared_ptr<const Snapshot> snap = current();
         if (!snap || !snap->scene) continue; // nothing rendered yet: the next frame shows it
         int threads, scale;
+        double tolerance;
         {
             std::lock_guard<std::mutex> lock(mutex);
             threads = render_threads;
+            tolerance = render_tolerance;
             scale = reduced_scale;
         }
         // A reduced frame first (each side / scale), then the full one unless the client has
@@ -500,7 +506,7 @@ void InSituEngine::Impl::rerender_loop(LiveView* view_source) {
             Image img;
             Camera camera;
             try {
-                const RenderConfig rc = render_config(v, *snap->model, threads);
+                const RenderConfig rc = render_config(v, *snap->model, threads, tolerance);
                 camera = camera_for(v, *snap->model);
                 img = fluidray::render(*snap->scene, camera, rc, &rs);
             } catch (...) { // a re-render that fails shows nothing; the next frame tries again

@@ -307,6 +307,7 @@ Image render_distributed(const Scene& scene, const Camera& camera, const RenderC
         for (const PixelRegion& r : rank_regions(w, h, comm.rank, comm.size)) {
             RenderStats s;
             const Image part = render_region(scene, camera, config, r, &s);
+            local.render.settings = s.settings; // every band the same (one model, one view)
             local.render.render_s += s.render_s;
             local.render.rays += s.rays;
             local.render.secondary_rays += s.secondary_rays;

@@ -119,7 +119,7 @@ AT(fluidray_attribute, array, 8);
 // ABI 2: struct_size first in every struct the library reads or fills; the first sizes with it
 // are the minimum struct_size the library accepts (adaptor/structs.hpp): config 168, frame 216,
 // info 128 (API 0.2), command 88 (API 0.3). The sizes below are the current header's (API 0.4).
-static_assert(sizeof(fluidray_config) == 224, "");
+static_assert(sizeof(fluidray_config) == 232, "");
 AT(fluidray_config, struct_size, 0);
 static_assert(sizeof(fluidray_config::struct_size) == 4, "");
 AT(fluidray_config, comm, 4);
@@ -153,6 +153,7 @@ AT(fluidray_config, serve_heartbeat_s, 200);
 AT(fluidray_config, serve_timeout_s, 208);
 AT(fluidray_config, async, 216);
 AT(fluidray_config, reduced_scale, 220);
+AT(fluidray_config, tolerance, 224);
 
 static_assert(sizeof(fluidray_frame) == 312, "");
 AT(fluidray_frame, struct_size, 0);
@@ -270,7 +271,7 @@ int main() {
     fluidray_frame frame;
     std::memset(&config, 0xab, sizeof config);
     std::memset(&frame, 0xab, sizeof frame);
-    if (fluidray_config_init(&config) != FLUIDRAY_SUCCESS || config.struct_size != 224 ||
+    if (fluidray_config_init(&config) != FLUIDRAY_SUCCESS || config.struct_size != 232 ||
         fluidray_frame_init(&frame) != FLUIDRAY_SUCCESS || frame.struct_size != 312 ||
         frame.reserved != 0) {
         std::printf("init: struct_size %u / %u\n", config.struct_size, frame.struct_size);
@@ -282,6 +283,10 @@ int main() {
         config.serve_allow_list_file != nullptr || config.serve_heartbeat_s != 0.0 ||
         config.serve_timeout_s != 0.0 || config.async != 0 || config.reduced_scale != 0) {
         std::printf("init: an API 0.3 field of the config is not 0\n");
+        ++failures;
+    }
+    if (config.tolerance != 0.0) { // API 0.5
+        std::printf("init: config.tolerance is not 0\n");
         ++failures;
     }
     // And every field of the frame appended in API 0.4.

@@ -29,7 +29,7 @@ program fortran_frame
 
   status = fluidray_config_init(cfg)
   ! The module's init passes c_sizeof(cfg), which must be the C struct's size (ABI 2).
-  if (cfg%struct_size /= 224 .or. c_associated(cfg%serve_endpoint) .or. cfg%async /= 0 .or. &
+  if (cfg%struct_size /= 232 .or. c_associated(cfg%serve_endpoint) .or. cfg%async /= 0 .or. &
       cfg%distribution /= FLUIDRAY_DISTRIBUTION_AUTO) then
     print '(a, i0)', 'config struct_size ', cfg%struct_size
     failures = failures + 1

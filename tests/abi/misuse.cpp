@@ -154,6 +154,7 @@ TEST_CASE("creation checks config and out, naming the field", "[abi][misuse]") {
         {"config->serve_timeout_s", [](fluidray_config& c) { c.serve_timeout_s = 0.5; }},
         {"config->async", [](fluidray_config& c) { c.async = 2; }},
         {"config->reduced_scale", [](fluidray_config& c) { c.reduced_scale = 9; }},
+        {"config->tolerance", [](fluidray_config& c) { c.tolerance = -1; }},
     };
     for (const Case& k : cases) {
         fluidray_config c;
@@ -1021,6 +1022,10 @@ TEST_CASE("the live service's config fields are checked, each message naming its
          "config->reduced_scale is 9; it must be in 1..8 (0 = the default 2)"},
         {[](fluidray_config& c) { c.reduced_scale = -2; },
          "config->reduced_scale is -2; it must be in 1..8 (0 = the default 2)"},
+        {[](fluidray_config& c) { c.tolerance = -1; },
+         "config->tolerance is -1; it must be finite and >= 0 (0 = the default settings)"},
+        {[](fluidray_config& c) { c.tolerance = std::numeric_limits<double>::quiet_NaN(); },
+         "config->tolerance is nan; it must be finite and >= 0 (0 = the default settings)"},
     };
     for (const Case& k : cases) {
         fluidray_config c;

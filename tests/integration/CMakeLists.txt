@@ -181,6 +181,17 @@ if(TARGET fluidray)
             --color-by pressure --out ${_out}/np2_shadows)
   mock_test(integration.mock.shadows_pressure REQUIRES mock_clean)
 
+  # The error-bounded mode through the ABI (config.tolerance): 2 ranks, the frames written, each
+  # stats line naming the settings the tolerance chose (1e-3 h_avg: float, 4 bisections).
+  small_frames(_frames ${_out}/np2_tolerance)
+  add_test(NAME integration.mock.tolerance
+    COMMAND ${_expect} 0 ${_ran_small} ${_frames} -- ${_mpirun} -np 2
+            $<TARGET_FILE:fluidray-mock-solver> ${_small} --tolerance 1e-3 --out ${_out}/np2_tolerance)
+  mock_test(integration.mock.tolerance REQUIRES mock_clean PROPERTIES FIXTURES_SETUP mock_tolerance)
+  add_test(NAME integration.mock.tolerance_settings
+    COMMAND sh -c "test $(grep -c '\"bisection_iterations\":4,\"offset_culling\":0.5,\"precise\":false' '${_out}/np2_tolerance/stats.jsonl') -eq 3")
+  mock_test(integration.mock.tolerance_settings REQUIRES mock_tolerance)
+
   # A render that cannot write its output must not take the solver down: fluidray reports the
   # error on every visualised step, the solver counts all three and finishes its steps (exit
   # status 0, the done line printed), and no frame appears anywhere.
