@@ -10,9 +10,9 @@ Arrays are read in place (no copy) when the library can take them as they are: f
 float64 (kinds int32 or int64) in native byte order, the components of one particle adjacent,
 any positive row stride of at least one particle. docs/PYTHON.md has the rules and the rest.
 """
-from ._core import Camera, Error, Image, InSitu, Model, preprocess
+from ._core import Camera, Error, Image, InSitu, Model, preprocess, read_particles
 
-__all__ = ["Camera", "Error", "Image", "InSitu", "Model", "preprocess", "render"]
+__all__ = ["Camera", "Error", "Image", "InSitu", "Model", "preprocess", "read_particles", "render"]
 __version__ = "0.5.0"
 
 

@@ -52,6 +52,10 @@ def preprocess(positions: _Array, *, h: Union[float, _Array], velocities: Option
                iso: float = 0.2, threads: int = 0, seed: int = 1) -> Model:
     """Builds the surface model from (N, 3) positions and h (GIL released; arrays read in place)."""
 
+def read_particles(path: str) -> dict[str, Any]:
+    """A particle file (.vtk, .ply, .csv) as fluidray-render reads it: positions, velocities, h,
+    kinds (None when absent) and attributes, numpy views of the reader's float64 arrays."""
+
 def render(positions: _Array, *, h: Union[float, _Array], velocities: Optional[_Array] = None,
            kinds: Optional[_Array] = None, attributes: Optional[Mapping[str, _Array]] = None,
            iso: float = 0.2, camera: Optional[Camera] = None, width: int = 1920,

@@ -43,13 +43,38 @@ py::object json_loads(const std::string& text) {
     return py::module_::import("json").attr("loads")(text);
 }
 
-template <class T>
-py::array view_array(const std::shared_ptr<Image>& image, std::vector<T>& data,
+// A numpy array viewing `data`, a buffer inside *owner: the array's capsule holds a reference
+// to the owner, which keeps the C++ buffer alive as long as any array views it.
+template <class Owner, class T>
+py::array view_array(const std::shared_ptr<Owner>& owner, std::vector<T>& data,
                      std::vector<py::ssize_t> shape) {
-    // The capsule holds a reference to the image: the array keeps the C++ buffer alive.
-    auto* owner = new std::shared_ptr<Image>(image);
-    py::capsule base(owner, [](void* p) { delete static_cast<std::shared_ptr<Image>*>(p); });
+    auto* ref = new std::shared_ptr<Owner>(owner);
+    py::capsule base(ref, [](void* p) { delete static_cast<std::shared_ptr<Owner>*>(p); });
     return py::array_t<T>(shape, data.data(), base);
+}
+
+// A particle file as preprocess()'s keyword arguments, views of the reader's arrays.
+py::dict read_particles_py(const std::string& path) {
+    auto data = std::make_shared<ParticleData>();
+    {
+        py::gil_scoped_release unlocked;
+        *data = read_particles(path);
+    }
+    const auto n = static_cast<py::ssize_t>(data->count());
+    py::dict out;
+    out["positions"] = view_array(data, data->position, {n, 3});
+    out["velocities"] = data->velocity.empty() ? py::object(py::none())
+                                               : py::object(view_array(data, data->velocity, {n, 3}));
+    out["h"] = data->smoothing_length.empty()
+                   ? py::object(py::none())
+                   : py::object(view_array(data, data->smoothing_length, {n}));
+    out["kinds"] = data->kind.empty() ? py::object(py::none())
+                                      : py::object(view_array(data, data->kind, {n}));
+    py::dict attributes;
+    for (std::size_t i = 0; i < data->attribute_names.size(); ++i)
+        attributes[py::str(data->attribute_names[i])] = view_array(data, data->attributes[i], {n});
+    out["attributes"] = attributes;
+    return out;
 }
 
 const std::vector<float>* find_attribute(const Model& m, const std::string& name,
@@ -331,6 +356,11 @@ PYBIND11_MODULE(_core, m) {
         py::arg("positions"), py::arg("h"), py::arg("velocities") = py::none(),
         py::arg("kinds") = py::none(), py::arg("attributes") = py::none(),
         "Test hook: the views preprocess() would hand the library (address, stride, type, copied).");
+
+    m.def("read_particles", &read_particles_py, py::arg("path"),
+          "Reads a particle file (.vtk, .ply, .csv) as fluidray-render does: a dict with "
+          "positions, velocities, h, kinds (None when absent) and attributes (every array by its "
+          "file name, vectors by magnitude), numpy views of the reader's float64 arrays.");
 
     bind_insitu(m);
 }

@@ -33,6 +33,11 @@ def test_same_pixels_as_cli(tmp_path, frame, cli, name):
                     "--stats", str(tmp_path / "cli.json")] + options, check=True)
     image = fluidray.render(pos, h=hs, velocities=vel, attributes={"speed": speed}, width=160,
                             height=90, **keywords)
+    # The library's reader gives back the very arrays the CLI renders.
+    arrays = fluidray.read_particles(str(csv))
+    assert np.array_equal(arrays["positions"], pos) and np.array_equal(arrays["h"], hs)
+    assert np.array_equal(arrays["velocities"], vel) and arrays["kinds"] is None
+    assert np.array_equal(arrays["attributes"]["speed"], speed)
     image.save(str(tmp_path / "py.png"))
     image.save_depth(str(tmp_path / "py.exr"))
 
