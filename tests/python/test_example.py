@@ -1,5 +1,6 @@
 # python/examples/splishsplash_dambreak.py on a very small case: a real SPlisHSPlasH dam break
 # (729 particles, 0.15 simulated seconds, 31 steps) rendered every 10 steps in-process.
+import ctypes.util
 import importlib.util
 import json
 import os
@@ -16,6 +17,8 @@ def test_dam_break_example_writes_frames_and_timing(tmp_path):
     # Not imported here: its import needs the example's libGLdispatch fix first.
     if importlib.util.find_spec("pysplishsplash") is None:
         pytest.skip("pysplishsplash is missing (scripts/setup installs 2.19.0)")
+    if ctypes.util.find_library("GL") is None:
+        pytest.skip("pysplishsplash's extension links the system's libGL.so.1 (Debian libgl1)")
     out = tmp_path / "frames"
     # A child process: SPlisHSPlasH keeps global state (the current simulation) per process.
     # Measured 1.9 s wall (load 3).
