@@ -25,3 +25,41 @@ if(TARGET fluidray_server)
     endif()
   endforeach()
 endif()
+
+# bench_peers_vdb, the OpenVDB particles-to-level-set mesh producer (bench/peers/make_meshes.py),
+# links OpenVDB as bench_peers does; without it, it is left out. The finds are bench_peers' above
+# (cached, so no-ops after it), repeated so that this block stands alone.
+if(TARGET bench_peers_vdb)
+  find_path(FLUIDRAY_OPENVDB_INCLUDE openvdb/openvdb.h)
+  find_library(FLUIDRAY_OPENVDB_LIBRARY openvdb)
+  find_library(FLUIDRAY_IMATH_LIBRARY NAMES Imath-3_1 Imath)
+  find_package(TBB QUIET CONFIG)
+  set(_vdb_found FALSE)
+  if(FLUIDRAY_OPENVDB_INCLUDE AND FLUIDRAY_OPENVDB_LIBRARY AND FLUIDRAY_IMATH_LIBRARY AND
+     TARGET TBB::tbb)
+    set(_vdb_found TRUE)
+    target_include_directories(bench_peers_vdb SYSTEM PRIVATE ${FLUIDRAY_OPENVDB_INCLUDE})
+    target_link_libraries(bench_peers_vdb PRIVATE ${FLUIDRAY_OPENVDB_LIBRARY}
+                                                  ${FLUIDRAY_IMATH_LIBRARY} TBB::tbb)
+  else()
+    message(STATUS "OpenVDB not found: bench_peers_vdb left out")
+    set_target_properties(bench_peers_vdb PROPERTIES EXCLUDE_FROM_ALL TRUE)
+  endif()
+  # The mesh producers on tiny frames: closed meshes at the expected radius and extent.
+  # splashsurf runs in scripts/setup's .venv; without it the test reports itself skipped.
+  if(FLUIDRAY_BUILD_TESTS)
+    set(FLUIDRAY_VENV_PYTHON ${PROJECT_SOURCE_DIR}/.venv/bin/python CACHE FILEPATH
+        "Python with pysplashsurf (scripts/setup's .venv)")
+    if(_vdb_found)
+      add_test(NAME bench.peers_vdb
+               COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/peers/test_producers.py
+                       vdb --exe $<TARGET_FILE:bench_peers_vdb>)
+      set_tests_properties(bench.peers_vdb PROPERTIES LABELS bench TIMEOUT 60)
+    endif()
+    add_test(NAME bench.peers_splashsurf
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/peers/test_producers.py
+                     splashsurf --python ${FLUIDRAY_VENV_PYTHON})
+    set_tests_properties(bench.peers_splashsurf PROPERTIES LABELS bench TIMEOUT 60
+                         SKIP_RETURN_CODE 77)
+  endif()
+endif()

@@ -1,10 +1,9 @@
 """splashsurf (pysplashsurf 0.14.1) as a mesh producer for bench_peers: reads a legacy VTK
-particle frame, reconstructs its surface and writes <frame>__<pipeline>__<setting>.mesh.bin and
-.json in the contract of bench/peers/make_meshes.sh. Run with /work/main/.venv/bin/python.
+particle frame, reconstructs its surface once and writes <frame>__<pipeline>__s<spacing>.mesh.bin
+and .json in the contract of bench/peers/make_meshes.py (which runs the sweep, one process per
+run). Run with /work/main/.venv/bin/python, RAYON_NUM_THREADS=2 for splashsurf's thread pool:
 
-  splashsurf.py sweep --frame NAME --vtk FILE [--radius R] [--out DIR]   every pipeline and spacing,
-                                                                          each in a fresh process
-  splashsurf.py run   --frame NAME --vtk FILE --pipeline P --spacing-rel S [--radius R] [--out DIR]
+  splashsurf.py --frame NAME --vtk FILE --pipeline P --spacing-rel S [--radius R] [--out DIR]
 
 Pipelines, with the settings splashsurf's README gives (smoothing length 2.0 and the cube size in
 particle radii, iso 0.6 of the colour field, rest density 1000: it cancels in m/rho):
@@ -13,17 +12,13 @@ particle radii, iso 0.6 of the colour field, rest density 1000: it cancels in m/
                        smoothing (25 iterations, feature weights; Loeschner et al. 2023), i.e.
                        splashsurf's answer to the bumpy isotropic surface. splashsurf 0.14.1 has
                        no anisotropic-kernel option (its CLI and Python API list none).
-The grid spacing (cube size) is swept at 1, 1/2, 1/4, 1/8 x the particle spacing (2 radii); the
-README's default, 0.5 radii, is 1/4. A spacing whose run is predicted (x4 per halving from the
-previous one) past 60 s or 8 GiB is skipped and the skip is recorded in a .json without a mesh.
-splashsurf's thread pool (rayon) gets 2 threads through RAYON_NUM_THREADS. Its Python API does
-not expose the CLI's profiler, so the stages are timed here.
+--spacing-rel is the cube size over the particle spacing (2 radii): the README's 0.5 radii is 1/4.
+The Python API does not expose the CLI's profiler, so the stages are timed here.
 """
 import argparse
 import json
 import os
 import resource
-import subprocess
 import sys
 import time
 
@@ -32,10 +27,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import machine  # noqa: E402  (bench/machine.py)
 
-SPACINGS = (1.0, 0.5, 0.25, 0.125)
 PIPELINES = ("splashsurf", "splashsurf_smoothed")
-TIME_BUDGET_S, RSS_BUDGET = 60.0, 8 << 30
-THREADS = 2
 DEFAULT_OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "build-peers",
                            "peers_meshes")
 
@@ -152,7 +144,7 @@ def run_one(a):
     t_read = time.monotonic()
     setting = {"particle_radius": r, "smoothing_length_radii": 2.0,
                "cube_size_radii": 2.0 * a.spacing_rel, "iso": 0.6, "rest_density": 1000.0,
-               "threads": THREADS}
+               "threads": int(os.environ.get("RAYON_NUM_THREADS", "0")) or os.cpu_count()}
     common = dict(particle_radius=r, rest_density=1000.0, smoothing_length=2.0,
                   cube_size=2.0 * a.spacing_rel, iso_surface_threshold=0.6,
                   multi_threading=True, subdomain_grid=True)
@@ -185,35 +177,8 @@ def run_one(a):
                                              "cpu_s", "peak_rss_bytes", "triangles")}))
 
 
-def sweep(a):
-    """Every pipeline, coarse to fine, each in a fresh process; skips what would not fit."""
-    env = dict(os.environ, RAYON_NUM_THREADS=str(THREADS))
-    for pipeline in PIPELINES:
-        last = None
-        for s in SPACINGS:
-            stem = os.path.join(a.out, f"{a.frame}__{pipeline}__{setting_name(s)}")
-            # MC cells near the surface grow 4x per halving of the spacing.
-            if last and (4 * last["time_s"] > TIME_BUDGET_S or 4 * last["peak_rss_bytes"] > RSS_BUDGET):
-                skip = {"frame": a.frame, "pipeline": pipeline, "spacing_rel": s,
-                        "skipped": f"predicted {4 * last['time_s']:.0f} s, "
-                                   f"{4 * last['peak_rss_bytes'] / 2**30:.1f} GiB from spacing "
-                                   f"{last['spacing_rel']:g} (budget 60 s, 8 GiB)"}
-                with open(stem + ".json", "w") as f:
-                    json.dump(skip, f, indent=2)
-                print(json.dumps(skip))
-                continue
-            cmd = [sys.executable, os.path.abspath(__file__), "run", "--frame", a.frame,
-                   "--vtk", a.vtk, "--pipeline", pipeline, "--spacing-rel", str(s), "--out", a.out]
-            if a.radius:
-                cmd += ["--radius", str(a.radius)]
-            subprocess.run(cmd, env=env, check=True, timeout=4 * TIME_BUDGET_S)
-            with open(stem + ".json") as f:
-                last = json.load(f)
-
-
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("mode", choices=("run", "sweep"))
     p.add_argument("--frame", required=True, choices=("splishsplash", "dam_break"))
     p.add_argument("--vtk", required=True)
     p.add_argument("--radius", type=float, default=0.0,
@@ -224,7 +189,7 @@ def main():
     a = p.parse_args()
     a.out = os.path.abspath(a.out)
     os.makedirs(a.out, exist_ok=True)
-    run_one(a) if a.mode == "run" else sweep(a)
+    run_one(a)
 
 
 if __name__ == "__main__":
