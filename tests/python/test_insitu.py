@@ -54,3 +54,22 @@ def test_errors_are_python_exceptions_with_the_library_message(frame, tmp_path):
         assert viz.info["frames_failed"] == 1 and viz.info["last_step"] == 2
     with pytest.raises(ValueError, match="closed"):
         viz.execute(3, pos, h=0.05)
+
+
+def test_in_situ_frames_are_the_offline_images(frame):
+    # The C ABI's engine and Model.render give the same pixels for the same arrays and view,
+    # with an explicit camera and with the automatic one; a strided float32 array of structs
+    # gives the same frame as packed arrays of the same values.
+    pos, vel, hs, speed = frame
+    pos32 = pos.astype(np.float32)
+    soa = np.zeros(len(pos), dtype=np.dtype([("p", "f4", 3), ("v", "f8", 3), ("s", "f8")],
+                                            align=True))
+    soa["p"], soa["v"], soa["s"] = pos32, vel, speed
+    camera = fluidray.Camera((1.2, 0.9, 1.5), (0.25, 0.1, 0.25))
+    for view in (dict(camera=camera, color_by="speed", mode="shadows"), dict()):
+        offline = fluidray.render(pos32, h=hs, velocities=vel, attributes={"speed": speed},
+                                  width=96, height=54, **view)
+        for p, v, s in ((pos32, vel, speed), (soa["p"], soa["v"], soa["s"])):
+            with fluidray.InSitu(width=96, height=54, keep_image=True, **view) as viz:
+                viz.execute(0, p, h=hs, velocities=v, attributes={"speed": s})
+                assert np.array_equal(viz.image, offline.rgba), view
