@@ -48,7 +48,7 @@ def main():
     h = 5.0 * args.particle_radius
     arrays = fluidray.read_particles(args.frame)
     tmp = tempfile.mkdtemp()
-    cli, py = [], []
+    cli, py, py_bare = [], [], []
     load_before = os.getloadavg()[0]
     for _ in range(args.rounds):
         c0, t0 = children_cpu(), time.perf_counter()
@@ -61,17 +61,18 @@ def main():
                         write_s=s["write_s"], pipeline_s=s["total_s"] - s["read_s"],
                         stages_s=stages(s)))
 
-        c0, t0 = time.process_time(), time.perf_counter()
-        image = fluidray.render(arrays["positions"], h=h, velocities=arrays["velocities"],
-                                attributes=arrays["attributes"], width=args.width,
-                                height=args.height)
-        t_render = time.perf_counter()
-        image.save(f"{tmp}/py.png")
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        py.append(dict(wall_s=wall, cpu_s=cpu, save_s=time.perf_counter() - t_render,
-                       stages_s=stages(image.stats),
-                       overhead_s=(t_render - t0) - stages(image.stats)))
-        assert open(f"{tmp}/cli.png", "rb").read() == open(f"{tmp}/py.png", "rb").read()
+        # With the file's arrays as attributes (as the CLI keeps them), and without any.
+        for rows, attributes in ((py, arrays["attributes"]), (py_bare, None)):
+            c0, t0 = time.process_time(), time.perf_counter()
+            image = fluidray.render(arrays["positions"], h=h, velocities=arrays["velocities"],
+                                    attributes=attributes, width=args.width, height=args.height)
+            t_render = time.perf_counter()
+            image.save(f"{tmp}/py.png")
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            rows.append(dict(wall_s=wall, cpu_s=cpu, save_s=time.perf_counter() - t_render,
+                             stages_s=stages(image.stats),
+                             overhead_s=(t_render - t0) - stages(image.stats)))
+            assert open(f"{tmp}/cli.png", "rb").read() == open(f"{tmp}/py.png", "rb").read()
 
     def median(rows, key):
         return float(np.median([r[key] for r in rows]))
@@ -83,6 +84,7 @@ def main():
         "load_before": load_before, "load_after": os.getloadavg()[0],
         "cli": {k: median(cli, k) for k in cli[0]},
         "binding": {k: median(py, k) for k in py[0]},
+        "binding_no_attributes": {k: median(py_bare, k) for k in py_bare[0]},
     }
     result["binding_over_cli_pipeline"] = result["binding"]["wall_s"] / result["cli"]["pipeline_s"]
     print(json.dumps(result, indent=1))
