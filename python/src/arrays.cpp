@@ -99,8 +99,10 @@ NumpyFrame numpy_frame(const py::object& positions, const py::object& h,
     f.count = static_cast<std::size_t>(rows);
     if (h.is_none())
         throw py::value_error("h is required: a constant smoothing length or an (N,) array");
-    if (py::isinstance<py::float_>(h) || py::isinstance<py::int_>(h)) {
-        f.constant_h = h.cast<double>();
+    const py::array h_array = py::array::ensure(h);
+    if (py::isinstance<py::float_>(h) || py::isinstance<py::int_>(h) ||
+        (h_array && h_array.ndim() == 0)) { // a number, a numpy scalar or a 0-d array
+        f.constant_h = py::float_(h).cast<double>();
         // The library checks a constant h as it checks every entry of an array (validate).
     } else {
         f.smoothing_length = view_of(h, "h", 1, Family::Float, rows, out);

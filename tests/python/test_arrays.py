@@ -44,11 +44,14 @@ def test_what_cannot_be_read_in_place_is_copied_once(frame):
 def test_strided_and_float32_give_the_same_image(frame):
     pos, vel, hs, speed = frame
     pos32 = pos.astype(np.float32)
-    reference = fluidray.render(pos32.astype(np.float64), h=0.05, velocities=vel, **SIZE)
+    h = float(np.float32(0.05))  # the same value in float32 and float64
+    reference = fluidray.render(pos32.astype(np.float64), h=h, velocities=vel, **SIZE)
     soa = np.zeros(len(pos), dtype=[("junk", "f4"), ("p", "f4", 3), ("more", "f8")])
     soa["p"] = pos32
-    for layout in (pos32, soa["p"], np.asfortranarray(pos32), pos32[::-1][::-1]):
-        image = fluidray.render(layout, h=0.05, velocities=vel, **SIZE)
+    # h as a number, a numpy scalar, a 0-d array and a float32 array.
+    for layout, hs in ((pos32, h), (soa["p"], np.float32(h)), (np.asfortranarray(pos32),
+                       np.array(h)), (pos32[::-1][::-1], np.full(len(pos), h, np.float32))):
+        image = fluidray.render(layout, h=hs, velocities=vel, **SIZE)
         assert np.array_equal(image.rgba, reference.rgba)
         assert np.array_equal(image.depth, reference.depth)
 
