@@ -12,8 +12,10 @@ Producers (their settings are in their header comments):
                                     RAYON_NUM_THREADS=2;
   p2ls, p2ls_dse                    bench_peers_vdb (bench/peers_vdb.cpp, OpenVDB, 2 TBB threads).
 Grid spacing (MC cube or voxel) = 1, 1/2, 1/4, 1/8 x the particle spacing (2 radii). A run whose
-cost, predicted x4 per halving from the pipeline's previous spacing (cpu_s / 2 threads: the wall
-time on idle cores), is past 60 s or 8 GiB is skipped; its .json then holds "skipped" and why.
+cost, predicted from the pipeline's previous spacing (cpu_s / 2 threads: the wall time on idle
+cores) is past 60 s or 8 GiB is skipped; its .json then holds "skipped" and why. The prediction
+grows x4 per halving for splashsurf (its grid is the band around the surface) and x8 for OpenVDB
+(ParticlesToLevelSet leaves the fluid's interior active: the cost is the volume's).
 
 File contract (bench_peers reads it), per run in <out> (default build-peers/peers_meshes):
   <frame>__<pipeline>__s<spacing_rel>.mesh.bin  little endian: 8 bytes "FRMESH1\\n", uint64
@@ -67,11 +69,14 @@ def frames(build, out):
     return {"splishsplash": (SPLISHSPLASH, 0.008), "dam_break": (dam, 0.0)}
 
 
-def skip_reason(last):
-    """Why the next (half) spacing is not run, or None: cells near the surface grow 4x."""
+GROWTH = {"splashsurf": 4, "splashsurf_smoothed": 4, "p2ls": 8, "p2ls_dse": 8}
+
+
+def skip_reason(last, growth):
+    """Why the next (half) spacing is not run, or None."""
     if last is None:
         return None
-    t, m = 4 * last["cpu_s"] / THREADS, 4 * last["peak_rss_bytes"]
+    t, m = growth * last["cpu_s"] / THREADS, growth * last["peak_rss_bytes"]
     if t <= TIME_BUDGET_S and m <= RSS_BUDGET:
         return None
     return (f"predicted {t:.0f} s on {THREADS} idle cores and {m / 2**30:.1f} GiB from spacing "
@@ -100,7 +105,7 @@ def main():
             last = None
             for s in SPACINGS:
                 stem = os.path.join(a.out, f"{frame}__{pipeline}__s{s:g}")
-                reason = skip_reason(last)
+                reason = skip_reason(last, GROWTH[pipeline])
                 if reason is None:
                     try:
                         subprocess.run(cmd(frame, vtk, radius, s, a.out), env=env, check=True,
