@@ -1,11 +1,36 @@
 # Benchmarks: each bench/<name>.cpp is a program bench_<name> that prints JSON.
 file(GLOB _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# bench_peers meshes fluidray's field with OpenVDB (libopenvdb-dev); without it bench_peers is
+# left out. Found by hand: Debian's FindOpenVDB.cmake needs Boost's iostreams CMake config, which
+# is not installed, and its REQUIRED find fails the configure even when called QUIET.
+find_path(FLUIDRAY_OPENVDB_INCLUDE openvdb/openvdb.h)
+find_library(FLUIDRAY_OPENVDB_LIBRARY openvdb)
+find_library(FLUIDRAY_IMATH_LIBRARY NAMES Imath-3_1 Imath) # openvdb's half type
+find_package(TBB QUIET CONFIG)
+if(NOT (FLUIDRAY_OPENVDB_INCLUDE AND FLUIDRAY_OPENVDB_LIBRARY AND FLUIDRAY_IMATH_LIBRARY AND
+        TARGET TBB::tbb))
+  message(STATUS "OpenVDB not found: bench_peers is not built")
+  list(FILTER _benches EXCLUDE REGEX "/peers\\.cpp$")
+endif()
 foreach(src ${_benches})
   get_filename_component(name ${src} NAME_WE)
   add_executable(bench_${name} ${src})
   target_include_directories(bench_${name} PRIVATE ${PROJECT_SOURCE_DIR}/lib ${PROJECT_SOURCE_DIR}/bench)
   target_link_libraries(bench_${name} PRIVATE fluidray_cxx nlohmann_json::nlohmann_json CLI11::CLI11)
 endforeach()
+
+if(TARGET bench_peers)
+  target_include_directories(bench_peers SYSTEM PRIVATE ${FLUIDRAY_OPENVDB_INCLUDE})
+  target_link_libraries(bench_peers PRIVATE ${FLUIDRAY_OPENVDB_LIBRARY} ${FLUIDRAY_IMATH_LIBRARY}
+                                            TBB::tbb)
+  if(FLUIDRAY_BUILD_TESTS)
+    # The MC sampler against field_brute_force, the band against dense sampling, and the MC
+    # image's error falling with the spacing, on a 20 000-particle frame at 64x36.
+    add_test(NAME bench.peers.self_test
+           COMMAND bench_peers --self-test --sizes 64x36 --spacings 1 0.5 0.25)
+    set_tests_properties(bench.peers.self_test PROPERTIES LABELS bench TIMEOUT 60)
+  endif()
+endif()
 
 # docs/BENCHMARKS.md is generated from bench/results/*.json by bench/report.py; this test
 # regenerates it and fails (with a diff) when the committed file differs.
