@@ -76,6 +76,8 @@ def skip_reason(last, growth):
     """Why the next (half) spacing is not run, or None."""
     if last is None:
         return None
+    if "skipped" in last:
+        return f"spacing {last['spacing_rel']:g} was skipped"
     t, m = growth * last["cpu_s"] / THREADS, growth * last["peak_rss_bytes"]
     if t <= TIME_BUDGET_S and m <= RSS_BUDGET:
         return None
@@ -117,7 +119,7 @@ def main():
                         json.dump({"frame": frame, "pipeline": pipeline, "spacing_rel": s,
                                    "skipped": reason}, f, indent=2)
                     rows.append((frame, pipeline, s, reason))
-                    last = {"cpu_s": 1e30, "peak_rss_bytes": 1e30, "spacing_rel": s}
+                    last = {"skipped": reason, "spacing_rel": s}
                     continue
                 with open(stem + ".json") as f:
                     last = json.load(f)
