@@ -142,20 +142,16 @@ def run_one(a):
     points, arrays = read_vtk(a.vtk)
     r = particle_radius(arrays, a.radius)
     t_read = time.monotonic()
-    setting = {"particle_radius": r, "smoothing_length_radii": 2.0,
-               "cube_size_radii": 2.0 * a.spacing_rel, "iso": 0.6, "rest_density": 1000.0,
+    # smoothing_length and cube_size in particle radii, as the CLI takes them.
+    params = dict(particle_radius=r, rest_density=1000.0, smoothing_length=2.0,
+                  cube_size=2.0 * a.spacing_rel, iso_surface_threshold=0.6)
+    smoothing = dict(mesh_cleanup=True, mesh_smoothing_weights=True, mesh_smoothing_iters=25) \
+        if a.pipeline == "splashsurf_smoothed" else {}
+    mesh_data, _ = pysplashsurf.reconstruction_pipeline(
+        np.ascontiguousarray(points, np.float32), **params, **smoothing, multi_threading=True,
+        subdomain_grid=True)
+    setting = {**params, **smoothing,
                "threads": int(os.environ.get("RAYON_NUM_THREADS", "0")) or os.cpu_count()}
-    common = dict(particle_radius=r, rest_density=1000.0, smoothing_length=2.0,
-                  cube_size=2.0 * a.spacing_rel, iso_surface_threshold=0.6,
-                  multi_threading=True, subdomain_grid=True)
-    pts = np.ascontiguousarray(points, np.float32)
-    if a.pipeline == "splashsurf":
-        mesh_data, _ = pysplashsurf.reconstruction_pipeline(pts, **common)
-    else:
-        setting.update(mesh_cleanup=True, mesh_smoothing_iters=25, mesh_smoothing_weights=True)
-        mesh_data, _ = pysplashsurf.reconstruction_pipeline(
-            pts, **common, mesh_cleanup=True, mesh_smoothing_weights=True,
-            mesh_smoothing_iters=25)
     mesh = mesh_data.mesh
     vertices, triangles = np.asarray(mesh.vertices), np.asarray(mesh.triangles)
     t_rec = time.monotonic()
