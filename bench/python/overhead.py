@@ -6,9 +6,10 @@ fluidray.read_particles, as the CLI reads them), interleaved, and checks that th
 identical. The CLI's in-process pipeline time is its total_s minus read_s (the binding gets the
 arrays from memory); the binding's is the wall time of fluidray.render() + Image.save(). The
 rest of the binding's time, beyond the stages both report (preprocess, scene, render), is its
-overhead. Prints JSON and writes it to --json (docs/PYTHON.md quotes it).
+overhead. Prints JSON and writes it to --json (bench/results/python_overhead.json, which
+docs/PYTHON.md quotes).
 
-    .venv/bin/python python/benchmarks/overhead.py --cli build/bin/fluidray-render
+    .venv/bin/python bench/python/overhead.py --cli build/bin/fluidray-render
 """
 import argparse
 import json
@@ -43,7 +44,8 @@ def main():
     ap.add_argument("--width", type=int, default=960)
     ap.add_argument("--height", type=int, default=540)
     ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("--json", default=os.path.join(os.path.dirname(__file__), "overhead.json"))
+    ap.add_argument("--json", default=os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results",
+                                                   "python_overhead.json"))
     args = ap.parse_args()
     h = 5.0 * args.particle_radius
     arrays = fluidray.read_particles(args.frame)
