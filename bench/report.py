@@ -73,9 +73,9 @@ ORDER = ["render_error.json", "render_scale.json", "render_complexity.json",
          "render_complexity_5m.json", "render_floor.json", "render_profile.json",
          "render_targets.json", "render_profile_modes.json", "render_tolerance.json",
          "preprocess.json", "eigen.json",
-         "io_read.json", "stress.json",
+         "io_read.json", "stress.json", "paper_table.json",
          "server_encode.json", "server_latency.json", "live_reduced.json", "live.json",
-         "ghosts.json"]
+         "ghosts.json", "peers.json"]
 
 
 def result_files():
@@ -868,6 +868,86 @@ def stress_section(j):
     return {"stress_table": tbl, "stress_reading": "\n\n".join(reading)}
 
 
+# The paper's Table 1, desktop columns (Intel i7-6700K, 4 cores at 4.0 GHz): particles, thick
+# fraction, then [preprocess, opaque, AO + shadows, transparent] in seconds at 4K and at 960x540.
+PAPER_TABLE1 = {
+    "sloshing": (457000, 0.49, [1.9, 4.9, 56.2, 50.5], [1.9, 0.4, 3.7, 4.8]),
+    "dambreak": (586000, 0.49, [2.0, 3.1, 166.4, 28.2], [2.0, 0.3, 10.5, 2.7]),
+    "watercrossing": (2153000, 0.79, [10.3, 3.5, 55.9, 27.1], [10.3, 0.3, 3.7, 3.4]),
+    "droplet": (3765000, 0.19, [5.2, 6.0, 34.5, 48.2], [5.2, 0.6, 2.4, 4.9]),
+    "doubledambreak": (170000000, 0.14, [329.9, 15.0, 202.9, 150.2],
+                       [329.9, 6.8, 20.1, 24.8]),
+}
+PAPER_NAMES = {"sloshing": "Sloshing", "dambreak": "Dam Break", "watercrossing": "Water Crossing",
+               "droplet": "Droplet", "doubledambreak": "Double Dam Break"}
+
+
+def paper_section(j):
+    """Table 1 on this machine (bench_paper_table) beside the paper's desktop figures."""
+    if j is None:
+        return {"paper_table": missing("paper_table.json"), "paper_refine": "",
+                "paper_reading": ""}
+    nproc = j["machine"].get("nproc", 2)
+
+    def idle(x):  # est. idle wall time on this machine's cores
+        return None if x is None else x["cpu_s"] / nproc
+
+    rows, ratios = [], []
+    for r in j["scenes"]:
+        name = r["scene"]
+        pp, pthick, p4k, plow = PAPER_TABLE1[name]
+        if "error" in r:
+            rows.append([PAPER_NAMES[name], NA, f"**{r['error']}**", NA, NA, NA, NA])
+            continue
+        def render(w, mode):
+            return next((x for x in r["renders"] if x["width"] == w and x["mode"] == mode), None)
+        label = (f"{PAPER_NAMES[name]}, {n(r['particles'])} ({pct(r['thick_fraction'])} thick; "
+                 f"paper {n(pp)}, {pct(pthick)})")
+        for k, (stage, mode) in enumerate([("Preprocess", None), ("Opaque", "opaque"),
+                                           ("AO + Shadows", "ao"),
+                                           ("Transparent", "transparent")]):
+            ours = ([idle(r["preprocess"])] * 2 if mode is None else
+                    [idle(render(3840, mode)), idle(render(960, mode))])
+            cells = []
+            for o, p in zip(ours, [p4k[k], plow[k]]):
+                cells += [f(o), f(p, 1)]
+                if o is not None and name != "doubledambreak":
+                    ratios.append((stage, o / p))
+            rows.append([label if k == 0 else "", stage] + cells)
+    tbl = table(["scene, particles (thick)", "", "ours 4K s", "paper 4K s", "ours 960×540 s",
+                 "paper 960×540 s"], rows)
+    ref = []
+    for r in j.get("double_dam_break_refinement", []):
+        if "error" in r:
+            ref.append([n(r["requested_particles"]), f"**{r['error']}**", NA, NA, NA, NA])
+            continue
+        op = {x["width"]: idle(x) for x in r["renders"]}
+        ref.append([n(r["particles"]), pct(r["thick_fraction"]), f(idle(r["preprocess"])),
+                    f(op.get(960)), f(op.get(3840)),
+                    f"{r['peak_rss_bytes'] / 2**30:.1f} GiB"])
+    by = {}
+    for stage, q in ratios:
+        by.setdefault(stage, []).append(q)
+    spread = "; ".join(f"{stage} {g(min(v))}–{g(max(v))}×" for stage, v in by.items())
+    reading = (f"Ours: est. idle {nproc}-core seconds (process CPU / {nproc}; load average "
+               f"{', '.join(f(x, 1) for x in j['machine'].get('load_average_start', []))} at "
+               f"the start, {', '.join(f(x, 1) for x in j['machine'].get('load_average_end', []))}"
+               f" at the end), every render coloured by speed; the paper's desktop is a 4-core "
+               f"i7-6700K at 4.0 GHz. Ours over the paper's, the four scenes at the paper's "
+               f"count: {spread}. The Double Dam Break row is at "
+               f"{n(j['scenes'][-1].get('particles'))} particles, the paper's at 170 M (its "
+               f"refinement is below). The thick fractions are fluidray's own classification of the "
+               f"generated frames (no kinds given), which also counts the jittered lattice's "
+               f"particles next to a rough boundary: above the paper's in "
+               f"{sum(1 for r in j['scenes'] if 'thick_fraction' in r and r['scene'] != 'doubledambreak' and r['thick_fraction'] > PAPER_TABLE1[r['scene']][1] + 0.02)}"
+               f" of the four scenes at the paper's count, so our preprocess and render rows "
+               f"carry more anisotropic kernels than the paper's.")
+    return {"paper_table": tbl,
+            "paper_refine": table(["particles", "thick", "preprocess s", "opaque 960×540 s",
+                                   "opaque 4K s", "peak memory"], ref) if ref else "",
+            "paper_reading": reading}
+
+
 def server_section(j):
     if j is None:
         return {"server_encode": missing("server_encode.json")}
@@ -1214,6 +1294,61 @@ def insitu_section(name, j):
 
 # --- driver ----------------------------------------------------------------------------------
 
+# --- peers (bench_peers) -----------------------------------------------------------------------
+
+PEER_NAMES = {"direct": "fluidray direct", "mc": "MC of the same field"}
+
+
+def peers_section(j):
+    """bench_peers: per frame and size, each pipeline's fastest image within a p99 level, and
+    per MC spacing the cheapest direct setting at least as accurate (computed by bench_peers)."""
+    keys = ["peers_table", "peers_dominance", "peers_reading"]
+    if j is None:
+        return dict(zip(keys, [missing("peers.json"), "", ""]))
+    rows, dom, won, lost, where_not = [], [], 0, 0, []
+    for F in j["frames"]:
+        name = SCENE_NAMES.get(F["frame"], F["frame"])
+        for S in F["sizes"]:
+            size = S["size"].replace("x", "×")
+            pipes = sorted({k for L in S["best_at_p99"].values() for k in L},
+                           key=lambda k: (k != "direct", k != "mc", k))
+            for k in pipes:
+                cells = []
+                for level in ("0.01", "0.1", "1"):
+                    b = S["best_at_p99"][level].get(k)
+                    cells.append(NA if b is None else
+                                 f"{f(b['time_est_s'])} ({f(b['peak_rss_bytes'] / 2**20, 0)} MiB)")
+                rows.append([name, size, PEER_NAMES.get(k, k)] + cells)
+            for D in S["mc_against_direct"]:
+                ok = D["direct_dominates"]
+                won += 1 if ok else 0
+                lost += 0 if ok else 1
+                if not ok:
+                    where_not.append(f"{name} {size} at MC spacing {g(D['mc_spacing_rel'])}")
+                s = D.get("direct_setting")
+                setting = NA if s is None else (
+                    f"T {e(s['tolerance'])}" if "tolerance" in s else
+                    f"step {g(s['step'])}, {s['bisections']} bis., culling "
+                    + ("on" if s["culling"] else "off"))
+                dom.append([name, size, g(D["mc_spacing_rel"]), e(D["mc_p99"]),
+                            f(D["mc_time_est_s"]), setting, e(D.get("direct_p99")),
+                            f(D.get("direct_time_est_s")), g(D.get("speedup")),
+                            "yes" if ok else "**no**"])
+    tbl = table(["frame", "size", "pipeline", "p99 ≤ 0.01 h: s (peak RSS)", "p99 ≤ 0.1 h",
+                 "p99 ≤ 1 h"], rows)
+    dtbl = table(["frame", "size", "MC spacing / particle spacing", "MC p99 (h_avg)", "MC s",
+                  "cheapest direct with p99 ≤ MC's", "its p99", "its s", "MC s / direct s",
+                  "direct dominates"], dom)
+    m = j["machine"]
+    reading = (f"Direct ray tracing dominates marching cubes of the same field (a direct setting "
+               f"at least as accurate in p99 and no slower) at {won} of {won + lost} MC points"
+               + (f"; not at {', '.join(where_not)}." if where_not else ".")
+               + " Load (1-min, start → end) of the runs: "
+               + ", ".join(load_pair(r) for r in m.get("runs", [m]))
+               + f"; {f(m['workers_cpu_s'] / 60, 0)} CPU-min in the workers.")
+    return dict(zip(keys, [tbl, dtbl, reading]))
+
+
 def render():
     data = {name: load(name) for name in result_files()}
     err, scale = data["render_error.json"], data["render_scale.json"]
@@ -1230,7 +1365,9 @@ def render():
     values.update(eigen_section(data["eigen.json"]))
     values.update(io_section(data["io_read.json"]))
     values.update(stress_section(data.get("stress.json")))
+    values.update(paper_section(data.get("paper_table.json")))
     values.update(tolerance_section(data.get("render_tolerance.json")))
+    values.update(peers_section(data.get("peers.json")))
     values["targets_profile_table"] = modes_profile_table(data.get("render_profile_modes.json"))
     values.update(server_section(data.get("server_encode.json")))
     values.update(latency_section(data.get("server_latency.json")))
