@@ -17,6 +17,10 @@
 //              time is the JSON's time_s + Scene + render.
 // Each image's depth is compared with fluidray's reference mode of the same frame and view
 // (compare_depth, units of h_avg). --self-test checks the MC sampler on a small generated frame.
+// bench/results/peers.json: `bench_peers --sizes 960x540` (the whole sweep) and, at 4K, per frame
+// `bench_peers --frames F --sizes 3840x2160 --steps 0.1 0.4 --bisections 0 4 --tolerances 1e-1
+// 1e-3 --meshes DIR` (DIR: the producers' meshes at 0.5 and 0.25 x the particle spacing),
+// merged by `plot_peers.py --merge`, which draws the plots.
 #include "peers_grid.hpp"
 #include "render/scene.hpp"
 #include "render_worker.hpp"
@@ -455,7 +459,11 @@ int run(int argc, char** argv) {
             const std::string json_path = p.substr(0, p.size() - suffix.size()) + ".json";
             std::ifstream f(json_path);
             if (!f) continue;
-            nlohmann::json meta = nlohmann::json::parse(f);
+            // A producer writes a JSON without a mesh (or with "skipped") for a setting it
+            // did not run.
+            const nlohmann::json meta = nlohmann::json::parse(f, nullptr, false);
+            if (meta.is_discarded() || !meta.contains("time_s") || !meta.contains("frame"))
+                continue;
             external[meta["frame"]].emplace_back(p, meta);
         }
     for (auto& [k, v] : external)
@@ -520,8 +528,19 @@ int run(int argc, char** argv) {
                 (*s)["meta"] = meta;
             }
             nlohmann::json points = nlohmann::json::array();
+            nlohmann::json failed = nlohmann::json::array();
             for (const nlohmann::json& s : specs) {
-                nlohmann::json P = run_point(self, s);
+                nlohmann::json P;
+                try {
+                    P = run_point(self, s);
+                } catch (const std::exception& e) {
+                    // Another program's mesh can be unreadable (rewritten while we run): that
+                    // point is left out and named; our own pipelines must not fail.
+                    if (s["pipeline"] != "mesh") throw;
+                    failed.push_back({{"mesh", s["mesh"]}, {"error", e.what()}});
+                    std::cerr << "left out: " << s["mesh"] << "\n";
+                    continue;
+                }
                 const fluidray::Image img = bench::read_raw(s["depth_out"], W, H);
                 P["error"] = bench::error_json(fluidray::compare_depth(img, ref, h_avg));
                 P["pipeline"] = s["pipeline"];
@@ -552,7 +571,7 @@ int run(int argc, char** argv) {
                 points.push_back(P);
             }
             nlohmann::json SJ = {{"size", size}, {"h_avg", h_avg}, {"reference", R},
-                                 {"points", points}};
+                                 {"points", points}, {"meshes_left_out", failed}};
             SJ["mc_against_direct"] = dominance(points);
             SJ["best_at_p99"] = best_at(points);
             FJ["sizes"].push_back(SJ);
