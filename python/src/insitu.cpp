@@ -17,6 +17,17 @@ void check(fluidray_status status, fluidray_context ctx) {
     if (status != FLUIDRAY_SUCCESS) throw StatusError{status, fluidray_get_last_error(ctx)};
 }
 
+// Calls the C ABI function `call` (which may wait for a background frame) with the GIL
+// released, then turns its status into an exception.
+template <class F> void unlocked(fluidray_context ctx, F&& call) {
+    fluidray_status status;
+    {
+        py::gil_scoped_release released;
+        status = call();
+    }
+    check(status, ctx);
+}
+
 fluidray_array c_array(const ArrayView& v) {
     return {v.data, static_cast<int32_t>(v.type), v.components, v.stride};
 }
@@ -106,32 +117,17 @@ class InSitu {
             attrs.push_back({a.name.c_str(), c_array(a.view)});
         f.attributes = attrs.empty() ? nullptr : attrs.data();
         f.attribute_count = static_cast<int64_t>(attrs.size());
-        fluidray_status status;
-        {
-            py::gil_scoped_release unlocked;
-            status = fluidray_execute(c, &f);
-        }
-        check(status, c);
+        unlocked(c, [&] { return fluidray_execute(c, &f); });
     }
 
     void wait() {
         const fluidray_context c = ctx();
-        fluidray_status status;
-        {
-            py::gil_scoped_release unlocked;
-            status = fluidray_wait(c);
-        }
-        check(status, c);
+        unlocked(c, [&] { return fluidray_wait(c); });
     }
 
     void render_again() {
         const fluidray_context c = ctx();
-        fluidray_status status;
-        {
-            py::gil_scoped_release unlocked;
-            status = fluidray_render_again(c);
-        }
-        check(status, c);
+        unlocked(c, [&] { return fluidray_render_again(c); });
     }
 
     // A copy: the C ABI's image is valid only until the next frame.
@@ -180,12 +176,7 @@ class InSitu {
     py::object next_command() {
         const fluidray_context c = ctx();
         fluidray_command cmd;
-        fluidray_status status;
-        {
-            py::gil_scoped_release unlocked;
-            status = fluidray_next_command(c, &cmd);
-        }
-        check(status, c);
+        unlocked(c, [&] { return fluidray_next_command(c, &cmd); });
         static const char* const kinds[] = {"none", "pause", "resume", "stop", "set"};
         if (cmd.kind == FLUIDRAY_COMMAND_NONE) return py::none();
         py::dict d;
