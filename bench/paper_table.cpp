@@ -130,7 +130,7 @@ int run(int argc, char** argv) {
     std::vector<std::string> scenes;
     std::size_t ddb = 1000000;
     std::vector<std::size_t> refine;
-    bool small = false;
+    bool small = false, update = false;
     std::string out = bench::results_path("paper_table.json");
     std::string pictures = (std::filesystem::path(bench::results_path("")) / "figure2").string();
     app.add_option("--scenes", scenes, "scene names (default: all five)");
@@ -140,6 +140,8 @@ int run(int argc, char** argv) {
     app.add_flag("--small", small, "960x540 only, scenes at 1/10 of the paper's count (a try)");
     app.add_option("--pictures", pictures, "folder for the 960x540 pictures ('' = none)");
     app.add_option("--out", out, "JSON output file ('' = none)");
+    app.add_flag("--update", update,
+                 "keep --out's other rows: replace only the scenes and refinement counts run now");
     CLI11_PARSE(app, argc, argv);
     if (!pictures.empty()) std::filesystem::create_directories(pictures);
 
@@ -162,6 +164,7 @@ int run(int argc, char** argv) {
         row["scene"] = name;
         row["paper_particles"] = fluidray::scene_paper_particles(v.scene);
         row["zoom"] = v.zoom;
+        row["load_average_end"] = bench::load_average();
         rows.push_back(row);
     }
     nlohmann::json refined = nlohmann::json::array();
@@ -171,13 +174,39 @@ int run(int argc, char** argv) {
                              {fluidray::RenderMode::Opaque}, "");
         });
         row["requested_particles"] = n;
+        row["load_average_end"] = bench::load_average();
         refined.push_back(row);
+    }
+    nlohmann::json earlier = nlohmann::json::array();
+    std::ifstream old_file(out);
+    if (update && old_file) {
+        // The rows of the earlier runs that this one did not redo (each row has the load at its
+        // end; the earlier runs' machine facts go to "earlier_runs").
+        const nlohmann::json old = nlohmann::json::parse(old_file);
+        auto merge = [](const nlohmann::json& before, const nlohmann::json& now, const char* key) {
+            nlohmann::json all = now;
+            for (const auto& r : before) {
+                bool redone = false;
+                for (const auto& x : now)
+                    redone = redone || x[key] == r[key];
+                if (!redone) all.push_back(r);
+            }
+            return all;
+        };
+        rows = merge(old["scenes"], rows, "scene");
+        refined = merge(old["double_dam_break_refinement"], refined, "requested_particles");
+        std::sort(refined.begin(), refined.end(), [](const auto& a, const auto& b) {
+            return a["requested_particles"] < b["requested_particles"];
+        });
+        earlier = old.value("earlier_runs", nlohmann::json::array());
+        earlier.push_back(old["machine"]);
     }
     nlohmann::json j = {{"benchmark", "paper_table"},
                         {"scenes", rows},
                         {"double_dam_break_refinement", refined},
                         {"pictures", pictures.empty() ? "" : "figure2/<scene>_<mode>.jpg"},
-                        {"machine", session.machine()}};
+                        {"machine", session.machine()},
+                        {"earlier_runs", earlier}};
     return bench::emit(j, out) ? 0 : 1;
 }
 

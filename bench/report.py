@@ -901,8 +901,10 @@ def paper_section(j):
             continue
         def render(w, mode):
             return next((x for x in r["renders"] if x["width"] == w and x["mode"] == mode), None)
+        cov = render(960, "opaque")
         label = (f"{PAPER_NAMES[name]}, {n(r['particles'])} ({pct(r['thick_fraction'])} thick; "
-                 f"paper {n(pp)}, {pct(pthick)})")
+                 f"paper {n(pp)}, {pct(pthick)}); fluid on "
+                 f"{pct(cov['coverage']) if cov else NA} of the pixels")
         for k, (stage, mode) in enumerate([("Preprocess", None), ("Opaque", "opaque"),
                                            ("AO + Shadows", "ao"),
                                            ("Transparent", "transparent")]):
@@ -922,9 +924,10 @@ def paper_section(j):
             ref.append([n(r["requested_particles"]), f"**{r['error']}**", NA, NA, NA, NA])
             continue
         op = {x["width"]: idle(x) for x in r["renders"]}
+        load = r.get("load_average_end")
         ref.append([n(r["particles"]), pct(r["thick_fraction"]), f(idle(r["preprocess"])),
                     f(op.get(960)), f(op.get(3840)),
-                    f"{r['peak_rss_bytes'] / 2**30:.1f} GiB"])
+                    f"{r['peak_rss_bytes'] / 2**30:.1f} GiB", f(load[0], 1) if load else NA])
     by = {}
     for stage, q in ratios:
         by.setdefault(stage, []).append(q)
@@ -935,8 +938,9 @@ def paper_section(j):
                f" at the end), every render coloured by speed; the paper's desktop is a 4-core "
                f"i7-6700K at 4.0 GHz. Ours over the paper's, the four scenes at the paper's "
                f"count: {spread}. The Double Dam Break row is at "
-               f"{n(j['scenes'][-1].get('particles'))} particles, the paper's at 170 M (its "
-               f"refinement is below). The thick fractions are fluidray's own classification of the "
+               f"{n(next((r.get('particles') for r in j['scenes'] if r['scene'] == 'doubledambreak'), None))} particles, the paper's at 170 M (its "
+               f"refinement is below; rows from a later run of `--update` carry their own load at their "
+               f"end). The thick fractions are fluidray's own classification of the "
                f"generated frames (no kinds given), which also counts the jittered lattice's "
                f"particles next to a rough boundary: above the paper's in "
                f"{sum(1 for r in j['scenes'] if 'thick_fraction' in r and r['scene'] != 'doubledambreak' and r['thick_fraction'] > PAPER_TABLE1[r['scene']][1] + 0.02)}"
@@ -944,7 +948,7 @@ def paper_section(j):
                f"carry more anisotropic kernels than the paper's.")
     return {"paper_table": tbl,
             "paper_refine": table(["particles", "thick", "preprocess s", "opaque 960×540 s",
-                                   "opaque 4K s", "peak memory"], ref) if ref else "",
+                                   "opaque 4K s", "peak memory", "load at end"], ref) if ref else "",
             "paper_reading": reading}
 
 
