@@ -1343,8 +1343,23 @@ def peers_section(j):
     dtbl = table(["frame", "size", "MC spacing / particle spacing", "MC p99 (h_avg)", "MC s",
                   "cheapest direct with p99 ≤ MC's", "its p99", "its s", "MC s / direct s",
                   "direct dominates"], dom)
+    prod = []
+    for F in j["frames"]:
+        for S in F["sizes"]:
+            for k in sorted({p["producer"] for p in S["points"] if p["pipeline"] == "mesh"}):
+                ps = [p for p in S["points"] if p.get("producer") == k]
+                b = min(ps, key=lambda p: p["error"]["median"])
+                prod.append(f"{k} on the {SCENE_NAMES.get(F['frame'], F['frame'])} at "
+                            f"{S['size'].replace('x', '×')}: median {e(b['error']['median'])}, "
+                            f"p99 {e(b['error']['p99'])}, mismatch "
+                            f"{pct(b['error']['mismatch_fraction'], 1)} in {f(b['time_est_s'])} s "
+                            f"(grid {g(b.get('spacing_rel'))} × the particle spacing)")
     m = j["machine"]
-    reading = (f"Direct ray tracing dominates marching cubes of the same field (a direct setting "
+    reading = ("The producers' meshes reach no p99 level of the table (another surface "
+               "definition: isotropic kernels lose the spray and the thin sheets fluidray keeps, "
+               "so most of their error is definition, not discretisation); each one's lowest "
+               "median: " + "; ".join(prod) + ". " if prod else "")
+    reading += (f"Direct ray tracing dominates marching cubes of the same field (a direct setting "
                f"at least as accurate in p99 and no slower) at {won} of {won + lost} MC points"
                + (f"; not at {', '.join(where_not)}." if where_not else ".")
                + " Load (1-min, start → end) of the runs: "
