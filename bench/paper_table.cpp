@@ -206,6 +206,7 @@ int run(int argc, char** argv) {
                         {"double_dam_break_refinement", refined},
                         {"pictures", pictures.empty() ? "" : "figure2/<scene>_<mode>.jpg"},
                         {"machine", session.machine()},
+                        {"workers_cpu_s", bench::children_cpu_s()},
                         {"earlier_runs", earlier}};
     return bench::emit(j, out) ? 0 : 1;
 }

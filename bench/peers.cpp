@@ -585,11 +585,7 @@ int run(int argc, char** argv) {
                 "against the reference mode of the same frame and view, units of h_avg; "
                 "best_at_p99 counts points with mismatch_fraction <= 0.01";
     j["machine"] = session.machine();
-    rusage children{};
-    getrusage(RUSAGE_CHILDREN, &children);
-    j["machine"]["workers_cpu_s"] =
-        double(children.ru_utime.tv_sec + children.ru_stime.tv_sec) +
-        1e-6 * double(children.ru_utime.tv_usec + children.ru_stime.tv_usec);
+    j["machine"]["workers_cpu_s"] = bench::children_cpu_s();
     return bench::emit(j, out) ? 0 : 1;
 }
 

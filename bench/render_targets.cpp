@@ -392,10 +392,7 @@ int run(int argc, char** argv) {
                 "deltas in a fresh process, the heap trimmed and VmHWM reset before each stage";
     j["machine"] = session.machine();
     // The work is done in the workers, all ended by now: their CPU time is the run's.
-    rusage children{};
-    getrusage(RUSAGE_CHILDREN, &children);
-    const double workers_cpu = double(children.ru_utime.tv_sec + children.ru_stime.tv_sec) +
-                               1e-6 * double(children.ru_utime.tv_usec + children.ru_stime.tv_usec);
+    const double workers_cpu = bench::children_cpu_s();
     j["machine"]["workers_cpu_s"] = workers_cpu;
     j["machine"]["benchmark_cpu_s"] = j["machine"]["benchmark_cpu_s"].get<double>() + workers_cpu;
     return bench::emit(j, out) ? 0 : 1;

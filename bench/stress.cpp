@@ -499,12 +499,9 @@ int run(int argc, char** argv) {
     j["note"] = "each case in a child process of its own; error = default render against the "
                 "reference renderer, auto view, in units of h_avg; CPU s = process CPU time";
     j["machine"] = session.machine();
-    rusage children{}; // the cases ran in children, ended and waited for
-    getrusage(RUSAGE_CHILDREN, &children);
+    // The cases ran in children, ended and waited for.
     j["machine"]["benchmark_cpu_s"] =
-        j["machine"]["benchmark_cpu_s"].get<double>() + double(children.ru_utime.tv_sec) +
-        double(children.ru_stime.tv_sec) +
-        1e-6 * double(children.ru_utime.tv_usec + children.ru_stime.tv_usec);
+        j["machine"]["benchmark_cpu_s"].get<double>() + bench::children_cpu_s();
     return bench::emit(j, out) ? 0 : 1;
 }
 
