@@ -143,8 +143,13 @@ ParticleData generate_dam_break(std::size_t approx_particles, uint64_t seed,
         const double x = xi * s, y = (lo + (hi - lo) * uni()) * s;
         const double z = (2.0 + (l.nz - 4.0) * uni()) * s;
         push3(d.position, x, y, z);
-        push3(d.velocity, U * (1.2 + 0.6 * uni()), U * (0.8 * uni() - 0.2),
-              U * 0.3 * (uni() - 0.5));
+        // One draw per statement: a call's arguments are unsequenced (GCC drew these three
+        // right to left, clang left to right: another frame per compiler). z, y, x is GCC's
+        // order, so the frames generated before stay the same.
+        const double vz = U * 0.3 * (uni() - 0.5);
+        const double vy = U * (0.8 * uni() - 0.2);
+        const double vx = U * (1.2 + 0.6 * uni());
+        push3(d.velocity, vx, vy, vz);
         d.smoothing_length.push_back(h_at(x));
         if (o.kinds) d.kind.push_back(static_cast<int32_t>(Kind::FreeSurface));
     }

@@ -27,15 +27,18 @@ SurfaceModel golden_scene() {
     std::mt19937 rng(99u); // seed of the golden scene: a new seed needs new golden files
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     for (int i = 0; i < 25; ++i) {
-        const Vector3f p(0.2f + 0.3f * u(rng), 0.25f + 0.3f * u(rng), 0.1f + 0.3f * u(rng));
+        const Vector3f r = draws<Vector3f>(u, rng);
+        const Vector3f p(0.2f + 0.3f * r.x(), 0.25f + 0.3f * r.y(), 0.1f + 0.3f * r.z());
         const Matrix3f R = random_rotation(rng);
         const Matrix3f G =
             R * Vector3f(1 / 1.4f, 1 / 0.8f, 1 / 0.8f).asDiagonal() * R.transpose() / h;
         add_kernel(m, p, G, 1.0f, p.y());
     }
-    for (int i = 0; i < 12; ++i)
-        add_kernel(m, Vector3f(0.6f * u(rng), 0.45f + 0.2f * u(rng), 0.45f * u(rng)),
+    for (int i = 0; i < 12; ++i) {
+        const Vector3f r = draws<Vector3f>(u, rng);
+        add_kernel(m, Vector3f(0.6f * r.x(), 0.45f + 0.2f * r.y(), 0.45f * r.z()),
                    Matrix3f::Identity() / (0.35f * h), 1.0f, 0.6f);
+    }
     brute_force_coefficients(m);
     return m;
 }
@@ -100,7 +103,10 @@ void compare_rgba(const Image& img, const std::string& name) {
     const double mean = sum / (4.0 * double(n));
     INFO("mean |diff| " << mean << "/255, max " << worst << "/255, pixels off by > 2/255: " << off
                         << " of " << n);
-    // Measured 0 and 0 here; the slack is rounding on another compiler, a few pixels by 1/255.
+    // Measured, gcc 12 and clang 14 alike (their images are bit for bit the same): mean 0 and
+    // no pixel off in most images; ao and ao_coolwarm 0.00061/255 with one pixel off by 6/255,
+    // the dam break's transparent image 4.1e-5/255 (max 1/255): the code changed after the
+    // files were written.
     CHECK(mean <= 0.02);
     CHECK(off <= 3);
 }
@@ -122,8 +128,8 @@ void compare_depth_golden(const Image& img, const std::string& name, double h) {
     INFO("depth vs golden: max " << e.max << " h, hit mismatch " << e.mismatch_fraction
                                  << ", both hit " << e.both_hit);
     CHECK(e.both_hit > img.depth.size() / 5);
-    // Measured 0 and 0 here; the slack is float rounding of a depth of ~10 h on another
-    // compiler (1e-6 h) and a grazing pixel or two.
+    // Measured max 4.8e-6 h (scene) and 1.9e-6 h (dam break), no mismatch, gcc and clang alike;
+    // the slack is float rounding of a depth of ~10 h (1e-6 h) and a grazing pixel or two.
     CHECK(e.max <= 1e-5);
     CHECK(e.mismatch_fraction * double(img.depth.size()) <= 3.0);
 }

@@ -85,10 +85,25 @@ inline void add_lattice_block(SurfaceModel& m, const Vector3f& lo, int nx, int n
             }
 }
 
+// A vector of seeded draws of `dist`, one draw per statement, the last component first. The
+// arguments of one call are unsequenced: GCC evaluates Vector3f(u(rng), u(rng), u(rng)) right
+// to left and clang left to right, so such a vector, and every scene built from it, is another
+// one in a clang build (issue 19: golden images 7.6/255 and up to 4.9 h off, the analytic
+// ellipsoid turned so that it covered 441 pixels instead of 562). Last first is GCC's order,
+// the one the golden files and the values measured in these tests were made with.
+template <class Vec, class Dist, class Rng>
+Vec draws(Dist& dist, Rng& rng) {
+    Vec v;
+    for (Eigen::Index k = v.size() - 1; k >= 0; --k)
+        v[k] = static_cast<typename Vec::Scalar>(dist(rng));
+    return v;
+}
+
 // Random rotation from a seeded generator.
 inline Matrix3f random_rotation(std::mt19937& rng) {
     std::normal_distribution<float> nd(0.0f, 1.0f);
-    Eigen::Quaternionf q(nd(rng), nd(rng), nd(rng), nd(rng));
+    const Eigen::Vector4f wxyz = draws<Eigen::Vector4f>(nd, rng);
+    Eigen::Quaternionf q(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
     q.normalize();
     return q.toRotationMatrix();
 }
@@ -105,11 +120,11 @@ inline SurfaceModel random_clusters(uint32_t seed, int clusters, int per_cluster
     SurfaceModel m;
     m.h_avg = h;
     for (int c = 0; c < clusters; ++c) {
-        const Vector3f cc = extent * h * Vector3f(u(rng), u(rng), u(rng));
+        const Vector3f cc = extent * h * draws<Vector3f>(u, rng);
         for (int i = 0; i < per_cluster; ++i) {
-            const Vector3f p = cc + 0.6f * h * Vector3f(nd(rng), nd(rng), nd(rng));
+            const Vector3f p = cc + 0.6f * h * draws<Vector3f>(nd, rng);
             const Matrix3f R = random_rotation(rng);
-            const Vector3f ax(0.6f + 0.8f * u(rng), 0.6f + 0.8f * u(rng), 0.6f + 0.8f * u(rng));
+            const Vector3f ax = Vector3f::Constant(0.6f) + 0.8f * draws<Vector3f>(u, rng);
             const Matrix3f G = R * ax.cwiseInverse().asDiagonal() * R.transpose() / h;
             add_kernel(m, p, G, 1.0f, u(rng));
         }

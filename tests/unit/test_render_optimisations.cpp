@@ -67,7 +67,8 @@ SurfaceModel splash_scene(uint32_t seed) {
         add_kernel(m, p, G, 1.0f, p.y());
     }
     for (int i = 0; i < 30; ++i) { // droplets
-        const Vector3f p(0.72f * u(rng), 0.5f + 0.4f * u(rng), 0.72f * u(rng));
+        const Vector3f r = draws<Vector3f>(u, rng);
+        const Vector3f p(0.72f * r.x(), 0.5f + 0.4f * r.y(), 0.72f * r.z());
         add_kernel(m, p, Matrix3f::Identity() / (0.35f * h), 1.0f, p.y());
     }
     brute_force_coefficients(m);
@@ -138,8 +139,9 @@ TEST_CASE("culled windows through sub-iso spray give the image of the plain path
     for (int k = 0; k < 5; ++k)
         for (int j = 0; j < 4; ++j)
             for (int i = 0; i < 5; ++i) {
-                const Vector3f p = Vector3f(0.0f, 0.5f, 0.0f) +
-                                   2.2f * h * Vector3f(i + u(rng), j + u(rng), k + u(rng));
+                const Vector3f cell = Vector3f(float(i), float(j), float(k)) +
+                                      draws<Vector3f>(u, rng);
+                const Vector3f p = Vector3f(0.0f, 0.5f, 0.0f) + 2.2f * h * cell;
                 add_kernel(m, p, Matrix3f::Identity() / h, 0.15f, p.y());
             }
     compute_bounds(m);
@@ -195,7 +197,7 @@ TEST_CASE("interval skipping gives the image and the crossings of the plain path
         for (int r = 0; r < 300; ++r) {
             const std::size_t k = std::size_t(r) % m.inner_count();
             const Vector3d target = m.inner_centre[k].cast<double>();
-            const Vector3d dir = Vector3d(u(rng), u(rng), u(rng)).normalized();
+            const Vector3d dir = draws<Vector3d>(u, rng).normalized();
             const Vector3d org = target - 10.0 * m.h_avg * dir;
             std::vector<detail::Crossing> cs, cp;
             detail::QueryCounters q;
@@ -378,7 +380,7 @@ TEST_CASE("packets of primary rays give first_hit's result ray by ray", "[render
         double tfar[detail::kPacket];
         detail::SurfaceHit hit[detail::kPacket];
         detail::QueryCounters qc[detail::kPacket];
-        const Vector3d centre = (fwd + Vector3d(u(rng), u(rng), u(rng))).normalized();
+        const Vector3d centre = (fwd + draws<Vector3d>(u, rng)).normalized();
         for (int l = 0; l < detail::kPacket; ++l) { // a coherent bundle, some lanes off
             dir[l] = (centre + 0.004 * Vector3d(l % 4, l / 4, 0)).normalized();
             valid[l] = lane_on(rng);
@@ -408,7 +410,7 @@ TEST_CASE("packets of primary rays give first_hit's result ray by ray", "[render
     // surfaces_occluded answers as surface_occluded does, ray by ray.
     std::vector<std::pair<Vector3d, Vector3d>> surface; // point, normal
     for (int k = 0; k < 3000 && surface.size() < 400; ++k) {
-        const Vector3d d = (fwd + Vector3d(u(rng), u(rng), u(rng))).normalized();
+        const Vector3d d = (fwd + draws<Vector3d>(u, rng)).normalized();
         detail::QueryCounters q;
         const detail::SurfaceHit s = single.first_hit(org, d, 0.0, 1e30, true, false, q);
         if (s.hit) surface.emplace_back(org + s.t * d, s.normal);
@@ -425,7 +427,7 @@ TEST_CASE("packets of primary rays give first_hit's result ray by ray", "[render
             for (int l = 0; l < detail::kPacket; ++l) {
                 const auto& [x, n] = surface[i + l];
                 o[l] = x + 0.1 * m.h_avg * n;
-                dir[l] = cone ? (n + Vector3d(u(rng), u(rng), u(rng))).normalized() : to_light;
+                dir[l] = cone ? (n + draws<Vector3d>(u, rng)).normalized() : to_light;
                 valid[l] = lane_on(rng);
                 tfar[l] = cone ? 8.0 * m.h_avg : 1e30;
             }
