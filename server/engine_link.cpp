@@ -82,7 +82,8 @@ Reply EngineLink::apply(const Request& r) {
         due_ = true; // show the current state at once
         break;
     case Request::Kind::Snapshot:
-        depth_wanted_ = true;
+        // Depth goes with the first full frame that reflects every change before the request.
+        snapshot_seq_ = snapshot_seq_ ? std::max(*snapshot_seq_, r.view_seq) : r.view_seq;
         due_ = true; // a frame that reflects the request, without waiting for the solver
         changed_.notify_all();
         return {ErrorCode::Ok, "", {{"renders", true}}};
@@ -192,11 +193,11 @@ void EngineLink::publish_locked(const PublishedFrame& p, FrameServer*& server, F
     f.rgba = p.image->rgba;
     f.step = p.step < 0 ? 0 : static_cast<uint64_t>(p.step);
     f.time = p.time;
-    const bool with_depth = depth_wanted_ && !p.reduced &&
+    const bool with_depth = snapshot_seq_ && !p.reduced && f.view_seq >= *snapshot_seq_ &&
                             p.image->depth.size() == p.image->rgba.size() / 4;
     if (with_depth) {
         f.depth = p.image->depth;
-        depth_wanted_ = false;
+        snapshot_seq_.reset();
     }
     const nlohmann::json stats = p.stats_json ? nlohmann::json::parse(*p.stats_json, nullptr, false)
                                               : nlohmann::json();

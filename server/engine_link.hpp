@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <deque>
 #include <mutex>
+#include <optional>
 
 namespace fluidray::server {
 
@@ -57,7 +58,9 @@ class EngineLink : public SteeringTarget, public LiveView {
     bool paused_ = false;
     bool due_ = false;      // a re-render is wanted
     bool wake_ = false;     // stop(): wait_rerender returns
-    bool depth_wanted_ = false; // a snapshot is pending: send depth with the next full frame
+    // A snapshot is pending: depth goes with the next full (not reduced) frame whose view_seq
+    // is at least this one (the snapshot request's), and that frame is written to files.
+    std::optional<uint64_t> snapshot_seq_;
     struct Handed {
         uint64_t tag, view_seq;
         ViewState view;

@@ -81,9 +81,12 @@ struct FrameServer::Impl {
     std::thread thread;
     std::atomic<bool> stopping{false};
 
-    // The mailbox: held only for a pointer swap by either side.
+    // The mailbox: held only for a pointer swap by either side. While a snapshot is pending, a
+    // frame with depth (the one the renderer made for it) is not replaced by a newer one but
+    // moved aside into `held`, which the server thread takes first.
     std::mutex mailbox_mutex;
-    std::unique_ptr<Frame> mailbox;
+    std::unique_ptr<Frame> mailbox, held;
+    std::atomic<int> snapshots_waiting{0}; // clients waiting for a snapshot (server thread)
 
     // Shared with other threads (view, solver queue, stats).
     mutable std::mutex state_mutex;
@@ -229,18 +232,21 @@ void FrameServer::Impl::run() {
 }
 
 void FrameServer::Impl::take_mailbox() {
-    std::unique_ptr<Frame> frame;
+    std::unique_ptr<Frame> frames[2];
     {
         std::lock_guard<std::mutex> lock(mailbox_mutex);
-        frame = std::move(mailbox);
+        frames[0] = std::move(held);
+        frames[1] = std::move(mailbox);
     }
-    if (!frame) return;
-    newest = std::move(frame);
-    ++newest_id;
-    newest_bytes.clear();
-    for (auto& [id, client] : clients) {
-        if (client.snapshot_view_seq) offer_snapshot(id, client);
-        if (client.credit) offer_frame(id, client);
+    for (auto& frame : frames) { // a held snapshot frame first, then the newest
+        if (!frame) continue;
+        newest = std::move(frame);
+        ++newest_id;
+        newest_bytes.clear();
+        for (auto& [id, client] : clients) {
+            if (client.snapshot_view_seq) offer_snapshot(id, client);
+            if (client.credit) offer_frame(id, client);
+        }
     }
 }
 
@@ -311,7 +317,8 @@ void FrameServer::Impl::offer_frame(const std::string& id, ClientState& client) 
 }
 
 void FrameServer::Impl::offer_snapshot(const std::string& id, ClientState& client) {
-    if (!newest || newest->view_seq < *client.snapshot_view_seq ||
+    // The full frame only: a reduced one (the fast frame after a change) is never a snapshot.
+    if (!newest || newest->reduced || newest->view_seq < *client.snapshot_view_seq ||
         newest_id <= client.snapshot_after)
         return;
     std::vector<uint8_t> png;
@@ -335,6 +342,7 @@ void FrameServer::Impl::offer_snapshot(const std::string& id, ClientState& clien
     }
     send(id, header, extra);
     client.snapshot_view_seq.reset();
+    --snapshots_waiting;
 }
 
 bool FrameServer::Impl::send(const std::string& id, const json& message,
@@ -362,7 +370,9 @@ void FrameServer::Impl::reply(const std::string& id, const std::string& request,
     json r = make_reply(request, seq, code, message);
     if (data.is_object()) r.update(data);
     if (code != ErrorCode::Ok) count(&ServerStats::errors);
-    send(id, r);
+    // A client that does not read has at most kSendHighWater messages queued: the rest of its
+    // replies are dropped (and counted), never queued without bound.
+    if (!send(id, r)) count(&ServerStats::replies_dropped);
 }
 
 void FrameServer::Impl::handle_zap() {
@@ -468,6 +478,11 @@ void FrameServer::Impl::handle_request(const std::string& id, ClientState& clien
     const bool steerer = lease_holder == id;
     auto need_lease = [&]() {
         if (steerer) return true;
+        if (!client.may_steer) {
+            reply(id, type, seq, ErrorCode::Forbidden,
+                  "this client's key may only watch: '" + type + "' is refused");
+            return false;
+        }
         reply(id, type, seq, ErrorCode::NotSteerer,
               "'" + type + "' needs the steering lease (send acquire)");
         return false;
@@ -547,6 +562,7 @@ void FrameServer::Impl::handle_request(const std::string& id, ClientState& clien
         answer.data["view_seq"] = req.view_seq;
         reply(id, type, seq, ErrorCode::Ok, "", answer.data);
         if (kind == Request::Kind::Snapshot) {
+            if (!client.snapshot_view_seq) ++snapshots_waiting;
             client.snapshot_view_seq = req.view_seq;
             // A renderer that answers "renders": true makes a frame for it (with depth).
             client.snapshot_after = answer.data.value("renders", false) ? newest_id : 0;
@@ -594,6 +610,7 @@ void FrameServer::Impl::handle_request(const std::string& id, ClientState& clien
                {"encode_s_last", s.encode_s_last},
                {"requests", s.requests},
                {"errors", s.errors},
+               {"replies_dropped", s.replies_dropped},
                {"clients", per_client},
                {"frame_id", newest_id},
                {"view_seq", view_seq_copy()},
@@ -691,6 +708,8 @@ void FrameServer::Impl::forget(const std::string& id) {
         std::lock_guard<std::mutex> lock(state_mutex);
         queue_command(resume, true);
     }
+    const auto it = clients.find(id);
+    if (it != clients.end() && it->second.snapshot_view_seq) --snapshots_waiting;
     clients.erase(id);
     client_count = static_cast<int>(clients.size());
 }
@@ -740,8 +759,11 @@ void FrameServer::publish(Frame frame) noexcept {
     bool replaced;
     {
         std::lock_guard<std::mutex> lock(impl_->mailbox_mutex);
-        replaced = static_cast<bool>(impl_->mailbox);
-        impl_->mailbox.swap(box);
+        Impl& m = *impl_;
+        if (m.mailbox && !m.mailbox->depth.empty() && !m.held && m.snapshots_waiting.load() > 0)
+            m.held = std::move(m.mailbox); // a snapshot's frame survives a newer one
+        replaced = static_cast<bool>(m.mailbox);
+        m.mailbox.swap(box);
     }
     {
         std::lock_guard<std::mutex> lock(impl_->state_mutex);

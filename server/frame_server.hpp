@@ -48,6 +48,7 @@ struct ServerStats {
     double encode_s_last = 0.0;
     uint64_t requests = 0;  // client messages handled
     uint64_t errors = 0;    // replies with an error code
+    uint64_t replies_dropped = 0; // replies not sent: the client's outgoing queue was full
     int clients = 0;
     bool lease_held = false;
 };

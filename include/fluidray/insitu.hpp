@@ -165,8 +165,11 @@ class InSituEngine {
     void set_sink(FrameSink sink);
     // Rank 0 (ignored elsewhere): frames follow `live`'s view while it is watched, and its
     // steering re-renders the newest model on a thread of the engine's, with a frame of each
-    // side divided by reduced_scale first (1 = none). `live` must outlive the engine or the
-    // next set_live(nullptr).
+    // side divided by reduced_scale first (1 = none). With one rank the engine keeps every
+    // attribute of the frame per surface kernel beside the model (asynchronous: the copy
+    // holds them all), so that a steered color_by re-renders coloured at once; with several
+    // ranks the model has its one attribute and another shows from the next frame. `live`
+    // must outlive the engine or the next set_live(nullptr).
     void set_live(LiveView* live, int reduced_scale = 2);
     // The last image on rank 0; nullptr elsewhere or before any.
     const Image* image() const;

@@ -47,6 +47,13 @@ const char* distribution_label(bool parallel, bool halo) {
     return !parallel ? "local" : name_of(halo ? Distribution::Halo : Distribution::Gather);
 }
 
+// One attribute of a frame per thick particle of its model (indexed like model.centre).
+struct KeptAttribute {
+    std::string name;
+    std::vector<float> values;
+};
+using KeptAttributes = std::vector<KeptAttribute>;
+
 // A model with the scene built from it: immutable, shared by frames and re-renders.
 struct Snapshot {
     std::shared_ptr<const SurfaceModel> model;
@@ -54,7 +61,26 @@ struct Snapshot {
     uint64_t meshes_revision = 0;
     FrameStats::InSitu frame; // the in-situ fields of the frame it came from
     uint64_t generation = 0;  // of the frame; re-renders of an older one are not published
+    // Rank 0 with a live view, one rank: every attribute the solver passed with the frame, so
+    // that a steered color_by re-renders coloured at once (keep_attributes).
+    std::shared_ptr<const KeptAttributes> attributes;
 };
+
+// Every attribute of `frame` (the frame `model` was built from) per thick particle, the
+// model's own included. Several ranks keep none: their model was gathered with its one
+// attribute, and the frame's rows are this rank's only.
+std::shared_ptr<const KeptAttributes> keep_attributes(const SurfaceModel& model,
+                                                      const ParticleFrame& frame) {
+    auto kept = std::make_shared<KeptAttributes>();
+    SurfaceModel scratch; // attach_attribute needs the source rows only
+    scratch.source_index = model.source_index;
+    for (const NamedArray& a : frame.attributes) {
+        if (a.view.empty() && !scratch.source_index.empty()) continue;
+        attach_attribute(scratch, frame, a.name);
+        kept->push_back({a.name, std::move(scratch.attribute)});
+    }
+    return kept;
+}
 
 // The camera a view renders with: the explicit one, or the model's bounds framed.
 Camera camera_for(const ViewSettings& view, const SurfaceModel& model) {
@@ -76,8 +102,9 @@ RenderConfig render_config(const ViewSettings& view, const SurfaceModel& model, 
     rc.width = view.width;
     rc.height = view.height;
     rc.mode = view.mode;
-    // The model carries one attribute: another name (steered since) renders uncoloured until
-    // the next frame brings it.
+    // The model carries one attribute: another name renders uncoloured (a re-render first
+    // swaps in a kept attribute: Impl::coloured; with several ranks none is kept, and the
+    // next frame brings it).
     rc.colour_map = !view.color_by.empty() && !model.attribute.empty() &&
                     detail::iequals(view.color_by, model.attribute_name);
     rc.colormap = view.colormap;
@@ -195,6 +222,11 @@ struct InSituEngine::Impl {
 
     std::thread rerenderer;
     std::atomic<bool> rerender_quit{false};
+    // Re-render thread: the newest snapshot coloured by another kept attribute, and the meshes
+    // its scene is built with (rank 0, copied when their revision changes).
+    std::shared_ptr<const Snapshot> recoloured;
+    std::shared_ptr<const std::vector<TriangleMesh>> meshes;
+    uint64_t meshes_revision = 0;
 
     const Communicator& solver_comm() const { return async && ctrl.mpi ? ctrl : comm; }
     std::shared_ptr<const Snapshot> current() const {
@@ -214,6 +246,10 @@ struct InSituEngine::Impl {
                  uint64_t tag);
     void worker_loop();
     void rerender_loop(LiveView* view_source);
+    // `snap`, or a copy coloured by `color_by` when the model carries another attribute and
+    // `color_by` was kept (its scene is built here, once per frame and attribute).
+    std::shared_ptr<const Snapshot> coloured(const std::shared_ptr<const Snapshot>& snap,
+                                             const std::string& color_by);
     void stop_rerenderer();
     // Async: waits until this rank's worker is idle, then returns its error (cleared).
     std::optional<Error> drain();
@@ -343,6 +379,13 @@ std::unique_ptr<SurfaceModel> InSituEngine::Impl::build_model(const Job& job,
 void InSituEngine::Impl::render(std::shared_ptr<const Snapshot> snap, const ViewSettings& view,
                                 const EngineSettings& s, FrameStats& stats) {
     all_or_none(comm, [&] {
+        if (comm.rank == 0 && live_view.load()) {
+            std::lock_guard<std::mutex> lock(mutex); // for coloured(): copied once a revision
+            if (!meshes || meshes_revision != s.meshes_revision) {
+                meshes = std::make_shared<const std::vector<TriangleMesh>>(s.meshes);
+                meshes_revision = s.meshes_revision;
+            }
+        }
         if (snap->scene && snap->meshes_revision == s.meshes_revision) return;
         Stopwatch watch;
         auto next = std::make_shared<Snapshot>(*snap);
@@ -417,6 +460,8 @@ void InSituEngine::Impl::run(Job& job) {
     stats.in_situ->async = async;
     auto snap = std::make_shared<Snapshot>();
     snap->model = build_model(job, *stats.in_situ);
+    if (!comm.parallel() && live_view.load())
+        snap->attributes = keep_attributes(*snap->model, job.particles);
     {
         std::lock_guard<std::mutex> lock(mutex);
         snap->generation = ++generation;
@@ -479,8 +524,14 @@ void InSituEngine::Impl::rerender_loop(LiveView* view_source) {
         const LiveView::Choice c = view_source->wait_rerender(0.25);
         if (rerender_quit) return;
         if (!c.due) continue;
-        const std::shared_ptr<const Snapshot> snap = current();
-        if (!snap || !snap->scene) continue; // nothing rendered yet: the next frame shows it
+        const std::shared_ptr<const Snapshot> newest = current();
+        if (!newest || !newest->scene) continue; // nothing rendered yet: the next frame shows it
+        std::shared_ptr<const Snapshot> snap;
+        try {
+            snap = coloured(newest, c.view.color_by);
+        } catch (...) { // no memory for the recoloured copy: uncoloured, as before
+            snap = newest;
+        }
         int threads, scale;
         double tolerance;
         {
@@ -522,7 +573,7 @@ void InSituEngine::Impl::rerender_loop(LiveView* view_source) {
             stats.camera = camera;
             const std::string json = stats_json(stats);
             std::lock_guard<std::mutex> lock(publish_mutex);
-            if (current()->generation != snap->generation) break; // a newer frame is out
+            if (current()->generation != newest->generation) break; // a newer frame is out
             PublishedFrame p;
             p.step = snap->frame.step;
             p.time = snap->frame.time;
@@ -538,6 +589,38 @@ void InSituEngine::Impl::rerender_loop(LiveView* view_source) {
             ++counters.frames_rendered;
         }
     }
+}
+
+std::shared_ptr<const Snapshot>
+InSituEngine::Impl::coloured(const std::shared_ptr<const Snapshot>& snap,
+                             const std::string& color_by) {
+    if (color_by.empty() || detail::iequals(color_by, snap->model->attribute_name) ||
+        !snap->attributes)
+        return snap;
+    const auto kept = std::find_if(snap->attributes->begin(), snap->attributes->end(),
+                                   [&](const KeptAttribute& a) {
+                                       return detail::iequals(a.name, color_by);
+                                   });
+    if (kept == snap->attributes->end()) return snap;
+    std::shared_ptr<const std::vector<TriangleMesh>> scene_meshes;
+    {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (recoloured && recoloured->generation == snap->generation &&
+            recoloured->meshes_revision == snap->meshes_revision &&
+            detail::iequals(recoloured->model->attribute_name, kept->name))
+            return recoloured;
+        scene_meshes = meshes;
+    }
+    auto model = std::make_shared<SurfaceModel>(*snap->model);
+    model->attribute_name = kept->name;
+    model->attribute = kept->values;
+    auto next = std::make_shared<Snapshot>(*snap);
+    next->model = model;
+    next->scene = std::make_shared<const Scene>(
+        *model, scene_meshes ? *scene_meshes : std::vector<TriangleMesh>{});
+    std::lock_guard<std::mutex> lock(mutex);
+    recoloured = next;
+    return next;
 }
 
 void InSituEngine::Impl::stop_rerenderer() {
@@ -650,7 +733,10 @@ void InSituEngine::execute(const FrameSource& source, const EngineSettings& s) {
     // collected, the frame copied and handed to the worker.
     std::optional<Error> previous = e.drain(); // idle: returns at once
     all_or_none(sc, [&] {
-        job.copy = std::make_unique<FrameCopy>(in.particles, job.settings.view.color_by);
+        // One rank with a live view keeps every attribute (keep_attributes): copy them all.
+        const bool all_attributes = !e.comm.parallel() && e.live_view.load();
+        job.copy = std::make_unique<FrameCopy>(in.particles, job.settings.view.color_by,
+                                               all_attributes);
     });
     job.particles = job.copy->frame;
     job.blocked_s = Stopwatch::now_s() - started;

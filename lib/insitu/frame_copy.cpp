@@ -28,7 +28,7 @@ ArrayView pack(const ArrayView& a, std::size_t n, std::vector<unsigned char>& by
 
 } // namespace
 
-FrameCopy::FrameCopy(const ParticleFrame& s, const std::string& color_by) {
+FrameCopy::FrameCopy(const ParticleFrame& s, const std::string& color_by, bool all_attributes) {
     const std::size_t n = s.total();
     frame.count = s.count;
     frame.ghost_count = s.ghost_count;
@@ -37,9 +37,13 @@ FrameCopy::FrameCopy(const ParticleFrame& s, const std::string& color_by) {
     frame.velocity = pack(s.velocity, n, velocity_);
     frame.smoothing_length = pack(s.smoothing_length, n, h_);
     frame.kind = pack(s.kind, n, kind_);
-    if (!color_by.empty())
-        if (const NamedArray* a = s.find_attribute(color_by))
-            frame.attributes.push_back({a->name, pack(a->view, n, attribute_)});
+    const NamedArray* wanted = color_by.empty() ? nullptr : s.find_attribute(color_by);
+    attributes_.reserve(s.attributes.size()); // the views point into these vectors
+    for (const NamedArray& a : s.attributes)
+        if (all_attributes || &a == wanted) {
+            attributes_.emplace_back();
+            frame.attributes.push_back({a.name, pack(a.view, n, attributes_.back())});
+        }
     if (!s.neighbour_offsets.empty() && !s.neighbour_indices.empty()) {
         const int64_t first = s.neighbour_offsets.get_int(0);
         offsets_.resize(s.count + 1);
@@ -60,9 +64,10 @@ FrameCopy::FrameCopy(const ParticleFrame& s, const std::string& color_by) {
     frame.ghost_owner_index = pack(s.ghost_owner_index, s.ghost_count, ghost_owner_index_);
     frame.ghost_periodic = pack(s.ghost_periodic, s.ghost_count, ghost_periodic_);
     frame.ghost_width = s.ghost_width;
-    bytes = position_.size() + velocity_.size() + h_.size() + kind_.size() + attribute_.size() +
+    bytes = position_.size() + velocity_.size() + h_.size() + kind_.size() +
             ghost_owner_.size() + ghost_owner_index_.size() + ghost_periodic_.size() +
             sizeof(int64_t) * (offsets_.size() + indices_.size());
+    for (const auto& a : attributes_) bytes += a.size();
 }
 
 } // namespace fluidray

@@ -6,7 +6,9 @@ import os
 import re
 import socket
 import subprocess
+import struct
 import sys
+import zlib
 
 import pytest
 import zmq
@@ -58,6 +60,64 @@ def test_frames_files_and_stats(client, server, tmp_path):
     assert min(s["latencies_ms"]) <= s["latency_ms_median"] <= max(s["latencies_ms"])
     assert s["bytes_mean"] > 0
     assert s["first_frame_s"] > 0
+
+
+def png_size_and_first_pixel(data):
+    """(width, height) from the IHDR and the RGBA of pixel (0, 0) of an 8-bit RGBA PNG: row 0's
+    first pixel is stored as it is under every PNG filter (its left and upper neighbours are 0)."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height, depth, colour = struct.unpack(">IIBB", data[16:26])
+    assert (depth, colour) == (8, 6), "not RGBA8"
+    i, idat = 8, b""
+    while i < len(data):
+        length, kind = struct.unpack(">I4s", data[i:i + 8])
+        if kind == b"IDAT":
+            idat += data[i + 8:i + 8 + length]
+        i += 12 + length
+    rows = zlib.decompress(idat)
+    return (width, height), tuple(rows[1:5])
+
+
+def jpeg_size(data):
+    """(width, height) from a JPEG's start-of-frame segment."""
+    assert data[:2] == b"\xff\xd8"
+    i = 2
+    while i + 9 <= len(data):
+        marker, length = data[i + 1], struct.unpack(">H", data[i + 2:i + 4])[0]
+        if 0xC0 <= marker <= 0xC3:
+            h, w = struct.unpack(">HH", data[i + 5:i + 9])
+            return w, h
+        i += 2 + length
+    raise AssertionError("no JPEG start-of-frame segment")
+
+
+@pytest.mark.parametrize("client", CLIENTS)
+def test_frames_reflect_the_sets(client, server, tmp_path):
+    """Every frame counted shows every --set: its size, encoding and mode, in the header
+    (the client's frame lines) and in the image (the fake renderer paints the mode into red,
+    the colormap into green and the field of view into blue: fake_target.hpp)."""
+    out = tmp_path / "raw"
+    r = run(client, server, "--frames", "3", "--out", str(out), "--set", "mode=ao",
+            "--set", "width=200", "--set", "height=100", "--set", "colormap=coolwarm",
+            "--set", "camera.fov=60", "--set", "encoding=raw")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert len(lines) == 3 and all(re.fullmatch(r"frame \d+ step \d+ 200x100 raw 80000 bytes", l)
+                                   for l in lines), r.stdout
+    files = sorted(os.listdir(out))
+    assert len(files) == 3
+    for f in files:
+        size, pixel = png_size_and_first_pixel((out / f).read_bytes())
+        # ao = 2: 40 + 60 * 2; coolwarm = 1: 40 + 80 * 1 (+ 0 at x = 0); fov 60: 2 * 60.
+        assert size == (200, 100) and pixel == (160, 120, 120, 255), (f, size, pixel)
+    out = tmp_path / "jpeg"
+    r = run(client, server, "--frames", "2", "--out", str(out), "--set", "width=120",
+            "--set", "encoding=jpeg", "--set", "quality=50", "--quiet")
+    assert r.returncode == 0, r.stderr
+    files = sorted(os.listdir(out))
+    assert len(files) == 2
+    # The view is the server's: the first client's height stays.
+    assert all(jpeg_size((out / f).read_bytes()) == (120, 100) for f in files)
 
 
 @pytest.mark.parametrize("client", CLIENTS)

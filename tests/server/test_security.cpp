@@ -12,6 +12,7 @@
 #include <netinet/in.h>
 #include <random>
 #include <sys/socket.h>
+#include <thread>
 #include <unistd.h>
 
 using namespace fluidray::server;
@@ -197,6 +198,13 @@ TEST_CASE("security: CURVE admits listed keys with their roles and rejects the r
     REQUIRE(code(w_welcome) == 0);
     CHECK((*w_welcome)["may_steer"] == false);
     CHECK(code(w.request({{"type", "acquire"}})) == static_cast<int>(ErrorCode::Forbidden));
+    // Nor may it steer without the lease: set, solver and the view requests are forbidden.
+    for (const json& r : {json{{"type", "set"}, {"params", {{"width", 40}}}},
+                          json{{"type", "solver"}, {"command", "stop"}},
+                          json{{"type", "pause_view"}}, json{{"type", "snapshot"}}})
+        CHECK(code(w.request(r)) == static_cast<int>(ErrorCode::Forbidden));
+    CHECK(server.view().width == config.view.width);
+    CHECK(!server.next_solver_command());
 
     // A key not in the list, the wrong server key, and no CURVE at all: no handshake, so no
     // reply ever comes (500 ms is plenty on loopback; the allowed clients answer in ~1 ms).
@@ -255,4 +263,119 @@ TEST_CASE("security: 2000 mutated requests from a steering client; the server li
     server.publish(target.render(1));
     CHECK(code(c.request({{"type", "ping"}})) == 0);
     CHECK(server.stats().requests >= 2000);
+}
+
+TEST_CASE("security: the limits — clients, message size, unread replies, and hello says them",
+          "[server]") {
+    ServerConfig config = loopback_config(); // max_message_bytes 4096
+    config.max_clients = 3;
+    config.client_timeout_s = 60; // nobody is forgotten while the test waits
+    FakeTarget target(config.view);
+    FrameServer server(config, &target);
+    zmq::context_t ctx;
+
+    // The hello reply tells a client how often to ping, when it is forgotten and the limit.
+    TestClient a(ctx, server.endpoint()), b(ctx, server.endpoint()), c(ctx, server.endpoint());
+    const auto welcome = a.hello();
+    REQUIRE(code(welcome) == 0);
+    CHECK((*welcome)["heartbeat_s"] == config.heartbeat_s);
+    CHECK((*welcome)["timeout_s"] == config.client_timeout_s);
+    CHECK((*welcome)["max_message_bytes"] == 4096);
+    REQUIRE(code(b.hello()) == 0);
+    REQUIRE(code(c.hello()) == 0);
+
+    // The client after the last allowed is refused with error 11, and admitted once one left.
+    TestClient d(ctx, server.endpoint());
+    const auto full = d.hello();
+    CHECK(code(full) == static_cast<int>(ErrorCode::TooManyClients));
+    CHECK((*full)["code"] == "too_many_clients");
+    REQUIRE(code(c.request({{"type", "bye"}})) == 0);
+    CHECK(code(d.hello()) == 0);
+
+    // A message of exactly the limit is served; one byte more drops that connection only
+    // (ZeroMQ reconnects the socket as a new peer, which the server does not know: error 6).
+    auto ping_of_size = [](std::size_t bytes) {
+        json j = {{"type", "ping"}, {"seq", 77}, {"pad", ""}};
+        j["pad"] = std::string(bytes - j.dump().size(), 'x');
+        REQUIRE(j.dump().size() == bytes);
+        return j.dump();
+    };
+    b.send_raw(ping_of_size(4096));
+    const auto exact = b.receive_type("reply");
+    REQUIRE(exact);
+    CHECK(exact->header["error"] == 0);
+    CHECK(exact->header["seq"] == 77);
+    b.send_raw(ping_of_size(4097));
+    // A ping sent before the socket noticed the drop is lost with the old connection: ping
+    // until one is answered (bounded: 100 x 200 ms).
+    std::optional<Message> after;
+    for (int i = 0; i < 100 && !after; ++i) {
+        b.send({{"type", "ping"}});
+        after = b.receive_type("reply", 200);
+    }
+    REQUIRE(after);
+    CHECK(after->header["error"] == static_cast<int>(ErrorCode::HelloFirst));
+    CHECK(code(a.request({{"type", "ping"}})) == 0); // the others go on
+
+    // Unread replies: a client that never reads has at most the outgoing limit queued; the
+    // rest of its replies are dropped and counted, never queued without bound.
+    REQUIRE(code(a.request({{"type", "bye"}})) == 0);
+    zmq::socket_t lazy(ctx, zmq::socket_type::dealer);
+    lazy.set(zmq::sockopt::linger, 0);
+    lazy.set(zmq::sockopt::rcvhwm, 1);
+    lazy.set(zmq::sockopt::rcvbuf, 1024); // small kernel buffers: the server's queue fills
+    lazy.connect(server.endpoint());
+    const uint64_t before = server.stats().requests; // every request is counted by now
+    lazy.send(zmq::buffer(json({{"type", "hello"}, {"protocol", 1}}).dump()));
+    const int pings = 5000;
+    for (int i = 0; i < pings; ++i) lazy.send(zmq::buffer(std::string(R"({"type":"ping"})")));
+    bool all_handled = false;
+    for (int i = 0; i < 3000 && !all_handled; ++i) { // bounded: 30 s
+        all_handled = server.stats().requests >= before + pings + 1;
+        if (!all_handled) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    REQUIRE(all_handled);
+    const uint64_t dropped = server.stats().replies_dropped;
+    CHECK(dropped > 0);
+    int received = 0;
+    zmq::pollitem_t item{lazy.handle(), 0, ZMQ_POLLIN, 0};
+    for (int i = 0; i < pings + 1 && zmq::poll(&item, 1, std::chrono::milliseconds(500)) > 0;
+         ++i) {
+        zmq::message_t m;
+        if (!lazy.recv(m)) break;
+        ++received;
+    }
+    // Measured: 1632 received (64 queued by the server, the rest in the sockets' buffers),
+    // 3369 dropped; every reply is either received or counted as dropped.
+    CHECK(received + dropped == uint64_t(pings) + 1);
+    CHECK(received < pings);
+    CHECK(code(d.request({{"type", "ping"}})) == 0); // the server never waited for it
+}
+
+TEST_CASE("security: ready before hello is refused, release frees the lease, only its holder's",
+          "[server]") {
+    const ServerConfig config = loopback_config();
+    FakeTarget target(config.view);
+    FrameServer server(config, &target);
+    zmq::context_t ctx;
+    TestClient a(ctx, server.endpoint()), b(ctx, server.endpoint());
+    a.send({{"type", "ready"}}); // no reply to ready, except this one: the server does not know a
+    const auto refused = a.receive_type("reply");
+    REQUIRE(refused);
+    CHECK(refused->header["error"] == static_cast<int>(ErrorCode::HelloFirst));
+    CHECK(refused->header["request"] == "ready");
+    server.publish(target.render(1));
+    CHECK(!a.receive_type("frame", 300)); // and it got no credit
+    REQUIRE(code(a.hello()) == 0);
+    REQUIRE(code(b.hello()) == 0);
+    REQUIRE(code(a.request({{"type", "acquire"}})) == 0);
+    CHECK(code(b.request({{"type", "release"}})) == 0); // not the holder: nothing changes
+    CHECK(server.stats().lease_held);
+    CHECK(code(b.request({{"type", "acquire"}})) == static_cast<int>(ErrorCode::LeaseTaken));
+    CHECK(code(a.request({{"type", "release"}})) == 0);
+    CHECK(!server.stats().lease_held);
+    CHECK(code(a.request({{"type", "set"}, {"params", {{"width", 40}}}})) ==
+          static_cast<int>(ErrorCode::NotSteerer));
+    CHECK(code(b.request({{"type", "acquire"}})) == 0);
+    CHECK(code(b.request({{"type", "set"}, {"params", {{"width", 40}}}})) == 0);
 }
