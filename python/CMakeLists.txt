@@ -13,9 +13,27 @@ if(CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
 endif()
 
 find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
-find_package(pybind11 2.10 CONFIG REQUIRED)
+# pybind11 >= 2.12, the first that reads numpy 2's dtypes and arrays (2.10, Debian's, reads them
+# with numpy 1's struct layout: with numpy 2 the first render crashed). pip brings it as a build
+# requirement (pyproject.toml) into its build environment; its CMake files are used, not an
+# older pybind11 installed on the system.
+if(NOT pybind11_DIR)
+  execute_process(COMMAND ${Python_EXECUTABLE} -m pybind11 --cmakedir
+                  OUTPUT_VARIABLE _pybind11_dir OUTPUT_STRIP_TRAILING_WHITESPACE
+                  RESULT_VARIABLE _pybind11_found ERROR_QUIET)
+  if(_pybind11_found EQUAL 0 AND IS_DIRECTORY "${_pybind11_dir}")
+    set(pybind11_DIR "${_pybind11_dir}")
+  endif()
+endif()
+find_package(pybind11 2.12 CONFIG QUIET)
+if(NOT pybind11_FOUND)
+  message(FATAL_ERROR "fluidray_python: pybind11 >= 2.12 is needed (numpy 2 support); pip installs "
+                      "it from pyproject.toml's build requirements, or: pip install 'pybind11>=2.12'")
+endif()
+message(STATUS "fluidray_python: pybind11 ${pybind11_VERSION} from ${pybind11_DIR}")
 
-find_package(fluidray 0.5 CONFIG QUIET)
+# The fluidray of this package's version (pyproject.toml takes it from ../CMakeLists.txt).
+find_package(fluidray ${SKBUILD_PROJECT_VERSION} CONFIG QUIET)
 if(fluidray_FOUND)
   message(STATUS "fluidray_python: using the installed fluidray in ${fluidray_DIR}")
   # The installed libfluidray.so stays where it is; the extension finds it by its path.

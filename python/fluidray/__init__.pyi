@@ -9,6 +9,8 @@ _Array = npt.ArrayLike
 _Range = Optional[Tuple[float, float]]
 
 __version__: str
+# numpy versions supported: (from (major, minor), up to (not including)), as pyproject.toml says.
+NUMPY_SUPPORTED: Tuple[Tuple[int, int], Tuple[int, int]]
 
 class Error(RuntimeError):
     """A failure of the library other than bad input (which raises ValueError)."""

@@ -4,10 +4,9 @@ import subprocess
 
 import numpy as np
 import pytest
-from matplotlib.image import imread
 
 import fluidray
-from conftest import write_csv
+from conftest import read_png, write_csv
 
 CASES = {
     # name: (CLI options, binding keywords)
@@ -41,7 +40,7 @@ def test_same_pixels_as_cli(tmp_path, frame, cli, name):
     image.save(str(tmp_path / "py.png"))
     image.save_depth(str(tmp_path / "py.exr"))
 
-    cli_rgba = np.round(imread(tmp_path / "cli.png") * 255).astype(np.uint8)
+    cli_rgba = read_png(tmp_path / "cli.png")
     assert cli_rgba.shape == image.rgba.shape
     differ = np.count_nonzero(np.any(cli_rgba != image.rgba, axis=2))
     assert differ == 0, f"{differ} of {160 * 90} pixels differ from the CLI's"

@@ -27,7 +27,8 @@ MAX_BODY = 64 * 1024         # bytes, as the server's own message limit
 FRAME_WAIT_S = 2.0           # longest a GET /frame waits for a newer frame
 FPS_WINDOW_S = 2.0           # fps is counted over the frames of this many seconds
 SNAPSHOTS_KEPT = 4
-WEB_DIR = Path(__file__).resolve().parents[2] / "web"
+# The page, client/web: fluidray_client/web links to it (a wheel holds a copy, pyproject.toml).
+WEB_DIR = Path(__file__).resolve().parent / "web"
 STATIC = {"/": ("index.html", "text/html; charset=utf-8"),
           "/index.html": ("index.html", "text/html; charset=utf-8"),
           "/viewer.js": ("viewer.js", "text/javascript; charset=utf-8"),
