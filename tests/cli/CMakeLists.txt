@@ -27,7 +27,8 @@ set(_g ${CMAKE_CURRENT_BINARY_DIR}/inputs) # written by make_inputs.py
 set(_outs --out @OUT@/image.png --depth-out @OUT@/depth.exr --stats @OUT@/stats.json)
 
 # cli_render(name W H MIN_FLUID ARGS...): exit 0, image.png of W x H with at least MIN_FLUID
-# fluid pixels (about half the measured count, given beside each call).
+# fluid pixels (about half the measured count, given beside each call), depth.exr and stats.json
+# (expect_render.sh asks for all three and checks each).
 function(cli_render name w h min)
   add_test(NAME cli_${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/expect_render.sh ${_bin} ${_check}
            ${_o}/${name} ${w} ${h} ${min} ${ARGN})
@@ -45,17 +46,17 @@ set_tests_properties(cli_inputs PROPERTIES LABELS cli FIXTURES_SETUP cli_inputs)
 
 # Good runs: the SPlisHSPlasH-like block (no h in the file), a CSV with h and colour mapping,
 # a manual camera with every mode-independent option, shadows/AO/transparent with an OBJ.
-cli_render(block_vtk 160 90 1200 ${_d}/block.vtk --particle-radius 0.008 ${_outs} --quiet) # 2548
+cli_render(block_vtk 160 90 1200 ${_d}/block.vtk --particle-radius 0.008 --quiet) # 2548
 cli_render(csv_h_colour 160 90 1000 ${_d}/block_h.csv --color-by TEMPERATURE --colormap coolwarm # 2007
-           --range 20,27 --mode Shadows ${_outs} --quiet)
+           --range 20,27 --mode Shadows --quiet)
 cli_render(manual_camera 120 120 2700 ${_d}/block.vtk --h 0.04 --eye 0.5,0.4,0.6 # 5434
-           --target 0.1,0.1,0.1 --up 0,1,0 --fov 30 --threads 1 --color-by velocity ${_outs})
+           --target 0.1,0.1,0.1 --up 0,1,0 --fov 30 --threads 1 --color-by velocity)
 cli_render(ao_obj 96 64 600 ${_d}/block.vtk --particle-radius 0.008 --mode ao --ao-samples 4 # 1284
-           --obj ${_d}/quad.obj ${_outs} --quiet)
+           --obj ${_d}/quad.obj --quiet)
 cli_render(transparent 96 64 covered:600 ${_d}/block.vtk --particle-radius 0.008 # 1260
-           --mode transparent --colormap greyscale --color-by density --out @OUT@/image.png --quiet)
+           --mode transparent --colormap greyscale --color-by density --quiet)
 cli_render(tolerance 96 64 600 ${_d}/block.vtk --particle-radius 0.008 --tolerance 1e-3 # 1284
-           ${_outs} --quiet)
+           --quiet)
 add_test(NAME cli_compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/expect_compare.sh ${_bin} ${_o}/compare
          ${_d}/block.vtk --particle-radius 0.008 --width 64 --height 36)
 set_tests_properties(cli_compare PROPERTIES LABELS cli TIMEOUT 600)
@@ -76,8 +77,8 @@ set_tests_properties(cli_help PROPERTIES LABELS cli)
 # relative to its origin): measured median 6.5e-6 h, p99 1.2e-5 h, max 2.0e-5 h, no mismatched
 # pixel, PNGs differing by 1/255 in 1 pixel; bounds 10x that (at most 0.1 % mismatched,
 # 2/255 in 10 pixels).
-cli_render(nan_colour_unused 64 48 300 ${_g}/nan_colour.csv ${_outs} --quiet) # 615
-cli_render(inf_colour_unused 64 48 300 ${_g}/inf_colour.csv ${_outs} --quiet) # 615
+cli_render(nan_colour_unused 64 48 300 ${_g}/nan_colour.csv --quiet) # 615
+cli_render(inf_colour_unused 64 48 300 ${_g}/inf_colour.csv --quiet) # 615
 foreach(v nan inf)
   add_test(NAME cli_${v}_colour_unused_same COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/expect_same_frame.sh
            ${_bin} ${_check} ${_o}/${v}_colour_unused_same ${_g}/${v}_colour.csv ${_g}/clean.csv
@@ -85,7 +86,7 @@ foreach(v nan inf)
   set_tests_properties(cli_${v}_colour_unused_same PROPERTIES LABELS cli TIMEOUT 300
                        FIXTURES_REQUIRED cli_inputs)
 endforeach()
-cli_render(one_point 64 48 100 ${_g}/one_point.csv --color-by temperature ${_outs} --quiet) # 216
+cli_render(one_point 64 48 100 ${_g}/one_point.csv --color-by temperature --quiet) # 216
 add_test(NAME cli_far_from_origin COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/expect_same_frame.sh ${_bin}
          ${_check} ${_o}/far_from_origin ${_g}/far.csv ${_g}/near.csv 6.5e-5 1.2e-4 2e-4 1e-3 2 10
          --width 128 --height 96)

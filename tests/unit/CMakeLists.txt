@@ -13,7 +13,9 @@ function(fluidray_unit name pattern)
   target_compile_definitions(${name} PRIVATE
     FLUIDRAY_TEST_DATA="${FLUIDRAY_TEST_DATA}" FLUIDRAY_SHARED_DATA="${FLUIDRAY_SHARED_DATA}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-  catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES LABELS unit TIMEOUT 300)
+  # Exit 77: a case skipped (FLUIDRAY_SKIP in skip.hpp, a missing input), reported as skipped.
+  catch_discover_tests(${name} TEST_PREFIX "${name}: "
+                       PROPERTIES LABELS unit TIMEOUT 300 SKIP_RETURN_CODE 77)
 endfunction()
 
 fluidray_unit(unit_core "test_core_*.cpp" fluidray_core)

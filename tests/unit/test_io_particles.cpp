@@ -3,6 +3,7 @@
 // IO error; the shared SPlisHSPlasH frame reads plausibly.
 #include "fluidray/error.hpp"
 #include "fluidray/io.hpp"
+#include "skip.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <fstream>
@@ -305,10 +306,7 @@ TEST_CASE("the CLI fixture block.vtk reads as 2016 particles", "[io][vtk]") {
 TEST_CASE("the shared SPlisHSPlasH dam-break frame reads plausibly", "[io][vtk][shared]") {
     const std::string path = std::string(FLUIDRAY_SHARED_DATA) + "/dambreak_splishsplash_t2.00.vtk";
     struct stat st {};
-    if (::stat(path.c_str(), &st) != 0) {
-        WARN("skipped: " << path << " not found");
-        return;
-    }
+    if (::stat(path.c_str(), &st) != 0) FLUIDRAY_SKIP(path << " not found");
     const ParticleData d = read_particles(path);
     REQUIRE(d.count() == 226981);
     std::size_t non_finite = 0;
