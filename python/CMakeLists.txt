@@ -27,8 +27,9 @@ if(NOT pybind11_DIR)
 endif()
 find_package(pybind11 2.12 CONFIG QUIET)
 if(NOT pybind11_FOUND)
-  message(FATAL_ERROR "fluidray_python: pybind11 >= 2.12 is needed (numpy 2 support); pip installs "
-                      "it from pyproject.toml's build requirements, or: pip install 'pybind11>=2.12'")
+  message(FATAL_ERROR "fluidray_python: pybind11 >= 2.12 is needed (numpy 2 support); pip "
+                      "installs it from pyproject.toml's build requirements, or: "
+                      "pip install 'pybind11>=2.12'")
 endif()
 message(STATUS "fluidray_python: pybind11 ${pybind11_VERSION} from ${pybind11_DIR}")
 

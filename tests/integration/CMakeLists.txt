@@ -221,11 +221,11 @@ if(TARGET fluidray AND TARGET fluidray-client)
   foreach(case three_clients_steer_watch_stall stalled_client_does_not_slow_the_solver
           solver_commands async_blocks_less curve_keys port_in_use_is_a_clear_error)
     add_test(NAME integration.live.${case}
-      COMMAND /usr/bin/python3 -m pytest -q -s -p no:cacheprovider
+      COMMAND ${PROJECT_SOURCE_DIR}/.venv/bin/python -m pytest -q -s -p no:cacheprovider
               ${CMAKE_CURRENT_SOURCE_DIR}/live/test_live.py::test_${case})
     mock_test(integration.live.${case} TIMEOUT 180)
     set_tests_properties(integration.live.${case} PROPERTIES ENVIRONMENT
-      "FLUIDRAY_MPIRUN=${_mpirun_line};FLUIDRAY_MOCK_SOLVER=$<TARGET_FILE:fluidray-mock-solver>;FLUIDRAY_CLIENT=$<TARGET_FILE:fluidray-client>;PYTHONPATH=${PROJECT_SOURCE_DIR}/client/python")
+      "FLUIDRAY_MPIRUN=${_mpirun_line};FLUIDRAY_MOCK_SOLVER=$<TARGET_FILE:fluidray-mock-solver>;FLUIDRAY_CLIENT=$<TARGET_FILE:fluidray-client>")
   endforeach()
 endif()
 

@@ -17,9 +17,9 @@ target_include_directories(fake_server PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(fake_server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 if(TARGET fluidray-client)
   add_test(NAME server.clients
-    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_clients.py)
+    COMMAND ${PROJECT_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_clients.py)
   set_tests_properties(server.clients PROPERTIES LABELS server TIMEOUT 300
-    ENVIRONMENT "FLUIDRAY_FAKE_SERVER=$<TARGET_FILE:fake_server>;FLUIDRAY_CLIENT=$<TARGET_FILE:fluidray-client>;PYTHONPATH=${PROJECT_SOURCE_DIR}/client/python")
+    ENVIRONMENT "FLUIDRAY_FAKE_SERVER=$<TARGET_FILE:fake_server>;FLUIDRAY_CLIENT=$<TARGET_FILE:fluidray-client>")
 endif()
 
 # The seam with the real in-situ engine (EngineLink, no MPI).

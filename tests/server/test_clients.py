@@ -1,6 +1,7 @@
 """The C++ and the Python client against a fake server process (label server): frames and
 files, stats fields, steering latency, refusal, bad --set values, timeouts and CURVE.
-ctest sets FLUIDRAY_FAKE_SERVER, FLUIDRAY_CLIENT and PYTHONPATH; every wait is bounded."""
+ctest sets FLUIDRAY_FAKE_SERVER and FLUIDRAY_CLIENT and runs this with .venv/bin/python, into which
+scripts/setup installs the Python client (client/python); every wait is bounded."""
 import json
 import os
 import re

@@ -1,7 +1,8 @@
 """The live web viewer (client/python/fluidray_client/viewer.py, client/web/) in front of the
 fake server (label viewer): headless Chromium's screenshot shows the frame, a mode change shows
 in the next frame's header and on the page, bad HTTP input gets 4xx, SIGTERM/SIGINT end it.
-ctest sets FLUIDRAY_FAKE_SERVER, FLUIDRAY_CHROMIUM, FLUIDRAY_VIEWER_OUT and PYTHONPATH."""
+ctest sets FLUIDRAY_FAKE_SERVER, FLUIDRAY_CHROMIUM and FLUIDRAY_VIEWER_OUT and runs this with
+.venv/bin/python, into which scripts/setup installs the Python client (client/python)."""
 import http.client
 import json
 import os
