@@ -1,11 +1,11 @@
 # fluidray — in-situ direct ray tracing of particle-based fluid surfaces.
 cmake_minimum_required(VERSION 3.20)
-project(fluidray VERSION 0.5.0 LANGUAGES C CXX)
+project(fluidray VERSION 0.6.0 LANGUAGES C CXX)
 
 # API version: the C++/C interface as seen in the headers; ABI version: the shared
 # library's binary interface (its SONAME). Bump them separately.
 set(FLUIDRAY_API_VERSION_MAJOR 0)
-set(FLUIDRAY_API_VERSION_MINOR 5)
+set(FLUIDRAY_API_VERSION_MINOR 6)
 set(FLUIDRAY_API_VERSION_PATCH 0)
 set(FLUIDRAY_ABI_VERSION 2)
 
@@ -30,6 +30,13 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 add_compile_options(-Wall -Wextra)
+# No FMA contraction, with every compiler and target: GCC contracts a * b + c across statements
+# by default (-ffp-contract=fast, C++ too), clang within one expression (=on), so with FMA in
+# the target (-march=native, FLUIDRAY_NATIVE) the two builds round differently, and the
+# renderer's packet path (SSE intrinsics) no longer matches its scalar path bit for bit
+# (clang -march=native: 209 of 2573 test rays differed). On the default x86-64 target there is
+# no FMA instruction and the flag changes no code (docs/TESTING.md, ThreadSanitizer).
+add_compile_options(-ffp-contract=off)
 if(FLUIDRAY_NATIVE)
   add_compile_options(-march=native)
 endif()

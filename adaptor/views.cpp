@@ -23,7 +23,7 @@ const char* type_name(int32_t t) {
     return name_of(static_cast<ScalarType>(t)); // checked to be in range before any use
 }
 
-enum class Allowed { Floats, Ints, Int32, Any };
+enum class Allowed { Floats, Ints, Int32, Int64, Any };
 
 // Checks one array slot; `components` is the required count, or 0 for "1 to 4" (attributes).
 ArrayView array_view(const fluidray_array& a, const std::string& name, int64_t count,
@@ -44,6 +44,8 @@ ArrayView array_view(const fluidray_array& a, const std::string& name, int64_t c
         fail(name + ".type is " + type_name(a.type) + ", must be int32 or int64");
     if (allowed == Allowed::Int32 && a.type != FLUIDRAY_TYPE_INT32)
         fail(name + ".type is " + type_name(a.type) + ", must be int32");
+    if (allowed == Allowed::Int64 && a.type != FLUIDRAY_TYPE_INT64)
+        fail(name + ".type is " + type_name(a.type) + ", must be int64");
     int comps = a.components;
     if (components > 0) {
         if (comps == 0) comps = components;
@@ -172,6 +174,8 @@ FrameInput frame_input(const fluidray_frame& frame) {
             array_view(f->neighbour_indices, "frame->neighbour_indices", 1, 1, Allowed::Ints, true);
     }
     ghost_views(*f, p);
+    // Since API 0.6: global ids, owned + ghosts (int64; validate() checks the values).
+    p.particle_id = array_view(f->particle_id, "frame->particle_id", n, 1, Allowed::Int64, false);
     return in;
 }
 

@@ -25,7 +25,8 @@ target_link_libraries(fluidray_io PUBLIC fluidray_core PRIVATE PkgConfig::OIIO)
 file(GLOB _parallel_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/parallel/*.cpp)
 if(_parallel_srcs)
   fluidray_stage(fluidray_parallel parallel)
-  target_link_libraries(fluidray_parallel PUBLIC fluidray_preprocess fluidray_render MPI::MPI_CXX)
+  target_link_libraries(fluidray_parallel PUBLIC fluidray_preprocess fluidray_render MPI::MPI_CXX
+                        PRIVATE libcuckoo::libcuckoo)
 endif()
 
 # The in-situ engine (validate, distribute, preprocess, render, publish) and the one stats writer.

@@ -99,6 +99,8 @@ module fluidray
     type(fluidray_array) :: ghost_owner, ghost_owner_index, ghost_periodic
     real(c_double) :: ghost_width, neighbour_radius
     integer(c_int32_t) :: neighbour_half, neighbour_self
+    ! API 0.6: a global id per particle (owned + ghosts, int64), instead of the owner arrays.
+    type(fluidray_array) :: particle_id
   end type
 
   ! fluidray_info: counters and timings of a context.
@@ -516,6 +518,17 @@ contains
     type(fluidray_array) :: a
     a%data = c_loc(first)
     a%type = FLUIDRAY_TYPE_INT32
+    a%components = int(components, c_int32_t)
+    a%stride = 0
+  end function
+
+  ! A view of a contiguous integer(8) array of shape (components, n) (API 0.6: particle_id).
+  function fluidray_view_i64(first, components) result(a)
+    integer(c_int64_t), intent(in), target :: first
+    integer, intent(in) :: components
+    type(fluidray_array) :: a
+    a%data = c_loc(first)
+    a%type = FLUIDRAY_TYPE_INT64
     a%components = int(components, c_int32_t)
     a%stride = 0
   end function

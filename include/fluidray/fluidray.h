@@ -175,6 +175,11 @@ typedef struct fluidray_frame {
     double neighbour_radius; /* rows hold every particle within this many h_i, >= 0; 0 = unknown */
     int32_t neighbour_half;  /* 1: each pair is listed in one of its two rows only */
     int32_t neighbour_self;  /* 1: every row lists its own particle too */
+    /* Since API 0.6: ghosts by global id, for solvers that know each ghost's id (a tag) but not
+     * its index on the owner's rank (docs/ABI.md, "Ghosts by global id"). */
+    fluidray_array particle_id; /* 1 x int64, owned + ghost elements: a global id per particle,
+                                   distinct over all ranks' owned particles; a ghost carries its
+                                   particle's id. Instead of ghost_owner/_index, optional */
 } fluidray_frame;
 
 /* What a context has done so far; for tests, the stub backend and the solver's own logs. */

@@ -123,6 +123,10 @@ struct ParticleFrame {
     ArrayView ghost_periodic;    // 1 x Int32, optional: 1 = a periodic image (a shifted copy)
     double ghost_width = 0.0;    // every particle within this distance (length units) of an
                                  // owned one is among the ghosts; 0 = unknown
+    // Ghosts by global id (docs/ABI.md, "Ghosts by global id"): 1 x Int64 over owned + ghosts,
+    // distinct over all ranks' owned particles, a ghost carrying its particle's id. Instead of
+    // ghost_owner/_index: several ranks resolve the owners from it (lib/parallel/ghost_ids).
+    ArrayView particle_id;
 
     std::size_t total() const { return count + ghost_count; }
     double h(std::size_t i) const {
@@ -165,7 +169,9 @@ struct ValidateOptions {
 // velocities, h <= 0 or not finite, kind codes outside 0..3, neighbour lists out of range,
 // with a repeated index in a row, built for too small a radius, or (sampled) missing a
 // particle within the radius, ghosts that duplicate a particle, ghost owners outside the
-// communicator, and ghosts of this rank that are not periodic images (see ValidateOptions).
+// communicator, ghosts of this rank that are not periodic images (see ValidateOptions), and
+// particle ids that repeat among the owned particles, are negative, or (one rank) name no owned
+// particle at a ghost.
 void validate(const ParticleFrame& frame, const ValidateOptions& options = {});
 
 } // namespace fluidray

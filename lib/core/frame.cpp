@@ -10,6 +10,7 @@
 #include <cstring>
 #include <limits>
 #include <sstream>
+#include <unordered_map>
 #include <utility>
 
 namespace fluidray {
@@ -434,6 +435,53 @@ void check_ghosts(const ParticleFrame& f, const ValidateOptions& o) {
     }
 }
 
+// Global ids (particle_id): int64, >= 0, distinct among this rank's owned particles. A ghost
+// with the id of an owned particle of this rank is a periodic image (marked, with several
+// ranks); at one rank every ghost is one, so its id must be an owned particle's. What only other
+// ranks know (an id no rank owns, an id owned twice over ranks) is checked where the ranks
+// resolve the owners (lib/parallel/ghost_ids.cpp), with the same messages.
+void check_particle_ids(const ParticleFrame& f, const ValidateOptions& o) {
+    if (f.particle_id.empty()) return;
+    check_view(f.particle_id, "particle_id", 1, f.total(), false);
+    if (f.particle_id.type != ScalarType::Int64)
+        fail(array_label("particle_id") + " must hold int64 values, not " +
+             (f.particle_id.type == ScalarType::Int32     ? "int32"
+              : f.particle_id.type == ScalarType::Float32 ? "float32"
+                                                          : "float64"));
+    std::unordered_map<int64_t, std::size_t> owned;
+    owned.reserve(f.count);
+    for (std::size_t i = 0; i < f.total(); ++i) {
+        const int64_t id = f.particle_id.get_int(i);
+        const bool ghost = i >= f.count;
+        auto said = [&] { // the start of a message about element i
+            return array_label("particle_id") + " is " + std::to_string(id) + " at " +
+                   (ghost ? "ghost " + std::to_string(i - f.count) + " (frame index " +
+                                std::to_string(i) + ")"
+                          : "particle " + std::to_string(i));
+        };
+        if (id < 0) fail(said() + ", must be >= 0 (a global particle id)");
+        if (!ghost) {
+            const auto [at, fresh] = owned.emplace(id, i);
+            if (!fresh)
+                fail(said() + ", the id of owned particle " + std::to_string(at->second) +
+                     " too: ids are distinct over all ranks' owned particles");
+            continue;
+        }
+        const bool periodic =
+            !f.ghost_periodic.empty() && f.ghost_periodic.get_int(i - f.count) != 0;
+        const auto at = owned.find(id);
+        if (o.ranks > 1 && at != owned.end() && !periodic && f.ghost_owner.empty())
+            fail(said() + ", the id of owned particle " + std::to_string(at->second) +
+                 " of this rank (" + std::to_string(o.rank) + "), but is not marked periodic (" +
+                 array_label("ghost_periodic") +
+                 "): a ghost is a copy of another rank's particle or a periodic image, else it "
+                 "is counted twice");
+        if (o.ranks == 1 && at == owned.end())
+            fail(said() + ", but no rank owns a particle with that id (at one rank every ghost "
+                           "is a periodic image of an owned particle)");
+    }
+}
+
 // The colour-mapped attribute: present, and every value (vectors: every component and the
 // magnitude) finite and representable as float, so that the colour range is finite.
 void check_colour_attribute(const ParticleFrame& f, const std::string& name) {
@@ -569,6 +617,7 @@ void validate(const ParticleFrame& f, const ValidateOptions& options) {
         check_rows_complete(f, options);
     }
     check_ghosts(f, options);
+    check_particle_ids(f, options);
     if (options.distinct_ghosts) check_distinct_ghosts(f);
     if (!options.color_by.empty()) check_colour_attribute(f, options.color_by);
 }

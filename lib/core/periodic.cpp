@@ -80,11 +80,14 @@ void remap_rows(const ParticleFrame& f, const std::vector<int32_t>& to,
 
 } // namespace
 
-FrameWithoutImages::FrameWithoutImages(const ParticleFrame& f, const std::string& attribute)
+FrameWithoutImages::FrameWithoutImages(const ParticleFrame& f, const std::string& attribute,
+                                       bool every_ghost_an_image)
     : frame_(f) {
-    if (f.ghost_periodic.empty() || f.ghost_count == 0) return;
-    for (std::size_t g = 0; g < f.ghost_count; ++g)
-        if (f.ghost_periodic.get_int(g) == 0) kept_.push_back(static_cast<uint32_t>(f.count + g));
+    if (f.ghost_count == 0 || (f.ghost_periodic.empty() && !every_ghost_an_image)) return;
+    if (!every_ghost_an_image)
+        for (std::size_t g = 0; g < f.ghost_count; ++g)
+            if (f.ghost_periodic.get_int(g) == 0)
+                kept_.push_back(static_cast<uint32_t>(f.count + g));
     dropped_ = f.ghost_count - kept_.size();
     frame_.ghost_periodic = {};
     if (dropped_ == 0) {
@@ -106,6 +109,7 @@ FrameWithoutImages::FrameWithoutImages(const ParticleFrame& f, const std::string
             frame_.attributes.push_back({a->name, pack(a->view, f.count, kept_, attribute_)});
     frame_.ghost_owner = pack_ghost_array(f.ghost_owner, f.count, kept_, owner_);
     frame_.ghost_owner_index = pack_ghost_array(f.ghost_owner_index, f.count, kept_, owner_index_);
+    frame_.particle_id = pack(f.particle_id, f.count, kept_, id_);
 
     if (f.neighbour_offsets.empty() || f.neighbour_indices.empty()) return;
     std::vector<int32_t> to(f.total(), -1);

@@ -19,8 +19,15 @@ class FrameWithoutImages {
     // Otherwise frame() holds copies: the owned particles at their indices, then the other
     // ghosts in their order, every array of the same element type (bit for bit), the colour
     // attribute `attribute` only ("" = none), ghost_periodic absent, and the rows without the
-    // images (Int64 offsets, Int32 indices remapped; half, self and radius kept).
-    FrameWithoutImages(const ParticleFrame& frame, const std::string& attribute);
+    // images (Int64 offsets, Int32 indices remapped; half, self and radius kept); particle_id
+    // packed like the other arrays.
+    //
+    // every_ghost_an_image: leave out every ghost, marked or not, as at one rank, where a ghost
+    // can only be another copy of an owned particle (a ghost of another rank's particle has an
+    // owner in the communicator): so one rank closes a periodic face the solver did not mark,
+    // as several ranks do (docs/DISTRIBUTION.md, "Periodic images").
+    FrameWithoutImages(const ParticleFrame& frame, const std::string& attribute,
+                       bool every_ghost_an_image = false);
     FrameWithoutImages(const FrameWithoutImages&) = delete;
     FrameWithoutImages& operator=(const FrameWithoutImages&) = delete;
     FrameWithoutImages(FrameWithoutImages&&) = default; // vectors keep their storage
@@ -37,7 +44,8 @@ class FrameWithoutImages {
     ParticleFrame frame_;
     std::size_t dropped_ = 0;
     std::vector<uint32_t> kept_; // input indices of the ghosts kept (when any were dropped)
-    std::vector<unsigned char> position_, velocity_, h_, kind_, attribute_, owner_, owner_index_;
+    std::vector<unsigned char> position_, velocity_, h_, kind_, attribute_, owner_, owner_index_,
+        id_;
     std::vector<int64_t> offsets_;
     std::vector<int32_t> indices_;
 };

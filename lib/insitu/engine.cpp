@@ -346,8 +346,10 @@ std::unique_ptr<SurfaceModel> InSituEngine::Impl::build_model(const Job& job,
     if (total == 0) {
         m = std::make_unique<SurfaceModel>(empty_model(pc.attribute));
     } else if (!comm.parallel()) {
-        // One rank: the solver's memory as it is (zero copy, ghosts and neighbour lists used).
-        all_or_none(comm, [&] { m = std::make_unique<SurfaceModel>(preprocess(local, pc)); });
+        // One rank: the solver's memory as it is (zero copy, neighbour lists used); its ghosts
+        // are periodic images, left out as several ranks leave them out.
+        all_or_none(comm,
+                    [&] { m = std::make_unique<SurfaceModel>(preprocess_one_rank(local, pc)); });
     } else if (root) {
         all_or_none(comm, [&] {
             m = std::make_unique<SurfaceModel>(

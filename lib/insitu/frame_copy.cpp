@@ -64,7 +64,8 @@ FrameCopy::FrameCopy(const ParticleFrame& s, const std::string& color_by, bool a
     frame.ghost_owner_index = pack(s.ghost_owner_index, s.ghost_count, ghost_owner_index_);
     frame.ghost_periodic = pack(s.ghost_periodic, s.ghost_count, ghost_periodic_);
     frame.ghost_width = s.ghost_width;
-    bytes = position_.size() + velocity_.size() + h_.size() + kind_.size() +
+    frame.particle_id = pack(s.particle_id, n, particle_id_);
+    bytes = particle_id_.size() + position_.size() + velocity_.size() + h_.size() + kind_.size() +
             ghost_owner_.size() + ghost_owner_index_.size() + ghost_periodic_.size() +
             sizeof(int64_t) * (offsets_.size() + indices_.size());
     for (const auto& a : attributes_) bytes += a.size();

@@ -26,7 +26,7 @@ struct FrameCopy {
   private:
     std::vector<unsigned char> position_, velocity_, h_, kind_;
     std::vector<std::vector<unsigned char>> attributes_;
-    std::vector<unsigned char> ghost_owner_, ghost_owner_index_, ghost_periodic_;
+    std::vector<unsigned char> ghost_owner_, ghost_owner_index_, ghost_periodic_, particle_id_;
     std::vector<int64_t> offsets_, indices_;
 };
 

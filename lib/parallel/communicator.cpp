@@ -81,18 +81,22 @@ void agree(const Communicator& comm, const Error* mine) {
     detail::check_mpi(MPI_Allreduce(&me, &first, 1, MPI_INT, MPI_MIN, comm.comm),
                       "MPI_Allreduce of a step's outcome");
     if (first == comm.size) return;
-    int header[3] = {0, 0, 0}; // stage, code, message length
-    if (comm.rank == first)
+    // stage, code, message length, and the rank the error names: an error agreed on before
+    // (all_or_none within all_or_none, where every rank throws it) keeps the rank that failed.
+    int header[4] = {0, 0, 0, first};
+    if (comm.rank == first) {
         header[0] = static_cast<int>(mine->stage()), header[1] = static_cast<int>(mine->code()),
         header[2] = static_cast<int>(mine->message().size());
-    detail::check_mpi(MPI_Bcast(header, 3, MPI_INT, first, comm.comm),
+        if (mine->rank() >= 0) header[3] = mine->rank();
+    }
+    detail::check_mpi(MPI_Bcast(header, 4, MPI_INT, first, comm.comm),
                       "MPI_Bcast of a failure's stage and code");
     std::string text = comm.rank == first ? mine->message() : std::string(header[2], ' ');
     if (header[2] > 0)
         detail::check_mpi(MPI_Bcast(text.data(), header[2], MPI_CHAR, first, comm.comm),
                           "MPI_Bcast of a failure's message");
     throw Error(static_cast<Stage>(header[0]), static_cast<ErrorCode>(header[1]), text,
-                comm.size > 1 ? first : -1);
+                comm.size > 1 ? header[3] : -1);
 }
 
 } // namespace

@@ -17,17 +17,12 @@ namespace {
 
 using detail::check_mpi;
 using detail::displacements;
+using detail::exchange;
 [[noreturn]] void fail(const std::string& m) {
     detail::parallel_fail(m);
 }
 void check(int rc, const char* what) {
     check_mpi(rc, what);
-}
-
-int to_int(std::size_t v, const char* what) {
-    if (v > static_cast<std::size_t>(std::numeric_limits<int>::max()))
-        fail(std::string(what) + ": more values than one MPI call can carry");
-    return static_cast<int>(v);
 }
 
 // Distance from p to the box [lo, hi]; +inf for an empty box.
@@ -276,40 +271,6 @@ class Records {
     const NamedArray* attr_;
     int comps_, size_;
 };
-
-// Sends out[q] to every rank q; returns what each rank sent this one (MPI_Alltoallv of bytes).
-template <class T>
-std::vector<std::vector<T>> exchange(const std::vector<std::vector<T>>& out,
-                                     const Communicator& comm, const char* what) {
-    if (!comm.parallel()) return out;
-    const int size = comm.size;
-    std::vector<int> sc(static_cast<std::size_t>(size)), rc(static_cast<std::size_t>(size));
-    std::size_t total = 0;
-    for (int q = 0; q < size; ++q) {
-        sc[static_cast<std::size_t>(q)] =
-            to_int(out[static_cast<std::size_t>(q)].size() * sizeof(T), what);
-        total += out[static_cast<std::size_t>(q)].size();
-    }
-    check(MPI_Alltoall(sc.data(), 1, MPI_INT, rc.data(), 1, MPI_INT, comm.comm), what);
-    std::vector<T> flat;
-    flat.reserve(total);
-    for (const auto& v : out)
-        flat.insert(flat.end(), v.begin(), v.end());
-    const std::vector<int> sd = displacements(sc), rd = displacements(rc);
-    std::vector<unsigned char> in(static_cast<std::size_t>(rd.back() + rc.back()));
-    check(MPI_Alltoallv(flat.data(), sc.data(), sd.data(), MPI_BYTE, in.data(), rc.data(),
-                        rd.data(), MPI_BYTE, comm.comm),
-          what);
-    std::vector<std::vector<T>> got(static_cast<std::size_t>(size));
-    for (int q = 0; q < size; ++q) {
-        auto& g = got[static_cast<std::size_t>(q)];
-        g.resize(static_cast<std::size_t>(rc[static_cast<std::size_t>(q)]) / sizeof(T));
-        if (!g.empty())
-            std::memcpy(static_cast<void*>(g.data()), in.data() + rd[static_cast<std::size_t>(q)],
-                        g.size() * sizeof(T));
-    }
-    return got;
-}
 
 // A ghost: the owner's index of its particle and its index among the frame's ghosts.
 struct Held {
@@ -619,9 +580,9 @@ void halo_update(const HaloFrame& hf, std::size_t bytes,
     std::size_t nsend = 0;
     for (int q = 0; q < size; ++q) {
         sc[static_cast<std::size_t>(q)] =
-            to_int(hf.send[static_cast<std::size_t>(q)].size() * bytes, "halo update");
+            detail::exchange_count(hf.send[static_cast<std::size_t>(q)].size() * bytes, "halo update");
         rc[static_cast<std::size_t>(q)] =
-            to_int(hf.recv_count[static_cast<std::size_t>(q)] * bytes, "halo update");
+            detail::exchange_count(hf.recv_count[static_cast<std::size_t>(q)] * bytes, "halo update");
         nsend += hf.send[static_cast<std::size_t>(q)].size();
     }
     std::vector<unsigned char> out(nsend * bytes), in(hf.halo * bytes);

@@ -4,6 +4,7 @@
 #include "core/periodic.hpp"
 #include "core/timing.hpp"
 #include "fluidray/error.hpp"
+#include "ghost_ids.hpp"
 #include "halo.hpp"
 #include "mpi_util.hpp"
 #include "preprocess/hooks.hpp"
@@ -243,10 +244,20 @@ class MpiHooks final : public detail::PreprocessHooks {
 
 } // namespace
 
+SurfaceModel preprocess_one_rank(const ParticleFrame& local, const PreprocessConfig& config) {
+    if (!config.validated) validate(local);
+    // Every ghost is another copy of an owned particle: a periodic image, left out as several
+    // ranks leave them out (docs/DISTRIBUTION.md, "Periodic images").
+    const FrameWithoutImages closed(local, config.attribute, true);
+    PreprocessConfig cfg = config;
+    cfg.validated = true;
+    return preprocess(closed.frame(), cfg);
+}
+
 SurfaceModel preprocess_distributed(const ParticleFrame& local, const PreprocessConfig& config,
                                     const Communicator& comm, DistributedPreprocessStats* stats,
                                     HaloSource source) {
-    if (!comm.parallel()) return preprocess(local, config);
+    if (!comm.parallel()) return preprocess_one_rank(local, config);
     DistributedPreprocessStats ds;
 
     // Global layout, h_avg and origin: the same numbers the single-rank pipeline derives.
@@ -259,7 +270,10 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
     std::unique_ptr<FrameWithoutImages> closed;
     all_or_none(comm,
                 [&] { closed = std::make_unique<FrameWithoutImages>(local, config.attribute); });
-    const ParticleFrame& solver = closed->frame();
+    const auto names = [&](std::size_t g) { return closed->input_ghost(g); };
+    // Ghosts by global id: their owners resolved, then used as if the solver had named them.
+    const GhostOwnersFromIds ids(closed->frame(), comm, names);
+    const ParticleFrame& solver = ids.frame();
     GlobalFrameInfo info = global_frame_info(solver, config.attribute, comm);
     if (source == HaloSource::Own) info.ghost_owners = false;
     PreprocessConfig cfg = config;
@@ -280,12 +294,12 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
                                   ? std::max({1.0, cfg.r_boundary, cfg.r_smooth}) * info.h_max
                                   : -1.0;
     const HaloFrame halo =
-        build_halo(solver, config.attribute, info, kHaloWidth * info.h_max, rows_reach, comm,
-                   [&](std::size_t g) { return closed->input_ghost(g); });
+        build_halo(solver, config.attribute, info, kHaloWidth * info.h_max, rows_reach, comm, names);
     ds.halo_s = halo.exchange_s;
     ds.halo_particles = halo.halo;
     ds.solver_ghosts = halo.ghosts;
     ds.solver_rows = !halo.row_offsets.empty();
+    ds.ghost_ids = ids.resolved();
     const ParticleFrame frame = halo.frame();
 
     // Local h range for the scaling guard, made global.
@@ -339,7 +353,7 @@ SurfaceModel preprocess_distributed(const ParticleFrame& local, const Preprocess
                      part.stats.isolated_particles,
                      part.stats.degenerate_kernels,
                      halo.particle_bytes,
-                     halo.index_bytes,
+                     halo.index_bytes + ids.bytes(),
                      hooks.refresh_bytes};
     uint64_t s[7];
     check(MPI_Allreduce(c, s, 7, MPI_UINT64_T, MPI_SUM, comm.comm), "MPI_Allreduce of counts");

@@ -19,8 +19,9 @@ struct DistributedPreprocessStats {
     std::size_t halo_particles = 0; // halo copies this rank held
     std::size_t solver_ghosts = 0;  // of them, the solver's ghosts (copied, not exchanged)
     bool solver_rows = false;       // this rank's stages read the solver's neighbour rows
+    bool ghost_ids = false;         // the ghosts' owners were resolved from particle_id
     uint64_t particle_bytes = 0;    // particles sent to build the halo
-    uint64_t index_bytes = 0;       // ghost indices, their checks and the domains' cells
+    uint64_t index_bytes = 0;       // ghost indices or ids, their checks and the domains' cells
     uint64_t refresh_bytes = 0;     // values of halo copies refreshed after the stages
 };
 
@@ -37,10 +38,17 @@ enum class HaloSource : int {
 // semi-axis plus smoothing displacements for the densities).
 constexpr double kHaloWidth = 3.0;
 
+// One rank: the solver's memory as it is (zero copy without ghosts), but every ghost left out, marked
+// periodic or not: at one rank a ghost can only be another copy of an owned particle, a
+// periodic image, and images are left out at every rank count (a closed periodic face, the same
+// image at 1, 2, 3 ranks). Validates `local` unless config.validated.
+SurfaceModel preprocess_one_rank(const ParticleFrame& local, const PreprocessConfig& config);
+
 // Collective. The full SurfaceModel on every rank, with the halo from `source` (build_halo;
-// periodic images among the ghosts are left out, FrameWithoutImages). The solver's neighbour
+// periodic images among the ghosts are left out, FrameWithoutImages; ghosts given by
+// particle_id have their owners resolved first, GhostOwnersFromIds). The solver's neighbour
 // rows are used (config.use_solver_neighbours) on ranks whose ghost layer reaches every
-// neighbour a row must hold. Throws Error on every rank alike.
+// neighbour a row must hold. One rank: preprocess_one_rank. Throws Error on every rank alike.
 SurfaceModel preprocess_distributed(const ParticleFrame& local, const PreprocessConfig& config,
                                     const Communicator& comm,
                                     DistributedPreprocessStats* stats = nullptr,

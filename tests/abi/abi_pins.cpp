@@ -155,7 +155,7 @@ AT(fluidray_config, async, 216);
 AT(fluidray_config, reduced_scale, 220);
 AT(fluidray_config, tolerance, 224);
 
-static_assert(sizeof(fluidray_frame) == 312, "");
+static_assert(sizeof(fluidray_frame) == 336, ""); // 312 in API 0.4-0.5, 216 in 0.2-0.3
 AT(fluidray_frame, struct_size, 0);
 static_assert(sizeof(fluidray_frame::struct_size) == 4, "");
 AT(fluidray_frame, reserved, 4);
@@ -181,6 +181,8 @@ AT(fluidray_frame, ghost_width, 288);
 AT(fluidray_frame, neighbour_radius, 296);
 AT(fluidray_frame, neighbour_half, 304);
 AT(fluidray_frame, neighbour_self, 308);
+// API 0.6
+AT(fluidray_frame, particle_id, 312);
 
 static_assert(sizeof(fluidray_info) == 176, "");
 AT(fluidray_info, struct_size, 0);
@@ -272,7 +274,7 @@ int main() {
     std::memset(&config, 0xab, sizeof config);
     std::memset(&frame, 0xab, sizeof frame);
     if (fluidray_config_init(&config) != FLUIDRAY_SUCCESS || config.struct_size != 232 ||
-        fluidray_frame_init(&frame) != FLUIDRAY_SUCCESS || frame.struct_size != 312 ||
+        fluidray_frame_init(&frame) != FLUIDRAY_SUCCESS || frame.struct_size != 336 ||
         frame.reserved != 0) {
         std::printf("init: struct_size %u / %u\n", config.struct_size, frame.struct_size);
         ++failures;
@@ -294,6 +296,10 @@ int main() {
         frame.ghost_periodic.data != nullptr || frame.ghost_width != 0.0 ||
         frame.neighbour_radius != 0.0 || frame.neighbour_half != 0 || frame.neighbour_self != 0) {
         std::printf("init: an API 0.4 field of the frame is not 0\n");
+        ++failures;
+    }
+    if (frame.particle_id.data != nullptr || frame.particle_id.stride != 0) { // API 0.6
+        std::printf("init: frame.particle_id is not absent\n");
         ++failures;
     }
     std::printf("%s: %s\n", fluidray_version_string(), failures == 0 ? "ABI pins hold" : "FAILED");

@@ -1,7 +1,7 @@
 ! A Fortran solver's use of fluidray through the shipped iso_c_binding module: MPI_COMM_WORLD's
 ! handle, one frame from (3, n) arrays, the image fetched, a bad argument reported by name, the
-! solver's ghosts (periodic images) and the ghost width query, the steering calls, and a context
-! with a frame server (refused by the stub).
+! solver's ghosts (periodic images, by owner and by global id) and the ghost width query, the
+! steering calls, and a context with a frame server (refused by the stub).
 program fortran_frame
   use, intrinsic :: iso_c_binding
   use mpi
@@ -17,6 +17,7 @@ program fortran_frame
   type(c_ptr) :: ctx, rgba
   real(c_double), allocatable, target :: x(:, :), v(:, :)
   integer(c_int32_t), allocatable, target :: owner(:), owner_index(:), periodic(:)
+  integer(c_int64_t), allocatable, target :: ids(:)
   real(c_double) :: width
   integer(c_int32_t) :: w, h
   integer :: ierr, i, j, k, n, status, failures
@@ -58,7 +59,7 @@ program fortran_frame
   end do
 
   status = fluidray_frame_init(frame)
-  if (frame%struct_size /= 312 .or. c_associated(frame%ghost_owner%data) .or. &
+  if (frame%struct_size /= 336 .or. c_associated(frame%ghost_owner%data) .or. &
       frame%neighbour_half /= 0) then
     print '(a, i0)', 'frame struct_size ', frame%struct_size
     failures = failures + 1
@@ -140,6 +141,36 @@ program fortran_frame
   end if
   status = fluidray_get_info(ctx, info)
   if (info%last_failed_step /= 9 .or. info%last_step /= 8) failures = failures + 1
+  ! API 0.6: the same ghosts by global id alone (particle_id, owned and ghosts): no owners, no
+  ! flags; then a ghost whose id no particle has, refused by name.
+  allocate(ids(n))
+  do i = 1, n - 60
+    ids(i) = 100 + i
+  end do
+  do i = 1, 60
+    ids(n - 60 + i) = 100 + i
+  end do
+  frame%ghost_owner%data = c_null_ptr
+  frame%ghost_owner_index%data = c_null_ptr
+  frame%ghost_periodic%data = c_null_ptr
+  frame%particle_id = fluidray_view_i64(ids(1), 1)
+  frame%step = 10
+  status = fluidray_execute(ctx, frame)
+  if (status /= FLUIDRAY_SUCCESS) then
+    print '(a)', 'ghosts by id: ' // fluidray_get_last_error(ctx)
+    failures = failures + 1
+  end if
+  ids(n - 60 + 2) = 7
+  frame%step = 11
+  status = fluidray_execute(ctx, frame)
+  message = fluidray_get_last_error(ctx)
+  if (status /= FLUIDRAY_ERROR_INVALID_ARGUMENT .or. &
+      index(message, 'frame->particle_id is 7 at ghost 1') == 0 .or. &
+      index(message, 'no rank owns a particle with that id') == 0) then
+    print '(a, i0, a, a)', 'unknown ghost id: ', status, ': ', message
+    failures = failures + 1
+  end if
+  frame%particle_id%data = c_null_ptr
   frame%owned_count = n
   frame%ghost_count = 0
   status = fluidray_ghost_width_needed(ctx, 0.5d0, width)

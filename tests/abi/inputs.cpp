@@ -1,6 +1,6 @@
 // Inputs nobody had tried (issue 7), through the C ABI only: non-finite positions and colour
 // attributes, empty, degenerate and far-away frames, changing counts and thread counts, concurrent
-// callers, duplicate and thin ghosts, and broken neighbour lists. Each either renders what the
+// callers, duplicate ghosts and ghosts at one rank, and broken neighbour lists. Each either renders what the
 // docs say or is refused with a message naming the field; never a silently different image.
 #include "abi_test.hpp"
 #include "fluidray/fluidray.h"
@@ -276,7 +276,7 @@ TEST_CASE("inputs: two threads calling one context are serialised", "[abi][input
     CHECK(info.frames_rendered == 6);
 }
 
-TEST_CASE("inputs: ghosts that duplicate a particle are refused, distinct ghosts are used",
+TEST_CASE("inputs: ghosts that duplicate a particle are refused, distinct ghosts accepted",
           "[abi][inputs]") {
     // Rule (docs/ABI.md): a ghost at the exact position of an owned particle or of another
     // ghost would be counted twice in every neighbourhood, a silently different surface, so
@@ -302,36 +302,75 @@ TEST_CASE("inputs: ghosts that duplicate a particle are refused, distinct ghosts
     CHECK(ctx.render(b.frame) == reference);
 }
 
-TEST_CASE("inputs: a ghost layer of 3 h gives the image of the complete neighbourhood",
-          "[abi][inputs]") {
-    // One rank, owned particles x < 3 of a 16 x 8 x 8 block (h = 1), the rest as ghosts out
-    // to x < 3 + w. fluidray cannot tell a thin layer from the end of the fluid, so ABI.md
-    // asks for ghosts out to 3 h_max (what its own halo distribution uses).
-    Block b(16, 8, 8, 1.0);
-    auto render_with_layer = [&](double w) {
-        std::vector<test_particle> p;
-        for (const test_particle& q : b.p)
-            if (q.x[0] < 3.0f) p.push_back(q);
-        const auto owned = static_cast<int64_t>(p.size());
-        for (const test_particle& q : b.p)
-            if (q.x[0] >= 3.0f && q.x[0] < 3.0 + w) p.push_back(q);
-        fluidray_attribute pressure;
-        fluidray_frame f;
-        test_frame(&f, p.data(), static_cast<int64_t>(p.size()), &pressure, 0);
-        f.owned_count = owned;
-        f.ghost_count = static_cast<int64_t>(p.size()) - owned;
-        Context ctx;
-        return ctx.render(f);
+TEST_CASE("inputs: at one rank every ghost is a periodic image, left out, marked or not",
+          "[abi][inputs][issue19]") {
+    // One rank: a ghost can only be another copy of an owned particle (another rank's particle
+    // would name an owner in the communicator), that is a periodic image; images are left out
+    // at every rank count, so a periodic face is closed the same at 1, 2 and 3 ranks (the
+    // multi-rank side: parallel.preprocess.np{1,2,3}.ghosts.periodic.unmarked.full). Before
+    // issue 19 unmarked ghosts were used as neighbours at one rank (an open face).
+    Block b(8, 8, 8, 1.0);
+    const float period = 8 * 0.4f; // the block's extent in x: one lattice step across the face
+    std::vector<test_particle> p = b.p;
+    std::vector<int32_t> owner, periodic;
+    std::vector<int64_t> index, id;
+    for (int64_t i = 0; i < b.n; ++i)
+        id.push_back(i);
+    for (int64_t i = 0; i < b.n; ++i)
+        if (b.p[static_cast<std::size_t>(i)].x[0] < 1.25f) { // images beyond the +x face
+            test_particle q = b.p[static_cast<std::size_t>(i)];
+            q.x[0] += period;
+            p.push_back(q);
+            owner.push_back(0);
+            periodic.push_back(1);
+            index.push_back(i);
+            id.push_back(i);
+        }
+    const auto ghosts = static_cast<int64_t>(owner.size());
+    REQUIRE(ghosts > 50);
+    Context ctx;
+    const Image plain = ctx.render(b.frame); // the owned particles alone
+    fluidray_attribute pressure;
+    fluidray_frame f;
+    auto frame = [&] {
+        test_frame(&f, p.data(), static_cast<int64_t>(p.size()), &pressure, 1);
+        f.owned_count = b.n;
+        f.ghost_count = ghosts;
     };
-    const Image complete = render_with_layer(100.0);
-    CHECK(render_with_layer(4.0) == complete); // measured: identical
-    // Measured at 3 h: 1 pixel differs by 1 (a lattice pair at the layer's edge).
-    const abi_test::ImageDiff at3 = abi_test::compare(render_with_layer(3.0), complete);
-    CHECK(at3.pixels <= 10);
-    CHECK(at3.max_byte <= 2);
-    // What the requirement is for: at 1 h the owned particles next to the cut see a
-    // one-sided neighbourhood (measured: 516 pixels differ).
-    CHECK(abi_test::compare(render_with_layer(1.0), complete).pixels > 50);
+    frame(); // unmarked, no owners
+    CHECK(ctx.render(f) == plain);
+    frame(); // marked
+    f.ghost_periodic = {periodic.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+    CHECK(ctx.render(f) == plain);
+    frame(); // with owners (this rank, marked)
+    f.ghost_owner = {owner.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+    f.ghost_owner_index = {index.data(), FLUIDRAY_TYPE_INT64, 1, 0};
+    f.ghost_periodic = {periodic.data(), FLUIDRAY_TYPE_INT32, 1, 0};
+    CHECK(ctx.render(f) == plain);
+    frame(); // by global id (API 0.6)
+    f.particle_id = {id.data(), FLUIDRAY_TYPE_INT64, 1, 0};
+    CHECK(ctx.render(f) == plain);
+
+    // A layer of ghosts that are not images (a piece of a larger fluid handed to a one-rank
+    // context) is left out just the same: the image is that of the owned particles, whatever
+    // the layer's width.
+    Block wide(16, 8, 8, 1.0);
+    auto render_with_layer = [&](double w) {
+        std::vector<test_particle> q;
+        for (const test_particle& r : wide.p)
+            if (r.x[0] < 3.0f) q.push_back(r);
+        const auto owned = static_cast<int64_t>(q.size());
+        for (const test_particle& r : wide.p)
+            if (r.x[0] >= 3.0f && r.x[0] < 3.0 + w) q.push_back(r);
+        fluidray_frame g;
+        test_frame(&g, q.data(), static_cast<int64_t>(q.size()), &pressure, 0);
+        g.owned_count = owned;
+        g.ghost_count = static_cast<int64_t>(q.size()) - owned;
+        return ctx.render(g);
+    };
+    const Image owned_only = render_with_layer(0.0);
+    CHECK(render_with_layer(100.0) == owned_only);
+    CHECK(render_with_layer(1.0) == owned_only);
 }
 
 TEST_CASE("inputs: complete neighbour rows give the image of fluidray's own search",

@@ -798,11 +798,12 @@ TEST_CASE("a half list and periodic images give the plain frame's image, byte fo
     g.apply(f);
     REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
     CHECK(current_image(f.ctx) == without);
-    // Not marked as images (and without owners) they are neighbours: another image.
+    // Not marked as images (and without owners) they are left out all the same: at one rank
+    // every ghost is a copy of an owned particle (issue 19; before, they were neighbours).
     f.frame.ghost_periodic.data = f.frame.ghost_owner.data = f.frame.ghost_owner_index.data =
         nullptr;
     REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
-    CHECK(current_image(f.ctx) != without);
+    CHECK(current_image(f.ctx) == without);
 }
 
 TEST_CASE("set_camera_auto goes back to the configured automatic camera, byte for byte",
@@ -1228,3 +1229,68 @@ TEST_CASE("the stub has no frame server and runs async frames in the call", "[ab
     CHECK(fluidray_context_destroy(ctx) == FLUIDRAY_SUCCESS);
 }
 #endif
+
+TEST_CASE("ghosts by global id (particle_id): checked like the owner arrays, each message "
+          "naming the field",
+          "[abi][misuse][issue19]") {
+    Fixture f;
+    // The last 16 particles as ghosts carrying the ids of owned particles 0..15: at one rank
+    // every ghost is a periodic image, here given by id alone (no owners, no flags).
+    const int64_t owned = f.n - 16;
+    std::vector<int64_t> id(static_cast<std::size_t>(f.n));
+    for (int64_t i = 0; i < f.n; ++i)
+        id[static_cast<std::size_t>(i)] = 1000 + (i < owned ? i : i - owned);
+    auto apply = [&] {
+        f.frame.owned_count = owned;
+        f.frame.ghost_count = 16;
+        f.frame.particle_id = {id.data(), FLUIDRAY_TYPE_INT64, 1, 0};
+    };
+    apply();
+    REQUIRE(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    INFO(f.error());
+    auto at = [&](int64_t i) { return id[static_cast<std::size_t>(i)]; };
+    const int64_t ghost2 = owned + 2;
+
+    SECTION("shapes (adaptor)") {
+        apply();
+        f.frame.particle_id.type = FLUIDRAY_TYPE_INT32;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->particle_id.type is int32, must be int64");
+        apply();
+        f.frame.particle_id.components = 2;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->particle_id.components is 2");
+        apply();
+        f.frame.particle_id.stride = 4;
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT, "frame->particle_id.stride is 4");
+    }
+    SECTION("data (validate): a repeated, a negative and an unknown id") {
+        id[3] = at(1);
+        apply();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->particle_id is 1001 at particle 3, the id of owned particle 1 "
+                         "too: ids are distinct over all ranks' owned particles",
+                         [&] { id[3] = 1003; });
+        id[0] = -5;
+        apply();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->particle_id is -5 at particle 0, must be >= 0",
+                         [&] { id[0] = 1000; });
+        id[static_cast<std::size_t>(ghost2)] = 99;
+        apply();
+        f.expect_failure(FLUIDRAY_ERROR_INVALID_ARGUMENT,
+                         "frame->particle_id is 99 at ghost 2 (frame index " +
+                             std::to_string(ghost2) +
+                             "), but no rank owns a particle with that id",
+                         [&] { id[static_cast<std::size_t>(ghost2)] = 1002; });
+        // Two images of one particle are fine (a particle at a periodic corner has several).
+        id[static_cast<std::size_t>(owned + 1)] = at(owned);
+        apply();
+        CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    }
+    SECTION("an API 0.5 frame (struct_size 312) never reads particle_id") {
+        id[0] = -5; // would be refused if it were read
+        apply();
+        f.frame.struct_size = 312;
+        CHECK(fluidray_execute(f.ctx, &f.frame) == FLUIDRAY_SUCCESS);
+    }
+}

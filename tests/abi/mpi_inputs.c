@@ -3,7 +3,8 @@
  * SUCCESS on every rank and rank 0 gets an image of background only; a following frame with
  * particles renders normally, and an empty frame after it is empty again. All particles at one
  * point, split over the ranks (coincident across ranks, so each rank's halo holds copies at its
- * own particles' position), give the image rank 0 renders alone. argv[1] names
+ * own particles' position), give the image rank 0 renders alone, and so do ghosts given by
+ * global id (particle_id), whose unknown and repeated ids fail on every rank. argv[1] names
  * config.distribution: auto (default), halo or gather. */
 #include "fluidray/fluidray.h"
 #include "particles.h"
@@ -131,6 +132,78 @@ int main(int argc, char** argv) {
         }
         free(q);
         free(mine);
+    }
+
+    /* 5. Ghosts by global id (particle_id, API 0.6) on the halo path: rank r owns every
+     * size-th particle and holds all the others as ghosts, each with its id, no owners. The
+     * image is the one rank 0 renders alone; an unknown id or an id owned twice fails on every
+     * rank, naming the rank that finds it. */
+    n = test_block(p, 8, 8, 8, 1.0);
+    {
+        test_particle* lay = malloc((size_t)n * sizeof *lay);
+        int64_t* ids = malloc((size_t)n * sizeof *ids);
+        static uint8_t split[4 * W * H], alone[4 * W * H];
+        int64_t k, count = 0, at;
+        fluidray_status s;
+        for (k = 0; k < n; ++k)
+            if (k % size == rank) lay[count] = p[k], ids[count++] = k;
+        at = count;
+        for (k = 0; k < n; ++k)
+            if (k % size != rank) lay[at] = p[k], ids[at++] = k;
+        check(fluidray_set_distribution(ctx, FLUIDRAY_DISTRIBUTION_HALO) == FLUIDRAY_SUCCESS,
+              rank, "halo distribution", ctx);
+        test_frame(&full, lay, n, &pressure, 1);
+        full.owned_count = count;
+        full.ghost_count = n - count;
+        full.particle_id.data = ids;
+        full.particle_id.type = FLUIDRAY_TYPE_INT64;
+        full.particle_id.components = 1;
+        full.step = 14;
+        check(fluidray_execute(ctx, &full) == FLUIDRAY_SUCCESS, rank, "ghosts by id", ctx);
+        if (rank == 0) {
+            fluidray_context self = NULL;
+            fluidray_frame whole;
+            c.comm = (int32_t)MPI_Comm_c2f(MPI_COMM_SELF);
+            check(copy_image(ctx, split), rank, "ghosts by id image", ctx);
+            check(fluidray_context_create(&c, &self) == FLUIDRAY_SUCCESS, rank, "self create",
+                  NULL);
+            test_frame(&whole, p, n, &pressure, 1);
+            check(self != NULL && fluidray_execute(self, &whole) == FLUIDRAY_SUCCESS &&
+                      copy_image(self, alone),
+                  rank, "the whole block on one rank", self);
+            check(memcmp(split, alone, sizeof split) == 0, rank, "ghosts by id = alone", self);
+            if (self) fluidray_context_destroy(self);
+        }
+        if (size > 1) {
+            char want[64];
+            const char* message;
+            /* The last rank's first ghost names an id nobody owns. */
+            if (rank == size - 1) ids[count] = (int64_t)1 << 40;
+            s = fluidray_execute(ctx, &full);
+            message = fluidray_get_last_error(ctx);
+            snprintf(want, sizeof want, "rank %d: ", size - 1);
+            check(s == FLUIDRAY_ERROR_INVALID_ARGUMENT && strstr(message, want) != NULL &&
+                      strstr(message, "particle_id is 1099511627776 at ghost 0") != NULL &&
+                      strstr(message, "but no rank owns a particle with that id") != NULL,
+                  rank, "an unknown ghost id is refused on every rank", NULL);
+            if (s != FLUIDRAY_ERROR_INVALID_ARGUMENT || strstr(message, want) == NULL)
+                printf("rank %d: status %d: %s\n", rank, (int)s, message);
+            /* The last rank's owned particle 0 takes the id of rank 0's particle 0 (and that
+             * rank passes no ghosts, else its own check sees a ghost with an owned id). */
+            if (rank == size - 1) {
+                ids[0] = 0;
+                full.ghost_count = 0;
+            }
+            s = fluidray_execute(ctx, &full);
+            message = fluidray_get_last_error(ctx);
+            check(s == FLUIDRAY_ERROR_INVALID_ARGUMENT && strstr(message, "rank 0: ") != NULL &&
+                      strstr(message, "with that id too: ids are distinct") != NULL,
+                  rank, "an id owned twice is refused on every rank", NULL);
+            if (s != FLUIDRAY_ERROR_INVALID_ARGUMENT || strstr(message, "rank 0: ") == NULL)
+                printf("rank %d: status %d: %s\n", rank, (int)s, message);
+        }
+        free(lay);
+        free(ids);
     }
 
     fluidray_context_destroy(ctx);

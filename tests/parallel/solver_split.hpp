@@ -1,8 +1,8 @@
 // A frame split over ranks the way an MPI particle solver holds it: each rank's owned particles
 // and, when asked, its ghosts (every other rank's particle within a reach of an owned one, with
-// owner rank and index, in a shuffled order), periodic images across the z faces, and neighbour
-// rows of the owned particles (full, or half: each pair once, a pair with a ghost in the owned
-// particle's row). Shared by the distributed tests and bench/preprocess_ghosts.cpp.
+// owner rank and index or global ids, in a shuffled order), periodic images across the z faces
+// (marked or not), and neighbour rows of the owned particles (full, or half: each pair once, a
+// pair with a ghost in the owned particle's row). Shared by the distributed tests and bench/preprocess_ghosts.cpp.
 #pragma once
 #include "fluidray/error.hpp"
 #include "fluidray/io.hpp"
@@ -119,6 +119,9 @@ struct SolverOptions {
     double ghost_reach = 0.0; // ghosts: every particle within this of an owned one; 0 = none
     double ghost_width = 0.0; // the width the frame claims (0 = unknown)
     bool periodic_z = false;  // periodic images across the z faces among the ghosts
+    bool mark_periodic = true; // the images marked in ghost_periodic
+    bool owners = true;        // ghost_owner / ghost_owner_index passed
+    bool ids = false;          // particle_id passed: each particle's index in `all`
     Lists lists = Lists::None;
     double list_radius_h = 1.5; // the rows' radius, units of h_i
     uint64_t seed = 1;          // order of the ghosts
@@ -129,6 +132,7 @@ struct SolverFrame {
     ParticleData data;
     std::size_t owned = 0;
     std::vector<int32_t> owner, owner_index, periodic; // per ghost
+    std::vector<int64_t> id;                           // per particle, owned and ghosts
     std::vector<int64_t> offset;                       // rows of the owned particles
     std::vector<int32_t> index;
     SolverOptions options;
@@ -137,11 +141,13 @@ struct SolverFrame {
         ParticleFrame f = data.frame();
         f.count = owned;
         f.ghost_count = data.count() - owned;
-        if (f.ghost_count > 0) {
+        if (f.ghost_count > 0 && options.owners) {
             f.ghost_owner = ArrayView::of(owner.data());
             f.ghost_owner_index = ArrayView::of(owner_index.data());
-            if (options.periodic_z) f.ghost_periodic = ArrayView::of(periodic.data());
         }
+        if (f.ghost_count > 0 && options.periodic_z && options.mark_periodic)
+            f.ghost_periodic = ArrayView::of(periodic.data());
+        if (options.ids && !id.empty()) f.particle_id = ArrayView::of(id.data());
         f.ghost_width = options.ghost_width;
         if (options.lists != Lists::None) {
             static const int32_t none = 0;
@@ -173,8 +179,10 @@ inline SolverFrame solver_frame(const ParticleData& all, const std::vector<int>&
     }
     const std::vector<std::size_t> mine = owned_by(owner_of, rank);
     sf.owned = mine.size();
-    for (std::size_t i : mine)
+    for (std::size_t i : mine) {
         append(sf.data, all, i, position_of(all, i));
+        sf.id.push_back(static_cast<int64_t>(i));
+    }
 
     // Ghosts: (global index, position, periodic), found against a grid of the owned particles.
     struct Ghost {
@@ -215,6 +223,7 @@ inline SolverFrame solver_frame(const ParticleData& all, const std::vector<int>&
     for (const Ghost& g : ghosts) {
         if (!g.periodic) ghost_slot[g.global] = static_cast<int32_t>(sf.data.count());
         append(sf.data, all, g.global, g.x);
+        sf.id.push_back(static_cast<int64_t>(g.global));
         sf.owner.push_back(owner_of[g.global]);
         sf.owner_index.push_back(static_cast<int32_t>(index_in_owner[g.global]));
         sf.periodic.push_back(g.periodic);

@@ -2,8 +2,10 @@
 // K ranks (slabs along x, or scattered at random so that every rank's halo is everything) give
 // the same discrete decisions, the same kernels to float precision, and the same image — with
 // fluidray's own halo, or with the solver's ghosts (as wide as needed, or thinner and topped
-// up), periodic images among them, and the solver's full or half neighbour lists. Bad ghosts
-// fail on every rank with the holder's message.
+// up), named by owner or by global id, periodic images among them (marked, or not: then one
+// rank leaves every ghost out, as several ranks do), and the solver's full or half neighbour
+// lists; at 1, 2 and 3 ranks. Bad ghosts fail on every rank with the message of the rank that
+// finds them.
 #include "fluidray/error.hpp"
 #include "fluidray/generate.hpp"
 #include "fluidray/preprocess.hpp"
@@ -55,8 +57,10 @@ SerialFrame serial_frame(const ParticleData& all, Lists lists, double radius_h) 
     return s;
 }
 
-// Corrupts ghost 0 of the last rank ("owner-index": beyond its owner's particles; "stale": moved)
-// and checks that every rank fails with that rank's message.
+// Corrupts ghost 0 of the last rank ("owner-index": beyond its owner's particles; "stale": moved;
+// with ids, "unknown-id": an id no rank owns; "twice-id": ghost 1 given ghost 0's id;
+// "repeated-id": owned particle 0 given the id of rank 0's owned particle 0) and checks that
+// every rank fails with the message of the rank that finds it.
 void expect_bad_ghosts(testing::SolverFrame& sf, const std::string& bad,
                        const std::vector<int>& owner_of, const PreprocessConfig& cfg,
                        const Communicator& comm) {
@@ -65,18 +69,31 @@ void expect_bad_ghosts(testing::SolverFrame& sf, const std::string& bad,
         if (bad == "owner-index")
             sf.owner_index[0] =
                 static_cast<int32_t>(testing::owned_by(owner_of, sf.owner[0]).size() + 3);
+        else if (bad == "unknown-id")
+            sf.id[sf.owned] = int64_t{1} << 40;
+        else if (bad == "twice-id")
+            sf.id[sf.owned + 1] = sf.id[sf.owned];
+        else if (bad == "repeated-id")
+            sf.id[0] = static_cast<int64_t>(testing::owned_by(owner_of, 0).front());
         else
             sf.data.position[3 * sf.owned] += 1e-3;
     }
-    const std::string want = bad == "owner-index" ? "ghost_owner_index is" : "has x = ";
+    const std::string want = bad == "owner-index"   ? "ghost_owner_index is"
+                             : bad == "unknown-id"  ? "but no rank owns a particle with that id"
+                             : bad == "twice-id"    ? "two ghosts are one particle"
+                             : bad == "repeated-id" ? "with that id too: ids are distinct"
+                                                    : "has x = ";
     try {
         preprocess_distributed(sf.frame(), cfg, comm);
         expect(false, "bad ghosts (" + bad + ") are refused");
     } catch (const Error& e) {
         if (comm.rank == 0) std::printf("rank 0: refused as expected: %s\n", e.what());
-        expect(e.rank() == culprit, "the error names the rank holding the bad ghost");
+        // An id owned twice is found where the id lives and told to both owners: rank 0 first.
+        const int finder = bad == "repeated-id" ? 0 : culprit;
+        expect(e.rank() == finder, "the error names the rank that finds the bad ghost");
         expect(std::string(e.what()).find(want) != std::string::npos,
                "the message says '" + want + "'");
+        if (bad == "repeated-id") return;
         const std::size_t at = testing::owned_by(owner_of, culprit).size();
         expect(std::string(e.what()).find("ghost 0 (frame index " + std::to_string(at) + ")") !=
                    std::string::npos,
@@ -89,7 +106,7 @@ void expect_bad_ghosts(testing::SolverFrame& sf, const std::string& bad,
 int main(int argc, char** argv) {
     MPI_Init(&argc, &argv);
     std::string split = "slabs", ghosts = "none", lists_arg = "none", bad = "none";
-    bool periodic = false;
+    bool periodic = false, unmarked = false, ids = false;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i], v = i + 1 < argc ? argv[i + 1] : "";
         if (a == "--split") split = v;
@@ -98,6 +115,8 @@ int main(int argc, char** argv) {
         if (a == "--lists") lists_arg = v; // none, full, half
         if (a == "--bad") bad = v;         // none, owner-index, stale
         if (a == "--periodic") periodic = true;
+        if (a == "--unmarked") unmarked = true; // images not marked periodic, no owners passed
+        if (a == "--ids") ids = true;           // global ids (particle_id) instead of owners
     }
     const Lists lists =
         lists_arg == "full" ? Lists::Full : (lists_arg == "half" ? Lists::Half : Lists::None);
@@ -117,6 +136,9 @@ int main(int argc, char** argv) {
         testing::SolverOptions so;
         so.lists = lists;
         so.periodic_z = periodic;
+        so.mark_periodic = !unmarked;
+        so.owners = !unmarked && !ids;
+        so.ids = ids;
         so.seed = seed;
         if (ghosts != "none") {
             so.ghost_reach = (ghosts == "wide" ? kHaloWidth : 2.0) * h_max;
@@ -135,25 +157,29 @@ int main(int argc, char** argv) {
             DistributedPreprocessStats ds;
             const SurfaceModel dist = preprocess_distributed(local.frame(), cfg, comm, &ds);
             std::printf(
-                "rank %d (%s, ghosts %s, lists %s%s, seed %llu): owned %zu, ghosts given %zu; "
+                "rank %d (%s, ghosts %s%s, lists %s%s, seed %llu): owned %zu, ghosts given %zu; "
                 "halo %zu (solver ghosts %zu, rows %s); thick %zu vs %zu, components %zu vs %zu; "
                 "bytes sent: "
                 "particles %llu, indices %llu, refresh %llu\n",
-                comm.rank, split.c_str(), ghosts.c_str(), lists_arg.c_str(),
-                periodic ? ", periodic" : "", static_cast<unsigned long long>(seed), mine.size(),
+                comm.rank, split.c_str(), ghosts.c_str(), ids ? " by id" : "", lists_arg.c_str(),
+                periodic ? (unmarked ? ", periodic unmarked" : ", periodic") : "",
+                static_cast<unsigned long long>(seed), mine.size(),
                 local.owner.size(), ds.halo_particles, ds.solver_ghosts,
                 ds.solver_rows ? "used" : "not used", dist.thick_count(), serial.thick_count(),
                 dist.stats.components, serial.stats.components,
                 static_cast<unsigned long long>(ds.particle_bytes),
                 static_cast<unsigned long long>(ds.index_bytes),
                 static_cast<unsigned long long>(ds.refresh_bytes));
-            // Which path ran: the solver's ghosts whenever given; no particle sent when they are
-            // as wide as needed; rows whenever given with ghosts reaching them.
-            expect((ds.solver_ghosts > 0) == (ghosts != "none" && ds.halo_particles > 0),
-                   "the solver's ghosts are used when given");
-            if (ghosts == "wide") expect(ds.particle_bytes == 0, "wide ghosts: no particle sent");
-            expect(ds.solver_rows ==
-                       (lists != Lists::None && ghosts != "none" && ghosts != "unknown"),
+            // Which path ran: the solver's ghosts whenever their owners are named (or their ids
+            // given); no particle sent when they are as wide as needed; rows whenever given with
+            // ghosts reaching them. One rank leaves every ghost out (all are images there).
+            const bool named = ghosts != "none" && !unmarked && comm.size > 1;
+            expect((ds.solver_ghosts > 0) == (named && ds.halo_particles > 0),
+                   "the solver's ghosts are used when their owners are named");
+            expect(ds.ghost_ids == (named && ids), "the owners are resolved from the ids");
+            if (ghosts == "wide" && !unmarked)
+                expect(ds.particle_bytes == 0, "wide ghosts: no particle sent");
+            expect(ds.solver_rows == (lists != Lists::None && named && ghosts != "unknown"),
                    "the solver's rows are used when the ghosts reach them");
 
             // Discrete decisions.
