@@ -163,9 +163,17 @@ def image_size(encoding, data):
     raise AssertionError(f"unexpected encoding {encoding}")
 
 
+# How often a Peer sends something (the server's heartbeat_s is 1 s, its timeout_s 5 s).
+HEARTBEAT_S = 0.5
+
+
 class Peer:
     """A protocol client inside the test (docs/PROTOCOL.md), so that the test sees every reply
-    and frame header: one credit at a time, a `ready` after each frame."""
+    and frame header: one credit at a time, a `ready` after each frame. It keeps itself alive
+    as a real client does: a ping at least every HEARTBEAT_S, from the test's own calls while
+    they wait and from a thread while the test does something else (runs a client process,
+    waits for one), so that no load on the machine lets the server time it out and release its
+    lease in the middle of a test. The socket is only ever used under `lock`."""
 
     def __init__(self, endpoint):
         self.context = zmq.Context()
@@ -173,21 +181,38 @@ class Peer:
         self.socket.linger = 0
         self.socket.connect(endpoint)
         self.seq, self.frames = 0, []  # frames received: (header, image)
+        self.lock = threading.RLock()
+        self.last_sent = time.monotonic()
+        self.stopped = threading.Event()
+        self.beat = threading.Thread(target=self._heartbeat, daemon=True)
+        self.beat.start()
+
+    def _heartbeat(self):
+        while not self.stopped.wait(HEARTBEAT_S / 2):
+            with self.lock:
+                if not self.stopped.is_set() and time.monotonic() - self.last_sent >= HEARTBEAT_S:
+                    self.send("ping")
 
     def close(self):
+        self.stopped.set()
+        self.beat.join(10)
         self.send("bye")
         self.socket.close()
         self.context.term()
 
     def send(self, kind, **fields):
-        self.seq += 1
-        self.socket.send_json({"type": kind, "seq": self.seq, **fields})
-        return self.seq
+        with self.lock:
+            self.seq += 1
+            self.socket.send_json({"type": kind, "seq": self.seq, **fields})
+            self.last_sent = time.monotonic()
+            return self.seq
 
     def _receive(self, deadline):
         """One message within the deadline: a reply (returned) or a frame (recorded, answered
         with `ready`, returned)."""
         while time.monotonic() < deadline:
+            if time.monotonic() - self.last_sent >= HEARTBEAT_S:
+                self.send("ping")
             if self.socket.poll(200):
                 parts = self.socket.recv_multipart()
                 header = json.loads(parts[0])
@@ -198,23 +223,23 @@ class Peer:
         return None
 
     def request(self, kind, timeout=20, **fields):
-        seq, deadline = self.send(kind, **fields), time.monotonic() + timeout
-        while (m := self._receive(deadline)) is not None:
-            if m.get("type") == "reply" and m.get("seq") == seq:
-                return m
+        with self.lock:
+            seq, deadline = self.send(kind, **fields), time.monotonic() + timeout
+            while (m := self._receive(deadline)) is not None:
+                if m.get("type") == "reply" and m.get("seq") == seq:
+                    return m
         raise AssertionError(f"no reply to {kind} within {timeout} s")
 
     def frame(self, accept=lambda h: True, timeout=30, max_frames=200):
-        """The first frame from now on whose header `accept`s; pings while waiting."""
-        deadline, seen = time.monotonic() + timeout, len(self.frames)
-        while len(self.frames) - seen < max_frames:
-            m = self._receive(min(deadline, time.monotonic() + 0.5))
-            if m is None:
-                if time.monotonic() >= deadline:
+        """The first frame from now on whose header `accept`s."""
+        with self.lock:
+            deadline, seen = time.monotonic() + timeout, len(self.frames)
+            while len(self.frames) - seen < max_frames:
+                m = self._receive(deadline)
+                if m is None:
                     break
-                self.send("ping")
-            elif m.get("type") == "frame" and accept(m):
-                return m, self.frames[-1][1]
+                if m.get("type") == "frame" and accept(m):
+                    return m, self.frames[-1][1]
         raise AssertionError(f"no accepted frame within {timeout} s "
                              f"({len(self.frames) - seen} frames seen)")
 
@@ -265,6 +290,11 @@ def test_three_clients_steer_watch_stall(solvers, clients, tmp_path):
     for _ in range(2):
         h, image = steerer.frame()
         assert h["view_seq"] >= view_seq and h["mode"] == "ao" and h["width"] == 320
+    # No frame of an older view ever follows one of a newer view: frames of steps started
+    # before the change are not sent once the change was shown (the engine counts them).
+    seqs = [h["view_seq"] for h, _ in steerer.frames]
+    assert seqs == sorted(seqs), seqs
+    figure("stale frames dropped by the engine", steerer.request("stats")["engine"]["stale_dropped"])
 
     # A second steerer is refused while the lease is held: raw, and through the C++ client.
     other = joined(ep)
@@ -329,8 +359,13 @@ def test_stalled_client_does_not_slow_the_solver(solvers, clients):
     alone, frames_alone = watched_run(solvers, clients, stalled=False)
     beside, frames_beside = watched_run(solvers, clients, stalled=True)
     assert frames_alone == 12 and frames_beside == 12
-    figure("solver step with a stalled client / without", round(
-        beside["solver_step_s"] / alone["solver_step_s"], 3))
+    ratio = beside["solver_step_s"] / alone["solver_step_s"]
+    figure("solver step with a stalled client / without", round(ratio, 3))
+    # A stalled client costs the solver nothing: measured (with / without) 1.06-1.44 with two
+    # busy loops beside the other builds (load 10-13), i.e. without / with 0.69-0.94. The bound
+    # is generous (the two runs follow each other on a shared, loaded machine); a stalled
+    # client that held the solver would make it seconds per step (the clients' 60 s timeouts).
+    assert alone["solver_step_s"] / beside["solver_step_s"] >= 0.5, (alone, beside)
     figure("blocked_s median with a stalled client / without", round(
         beside["blocked_s"] / max(alone["blocked_s"], 1e-9), 3))
 
