@@ -152,10 +152,13 @@ bool Coupling::visualise(int64_t step, double time, double solver_step_s,
     f.attributes = attributes;
     f.attribute_count = 3;
     const CouplingOptions& o = impl_->options;
-    if (o.ghost_ids) {
+    if (o.ghost_ids == "owner") {
         f.ghost_owner = view(ghosts.owner.data(), FLUIDRAY_TYPE_INT32, 1, 0);
         f.ghost_owner_index = view(ghosts.owner_index.data(), FLUIDRAY_TYPE_INT32, 1, 0);
     }
+    // The ghosts' global ids: the particle's own id field, which every ghost copy carries.
+    if (o.ghost_ids == "global")
+        f.particle_id = view(base ? &base->id : nullptr, FLUIDRAY_TYPE_INT64, 1, stride);
     if (ghosts.period > 0.0)
         f.ghost_periodic = view(ghosts.periodic.data(), FLUIDRAY_TYPE_INT32, 1, 0);
     f.ghost_width = impl_->ghost_width;

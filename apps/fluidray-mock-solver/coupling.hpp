@@ -31,7 +31,9 @@ struct CouplingOptions {
     double tolerance = 0.0;      // config.tolerance (the error-bounded mode; 0 = off)
     bool periodic_z = false;     // the fluid wraps around in z: no back wall among the triangles
     // The solver's ghosts and lists as handed over (docs/ABI.md, "Ghosts and neighbour lists").
-    bool ghost_ids = true;      // each ghost's owner rank and index (false: fluidray's own halo)
+    // How each ghost's owner is told: "owner" (owner rank and index), "global" (particle_id:
+    // every particle's global id, owned and ghosts) or "none" (fluidray's own halo).
+    std::string ghost_ids = "owner";
     bool half_lists = false;    // the lists handed over hold each pair once (neighbour_half)
     double list_radius_h = 0.0; // the rows hold every particle within this many h_vis_i
 };

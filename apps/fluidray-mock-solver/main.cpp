@@ -175,8 +175,12 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
                    "fluidray), or auto: as wide as fluidray asks; default: the solver's own "
                    "interaction reach")
         ->check(CLI::PositiveNumber | CLI::IsMember({"auto"}));
-    app.add_flag("--no-ghost-ids", no_ghost_ids,
-                 "do not tell fluidray who owns each ghost (it builds its own halo)");
+    app.add_option("--ghost-ids", vis.ghost_ids,
+                   "how fluidray learns each ghost's owner: owner (rank and index, default), "
+                   "global (every particle's global id, particle_id) or none (fluidray builds "
+                   "its own halo)")
+        ->check(CLI::IsMember({"owner", "global", "none"}));
+    app.add_flag("--no-ghost-ids", no_ghost_ids, "the same as --ghost-ids none");
     app.add_flag("--half-lists", vis.half_lists,
                  "pass the pair list with each pair once (Newton's third law)");
     app.add_option("--periodic", periodic,
@@ -261,7 +265,7 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
     sph.refine = !no_refine;
     sph.periodic_z = periodic == "z";
     vis.periodic_z = sph.periodic_z;
-    vis.ghost_ids = !no_ghost_ids;
+    if (no_ghost_ids) vis.ghost_ids = "none";
     vis.neighbours = !no_neighbours;
     vis.camera_tank = camera == "tank";
     vis.tank_geometry = !no_tank;
@@ -331,7 +335,9 @@ int run(int argc, char** argv, MPI_Comm comm, int thread_level) {
         std::printf("fluidray-mock-solver: ghost layer %.5g m = %.4g h_vis (%s), exchanged "
                     "with skin %.4g m; fluidray_ghost_width_needed %.5g m = %.4g h_vis; %s\n",
                     layer.width, layer.width / h_vis, layer.why, skin, needed, needed / h_vis,
-                    vis.ghost_ids ? "ghost owners passed" : "no ghost owners (--no-ghost-ids)");
+                    vis.ghost_ids == "owner"    ? "ghost owners passed"
+                    : vis.ghost_ids == "global" ? "ghost global ids passed (particle_id)"
+                                                : "no ghost owners (--ghost-ids none)");
         std::fflush(stdout);
     }
     if (!vis.serve.empty()) {

@@ -56,9 +56,11 @@ if(TARGET fluidray)
     mock_test(integration.mock.np${np} PROPERTIES FIXTURES_SETUP mock_np${np} REQUIRES mock_clean)
   endforeach()
   foreach(np 2 3)
-    # Images within 1/255 per channel and the same solver state checksums as one rank.
+    # Images pixel for pixel (tolerance 0; measured 0 channels differing) and the same solver
+    # state checksums as one rank. These small frames take the rank-0 path (auto); the halo
+    # path of the same runs is integration.ghosts.default_np{2,3} below (--distribution halo).
     add_test(NAME integration.mock.ranks_np${np}_vs_np1
-      COMMAND mock_compare ${_out}/np1 ${_out}/np${np} 1 3)
+      COMMAND mock_compare ${_out}/np1 ${_out}/np${np} 0 3)
     mock_test(integration.mock.ranks_np${np}_vs_np1 REQUIRES mock_np1 mock_np${np})
   endforeach()
 
@@ -70,8 +72,19 @@ if(TARGET fluidray)
             --out ${_out}/np2_threads_skin)
   mock_test(integration.mock.threads_skin PROPERTIES FIXTURES_SETUP mock_ts REQUIRES mock_clean)
   add_test(NAME integration.mock.threads_skin_vs_np1
-    COMMAND mock_compare ${_out}/np1 ${_out}/np2_threads_skin 1 3)
+    COMMAND mock_compare ${_out}/np1 ${_out}/np2_threads_skin 0 3)
   mock_test(integration.mock.threads_skin_vs_np1 REQUIRES mock_np1 mock_ts)
+  # The same on the halo path (auto sends frames this small to rank 0).
+  small_frames(_frames ${_out}/np2_threads_skin_halo)
+  add_test(NAME integration.mock.threads_skin_halo
+    COMMAND ${_expect} 0 ${_ran_small} ${_frames} --stats ${_out}/np2_threads_skin_halo
+            "\"distribution\":\"halo\"" -- ${_mpirun} -np 2
+            $<TARGET_FILE:fluidray-mock-solver> ${_small_any} --checksum --threads 2 --skin 0
+            --distribution halo --out ${_out}/np2_threads_skin_halo)
+  mock_test(integration.mock.threads_skin_halo PROPERTIES FIXTURES_SETUP mock_tsh REQUIRES mock_clean)
+  add_test(NAME integration.mock.threads_skin_halo_vs_np1
+    COMMAND mock_compare ${_out}/np1 ${_out}/np2_threads_skin_halo 0 3)
+  mock_test(integration.mock.threads_skin_halo_vs_np1 REQUIRES mock_np1 mock_tsh)
 
   # fluidray's own neighbour search must give the image the solver's lists give. At one rank,
   # where fluidray uses the lists (with ghosts it builds its own halo and searches itself), and
@@ -83,8 +96,19 @@ if(TARGET fluidray)
             --out ${_out}/np1_no_neighbours)
   mock_test(integration.mock.no_neighbours PROPERTIES FIXTURES_SETUP mock_nonb REQUIRES mock_clean)
   add_test(NAME integration.mock.no_neighbours_vs_lists
-    COMMAND mock_compare ${_out}/np1 ${_out}/np1_no_neighbours 1 3)
+    COMMAND mock_compare ${_out}/np1 ${_out}/np1_no_neighbours 0 3)
   mock_test(integration.mock.no_neighbours_vs_lists REQUIRES mock_np1 mock_nonb)
+  # And without lists on the halo path, 2 ranks (one rank has no halo path).
+  small_frames(_frames ${_out}/np2_no_neighbours_halo)
+  add_test(NAME integration.mock.no_neighbours_halo
+    COMMAND ${_expect} 0 ${_ran_small} ${_frames} --stats ${_out}/np2_no_neighbours_halo
+            "\"distribution\":\"halo\"" -- ${_mpirun} -np 2
+            $<TARGET_FILE:fluidray-mock-solver> ${_small} --checksum --no-neighbours
+            --distribution halo --out ${_out}/np2_no_neighbours_halo)
+  mock_test(integration.mock.no_neighbours_halo PROPERTIES FIXTURES_SETUP mock_nonbh REQUIRES mock_clean)
+  add_test(NAME integration.mock.no_neighbours_halo_vs_lists
+    COMMAND mock_compare ${_out}/np1 ${_out}/np2_no_neighbours_halo 0 3)
+  mock_test(integration.mock.no_neighbours_halo_vs_lists REQUIRES mock_np1 mock_nonbh)
   add_test(NAME integration.mock.lists_used
     COMMAND sh -c "grep -q '\"neighbours_from_solver\":true' '${_out}/np1/stats.jsonl' && grep -q '\"neighbours_from_solver\":false' '${_out}/np1_no_neighbours/stats.jsonl'")
   mock_test(integration.mock.lists_used REQUIRES mock_np1 mock_nonb)
@@ -96,16 +120,17 @@ if(TARGET fluidray)
   # ghost matters), each variant runs at 1, 2 and 3 ranks and must give the single-rank frames
   # pixel for pixel (tolerance 0; measured 0 channels differing) and the same solver state: the
   # default ghosts, --ghost-width auto (as wide as fluidray_ghost_width_needed asks),
-  # --half-lists (each pair once), --no-ghost-ids (fluidray's own halo) against the default
-  # one-rank run, --periodic z (the fluid wraps around in z; its ghosts hold periodic images,
-  # the face stays closed) against its own one-rank run. Each run ~3-5 s on the loaded 2-core
+  # --half-lists (each pair once), --ghost-ids none (fluidray's own halo), --ghost-ids global
+  # (each particle's global id instead of the owners: resolved in the halo exchange) against
+  # the default one-rank run, --periodic z (the fluid wraps around in z; its ghosts hold periodic
+  # images, the face stays closed), also with global ids, against its own one-rank run. Each run ~3-5 s on the loaded 2-core
   # machine.
   # At 2 and 3 ranks every stats line must also say where the halo came from (measured at
   # 3400 particles, 3 ranks: own halo 422 kB of particles sent; the solver's 2 h ghosts 1323 of
   # 2223 halo copies, 134 kB topped up; auto: all 2223, no particle sent).
   set(_halo "\"distribution\":\"halo\"")
   set(_solver_rows "\"solver_rows\":true")
-  set(_ghost_variants default auto own_halo half_lists periodic)
+  set(_ghost_variants default auto own_halo half_lists periodic ids periodic_ids)
   set(_ghost_log_default "${_layer_default}")
   set(_ghost_stats_default ${_halo} ${_solver_rows})
   set(_ghost_stats_auto ${_halo} ${_solver_rows} "\"bytes\":{\"particles\":0,")
@@ -114,8 +139,15 @@ if(TARGET fluidray)
   set(_ghost_stats_periodic ${_halo} ${_solver_rows})
   set(_ghost_args_auto --ghost-width auto)
   set(_ghost_log_auto "ghost layer 0.375 m = 3 h_vis \\(as fluidray asks, --ghost-width auto\\)")
-  set(_ghost_args_own_halo --no-ghost-ids)
-  set(_ghost_log_own_halo "no ghost owners \\(--no-ghost-ids\\)")
+  set(_ghost_args_own_halo --ghost-ids none)
+  set(_ghost_log_own_halo "no ghost owners \\(--ghost-ids none\\)")
+  set(_ghost_ids_log "ghost global ids passed \\(particle_id\\)")
+  set(_ghost_args_ids --ghost-ids global)
+  set(_ghost_log_ids "${_ghost_ids_log}")
+  set(_ghost_stats_ids ${_halo} ${_solver_rows})
+  set(_ghost_args_periodic_ids --periodic z --ghost-ids global)
+  set(_ghost_log_periodic_ids "${_ghost_ids_log}")
+  set(_ghost_stats_periodic_ids ${_halo} ${_solver_rows})
   set(_ghost_args_half_lists --half-lists)
   set(_ghost_log_half_lists "${_layer_default}")
   set(_ghost_args_periodic --periodic z)
@@ -139,8 +171,8 @@ if(TARGET fluidray)
                 --distribution halo ${_ghost_args_${variant}} --out ${_dir})
       mock_test(integration.ghosts.${variant}_np${np}
         PROPERTIES FIXTURES_SETUP ghosts_${variant}_np${np} REQUIRES mock_clean)
-      if(variant STREQUAL "periodic")
-        if(np EQUAL 1)
+      if(variant MATCHES "^periodic")
+        if(variant STREQUAL "periodic" AND np EQUAL 1)
           continue()
         endif()
         set(_base ${_out}/ghosts_periodic_np1)

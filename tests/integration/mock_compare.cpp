@@ -1,5 +1,5 @@
 // mock_compare.cpp — compares two mock-solver output folders: the same frames, each pixel within a
-// tolerance, images not blank, and identical state checksums (checksums.txt) when both have them.
+// tolerance, images not blank, and identical state checksums (checksums.txt, which both must have).
 #include "fluidray/io.hpp"
 
 #include <algorithm>
@@ -88,7 +88,15 @@ int main(int argc, char** argv) {
             ++failures;
         }
     }
+    // The solver state checksums always: a run without them (no --checksum, or it never got
+    // that far) cannot show that fluidray left the state alone, so a missing file fails.
     const fs::path ca = a / "checksums.txt", cb = b / "checksums.txt";
+    for (const fs::path& c : {ca, cb})
+        if (!fs::exists(c)) {
+            std::fprintf(stderr, "mock_compare: %s is missing (run the solver with --checksum)\n",
+                         c.c_str());
+            ++failures;
+        }
     if (fs::exists(ca) && fs::exists(cb)) {
         const std::string sa = slurp(ca), sb = slurp(cb);
         if (sa.empty() || sa != sb) {
