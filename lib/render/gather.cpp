@@ -78,8 +78,9 @@ inline void gather_ellipsoid(RayContext& rc, GatherBuffers<Real>& B, uint32_t pr
 
 // A packet of N rays in Culling mode (float): one record load for every lane the leaf
 // reaches, and ellipsoid_interval<float> four lanes at a time, operation for operation (so
-// bit for bit: no FMA contraction in ISO C++ mode); lane l gathers into rc.lanes[l] exactly
-// as gather_ellipsoid does for a single ray.
+// bit for bit, as long as nothing is contracted into FMA: the build passes -ffp-contract=off,
+// since GCC contracts by default in C++ and clang within an expression); lane l gathers into
+// rc.lanes[l] exactly as gather_ellipsoid does for a single ray.
 inline void gather_packet(RayContext& rc, const RTCIntersectFunctionNArguments* args) {
     const KernelRecord& k = rc.scene->kernels[args->primID];
     const unsigned N = args->N;
