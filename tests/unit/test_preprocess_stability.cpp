@@ -3,6 +3,7 @@
 #include "fluidray/error.hpp"
 #include "fluidray/preprocess.hpp"
 #include "kernels_fixture.hpp"
+#include "skip.hpp"
 #include <Eigen/Geometry>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -136,9 +137,12 @@ TEST_CASE("stability: a tilted one-layer sheet and a tilted line keep kernels of
 }
 
 TEST_CASE("stability: 10 000 duplicates of one point", "[preprocess][stability]") {
-    Frame f(std::vector<Eigen::Vector3d>(10000, Eigen::Vector3d(3, -2, 1)), 1.0);
+    // Every pair is a neighbour pair (n^2 work): 2.8 s in Release, 152 s under ASan at load ~5;
+    // the sanitizer builds take 1000 duplicates, the same degenerate paths at 1/100 the work.
+    const std::size_t n = fluidray_test::sanitized_build ? 1000 : 10000;
+    Frame f(std::vector<Eigen::Vector3d>(n, Eigen::Vector3d(3, -2, 1)), 1.0);
     const SurfaceModel m = preprocess(f.frame);
-    REQUIRE(m.thick_count() + m.inner_count() == 10000);
+    REQUIRE(m.thick_count() + m.inner_count() == n);
     require_sound(m);
     // All coincident: degenerate covariance, isolated kernel; phi at the point is 1.
     REQUIRE(m.stats.degenerate_kernels + m.stats.isolated_particles >= m.thick_count());
