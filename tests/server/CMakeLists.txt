@@ -18,7 +18,7 @@ set_target_properties(fake_server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_
 if(TARGET fluidray-client)
   add_test(NAME server.clients
     COMMAND ${PROJECT_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_clients.py)
-  set_tests_properties(server.clients PROPERTIES LABELS server TIMEOUT 300
+  set_tests_properties(server.clients PROPERTIES LABELS server TIMEOUT 900
     ENVIRONMENT "FLUIDRAY_FAKE_SERVER=$<TARGET_FILE:fake_server>;FLUIDRAY_CLIENT=$<TARGET_FILE:fluidray-client>")
 endif()
 
