@@ -3,6 +3,7 @@
 // of all ranks' fragments done serially (each rank can regenerate every rank's fragments):
 // nearest depth exactly (ties included), "over" within float rounding. Sizes that do not divide
 // by the rank count and fewer rows than ranks are included.
+#include "mpi_check.hpp"
 #include "parallel/communicator.hpp"
 #include "parallel/composite.hpp"
 #include <algorithm>
@@ -19,13 +20,7 @@ using detail::Fragment;
 
 namespace {
 
-int failures = 0;
-void expect(bool ok, const std::string& what) {
-    if (!ok) {
-        ++failures;
-        std::fprintf(stderr, "FAILED: %s\n", what.c_str());
-    }
-}
+using testing::expect;
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
@@ -159,11 +154,5 @@ int main(int argc, char** argv) {
                 expect(next == h, "row_tile covers every row");
             }
     }
-    int local = failures, total = 0;
-    MPI_Allreduce(&local, &total, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
-    int rank = 0;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    if (rank == 0) std::printf("composite: %s\n", total == 0 ? "all checks passed" : "FAILED");
-    MPI_Finalize();
-    return total == 0 ? 0 : 1;
+    return testing::finish();
 }

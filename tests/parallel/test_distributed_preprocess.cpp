@@ -10,6 +10,7 @@
 #include "fluidray/generate.hpp"
 #include "fluidray/preprocess.hpp"
 #include "fluidray/render.hpp"
+#include "mpi_check.hpp"
 #include "parallel/communicator.hpp"
 #include "parallel/distributed.hpp"
 #include "parallel/preprocess_mpi.hpp"
@@ -27,13 +28,7 @@ using testing::Lists;
 
 namespace {
 
-int failures = 0;
-void expect(bool ok, const std::string& what) {
-    if (!ok) {
-        ++failures;
-        std::fprintf(stderr, "FAILED: %s\n", what.c_str());
-    }
-}
+using testing::expect;
 
 bool same_bits(float a, float b) {
     return std::memcmp(&a, &b, sizeof a) == 0;
@@ -285,9 +280,5 @@ int main(int argc, char** argv) {
             }
         }
     }
-    int local_fail = failures, any = 0;
-    MPI_Allreduce(&local_fail, &any, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
-    MPI_Finalize();
-    if (any) std::fprintf(stderr, "%d failed check(s)\n", any);
-    return any ? 1 : 0;
+    return testing::finish();
 }

@@ -5,6 +5,7 @@
 #include "fluidray/generate.hpp"
 #include "fluidray/insitu.hpp"
 #include "fluidray/names.hpp"
+#include "mpi_check.hpp"
 #include "parallel/communicator.hpp"
 #include "parallel/distributed.hpp"
 #include "solver_split.hpp"
@@ -17,13 +18,7 @@ using namespace fluidray;
 
 namespace {
 
-int failures = 0;
-void expect(bool ok, const std::string& what) {
-    if (!ok) {
-        ++failures;
-        std::fprintf(stderr, "FAILED: %s\n", what.c_str());
-    }
-}
+using testing::expect;
 
 struct Published {
     std::string distribution;
@@ -99,9 +94,5 @@ int main(int argc, char** argv) {
         expect(!one.rgba.empty() && one.rgba.size() == dist.rgba.size() && differ == 0,
                "the image equals the one-process image");
     }
-    int any = 0;
-    MPI_Allreduce(&failures, &any, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
-    MPI_Finalize();
-    if (any) std::fprintf(stderr, "%d failed check(s)\n", any);
-    return any ? 1 : 0;
+    return testing::finish();
 }
