@@ -367,6 +367,15 @@ ParticleData generate_scene(PaperScene scene, std::size_t approx_particles, uint
     std::mt19937_64 rng(seed);
     const Uniform uni = [&rng]() { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
     auto jitter = [&]() { return o.jitter * (2.0 * uni() - 1.0); };
+    // One draw per statement: a call's arguments are unsequenced (GCC evaluates V3(a(), b(), c())
+    // right to left, clang left to right), so the seeded scene would depend on the compiler.
+    // z, y, x is the order GCC used, so GCC's scenes are those of earlier versions.
+    auto jitter3 = [&]() {
+        const double z = jitter();
+        const double y = jitter();
+        const double x = jitter();
+        return V3(x, y, z);
+    };
     auto h_at = [&](double x, double factor) {
         return factor * o.h * (1.0 + o.h_variation * std::sin(2.0 * M_PI * x / x_len));
     };
@@ -391,7 +400,7 @@ ParticleData generate_scene(PaperScene scene, std::size_t approx_particles, uint
                     else if (c == Air && kind == Kind::Inner)
                         kind = Kind::FreeSurface;
                 const V3 cell(i + 0.5, j + 0.5, k + 0.5);
-                const V3 x = (cell + V3(jitter(), jitter(), jitter())) * s;
+                const V3 x = (cell + jitter3()) * s;
                 emit(x, U * r.velocity(cell / L), h_at(x.x(), 1.0), kind);
             }
 
@@ -408,7 +417,7 @@ ParticleData generate_scene(PaperScene scene, std::size_t approx_particles, uint
                                          !in_drop(a, b - 1, e, n) || !in_drop(a, b + 1, e, n) ||
                                          !in_drop(a, b, e - 1, n) || !in_drop(a, b, e + 1, n);
                     const V3 x =
-                        c + (V3(a + 0.5, b + 0.5, e + 0.5) + V3(jitter(), jitter(), jitter())) * sd;
+                        c + (V3(a + 0.5, b + 0.5, e + 0.5) + jitter3()) * sd;
                     emit(x, U * d.velocity, h_at(x.x(), d.h_factor),
                          surface ? Kind::FreeSurface : Kind::Inner);
                 }
