@@ -232,6 +232,13 @@ def _read_key(path):
     return keys[0]
 
 
+def prog_name(module):
+    """The name the user typed: the console script's (fluidray-client-py, fluidray-viewer), or
+    "python3 -m MODULE" when run as a module."""
+    name = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else ""
+    return f"python3 -m {module}" if name in ("", "-c", "__main__.py") or name.endswith(".py") else name
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         print(f"fluidray_client: {message}", file=sys.stderr)
@@ -239,7 +246,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None):
-    p = _Parser(prog="python3 -m fluidray_client",
+    p = _Parser(prog=prog_name("fluidray_client"),
                 description="watch and steer a fluidray frame server")
     p.add_argument("endpoint", help="server endpoint, e.g. tcp://127.0.0.1:5560")
     p.add_argument("--frames", type=int, default=1, help="frames to receive (default 1)")

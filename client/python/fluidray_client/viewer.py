@@ -16,7 +16,7 @@ from pathlib import Path
 
 import zmq
 
-from .session import HELLO_FIRST, Failure, Session
+from .session import HELLO_FIRST, Failure, Session, prog_name
 
 NOT_STEERER = 4
 # Requests the page may send through POST /request; hello, ready, ping and bye are the
@@ -454,7 +454,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None):
-    p = _Parser(prog="python3 -m fluidray_client.viewer",
+    p = _Parser(prog=prog_name("fluidray_client.viewer"),
                 description="serve a live web view of a fluidray frame server")
     p.add_argument("endpoint", help="server endpoint, e.g. tcp://127.0.0.1:5560")
     p.add_argument("--port", type=int, default=8060, help="HTTP port (0: any free one)")

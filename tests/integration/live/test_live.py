@@ -1,7 +1,7 @@
 """The live service end to end (label integration): the mock solver under mpirun serving on
 127.0.0.1 while clients watch, stall, steer and command it, and --async against the synchronous
-mode. ctest sets FLUIDRAY_MPIRUN, FLUIDRAY_MOCK_SOLVER, FLUIDRAY_CLIENT and PYTHONPATH (the
-Python client). Every wait is bounded; timings are printed as figures, never asserted against
+mode. ctest sets FLUIDRAY_MPIRUN, FLUIDRAY_MOCK_SOLVER and FLUIDRAY_CLIENT and runs this file
+with .venv/bin/python, where scripts/setup installed the Python client (fluidray_client). Every wait is bounded; timings are printed as figures, never asserted against
 wall-clock limits (only the async ratio has a loose bound)."""
 import json
 import os
