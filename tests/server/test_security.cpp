@@ -5,6 +5,7 @@
 #include "fake_target.hpp"
 #include "server/curve.hpp"
 #include "server/frame_server.hpp"
+#include <algorithm>
 #include <arpa/inet.h>
 #include <catch2/catch.hpp>
 #include <filesystem>
@@ -318,8 +319,25 @@ TEST_CASE("security: the limits — clients, message size, unread replies, and h
     CHECK(code(a.request({{"type", "ping"}})) == 0); // the others go on
 
     // Unread replies: a client that never reads has at most the outgoing limit queued; the
-    // rest of its replies are dropped and counted, never queued without bound.
+    // rest of its replies are dropped and counted, never queued without bound. What the kernel
+    // buffers between the sockets depends on the machine (an idle one took all of 5 000 pings'
+    // replies, 0.35 MB), so the requests are `list`s whose replies add up to 4x the largest TCP
+    // send buffer plus 8 MB: more than any buffering, whatever the speed, drops.
     REQUIRE(code(a.request({{"type", "bye"}})) == 0);
+    const auto listed = d.request({{"type", "list"}});
+    REQUIRE(code(listed) == 0);
+    const std::size_t reply_bytes = listed->dump().size();
+    std::size_t wmem_max = 4u << 20;
+    {
+        std::ifstream wmem("/proc/sys/net/ipv4/tcp_wmem");
+        std::size_t lo = 0, mid = 0, hi = 0;
+        if (wmem >> lo >> mid >> hi) wmem_max = std::max(wmem_max, hi);
+    }
+    const int requests = static_cast<int>(
+        std::min<std::size_t>(50000, (4 * wmem_max + (8u << 20)) / reply_bytes + 1));
+    INFO("list reply " << reply_bytes << " bytes, tcp_wmem max " << wmem_max << ", " << requests
+                       << " requests");
+    REQUIRE(static_cast<std::size_t>(requests) * reply_bytes > 4 * wmem_max); // not capped short
     zmq::socket_t lazy(ctx, zmq::socket_type::dealer);
     lazy.set(zmq::sockopt::linger, 0);
     lazy.set(zmq::sockopt::rcvhwm, 1);
@@ -327,11 +345,10 @@ TEST_CASE("security: the limits — clients, message size, unread replies, and h
     lazy.connect(server.endpoint());
     const uint64_t before = server.stats().requests; // every request is counted by now
     lazy.send(zmq::buffer(json({{"type", "hello"}, {"protocol", 1}}).dump()));
-    const int pings = 5000;
-    for (int i = 0; i < pings; ++i) lazy.send(zmq::buffer(std::string(R"({"type":"ping"})")));
+    for (int i = 0; i < requests; ++i) lazy.send(zmq::buffer(std::string(R"({"type":"list"})")));
     bool all_handled = false;
-    for (int i = 0; i < 3000 && !all_handled; ++i) { // bounded: 30 s
-        all_handled = server.stats().requests >= before + pings + 1;
+    for (int i = 0; i < 12000 && !all_handled; ++i) { // bounded: 120 s
+        all_handled = server.stats().requests >= before + requests + 1;
         if (!all_handled) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     REQUIRE(all_handled);
@@ -339,16 +356,15 @@ TEST_CASE("security: the limits — clients, message size, unread replies, and h
     CHECK(dropped > 0);
     int received = 0;
     zmq::pollitem_t item{lazy.handle(), 0, ZMQ_POLLIN, 0};
-    for (int i = 0; i < pings + 1 && zmq::poll(&item, 1, std::chrono::milliseconds(500)) > 0;
+    for (int i = 0; i < requests + 1 && zmq::poll(&item, 1, std::chrono::milliseconds(500)) > 0;
          ++i) {
         zmq::message_t m;
         if (!lazy.recv(m)) break;
         ++received;
     }
-    // Measured: 1632 received (64 queued by the server, the rest in the sockets' buffers),
-    // 3369 dropped; every reply is either received or counted as dropped.
-    CHECK(received + dropped == uint64_t(pings) + 1);
-    CHECK(received < pings);
+    // Every reply is either received or counted as dropped, and most are dropped.
+    CHECK(received + dropped == uint64_t(requests) + 1);
+    CHECK(received < requests);
     CHECK(code(d.request({{"type", "ping"}})) == 0); // the server never waited for it
 }
 
